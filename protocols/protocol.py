@@ -1,0 +1,219 @@
+"""Protocol files: YAML that says what an experiment is, loaded into validated objects.
+
+A protocol file names its ``kind``; each kind is a pydantic model registered in
+:data:`PROTOCOL_KINDS`. Validation errors are reported one per line with the
+file, the line in the YAML and the dotted path of the field, e.g.::
+
+    study.yaml: line 7: design.repeats_per_reference: Input should be greater than 0
+
+Other wings add their own kinds (the robot adds ``robot-run``) with
+:func:`register_protocol_kind`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from protocols.errors import ProtocolError
+
+__all__ = [
+    "PROTOCOL_KINDS",
+    "DesignSettings",
+    "HumanStudyProtocol",
+    "OrderConstraints",
+    "ProtocolModel",
+    "load_protocol",
+    "packaged_protocol",
+    "register_protocol_kind",
+]
+
+PROTOCOL_DIR = Path(__file__).resolve().parent
+
+
+class ProtocolModel(BaseModel):
+    """Base of every protocol section: unknown keys are errors, not silently ignored."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class OrderConstraints(ProtocolModel):
+    """Rules on the order in which one participant meets the trials."""
+
+    no_repeat_reference: bool = Field(
+        True, description="The same reference fabric never in two consecutive trials")
+    max_match_position_run: int | None = Field(
+        None, ge=1, description="At most this many consecutive trials with the same match position")
+
+
+class DesignSettings(ProtocolModel):
+    """How the canonical design and the participant orders are built."""
+
+    repeats_per_reference: int = Field(
+        4, gt=0, description="Trials per reference fabric; a multiple of 4 keeps the match "
+                             "position balanced")
+    counterbalance: Literal["williams", "random"] = "williams"
+    minimise_swaps: bool = Field(True, description="Order trials to keep fabric swaps low")
+    constraints: OrderConstraints = OrderConstraints()
+
+
+class FabricSelection(ProtocolModel):
+    """Which fabrics the study uses: a fixed list, or the k most-confused of a catalogue."""
+
+    ids: list[str] | None = None
+    catalogue: str | None = None
+    confusion: str | None = None
+    k: int = Field(8, ge=4)
+
+    @field_validator("ids")
+    @classmethod
+    def _ids_are_fabric_ids(cls, ids: list[str] | None) -> list[str] | None:
+        if ids is None:
+            return ids
+        import re
+
+        for fabric in ids:
+            if not re.fullmatch(r"[A-Za-z0-9]+", fabric):
+                raise ValueError(f"fabric id {fabric!r} must be letters and digits")
+        if len(set(ids)) != len(ids):
+            raise ValueError("fabric ids must be unique")
+        return ids
+
+
+class Screening(ProtocolModel):
+    test: str = "two-point discrimination"
+    threshold_mm: float = Field(2.0, gt=0)
+    required: bool = True
+
+
+class SessionSettings(ProtocolModel):
+    blindfolded: bool = True
+    exploration: str = "one fingertip (index or middle finger)"
+    response: Literal["verbal", "keypress"] = "verbal"
+    feedback: bool = False
+    touch_coding: list[Literal["live", "video"]] = ["live", "video"]
+    screening: Screening = Screening()
+
+
+class HumanStudyProtocol(ProtocolModel):
+    """A human fabric-recognition study: fabrics, design and session conduct."""
+
+    kind: Literal["human-study"]
+    name: str
+    description: str = ""
+    task: Literal["fabric4afc"] = "fabric4afc"
+    participants: int = Field(10, ge=1)
+    seed: int = 0
+    fabrics: FabricSelection
+    design: DesignSettings = DesignSettings()
+    session: SessionSettings = SessionSettings()
+
+
+PROTOCOL_KINDS: dict[str, type[BaseModel]] = {"human-study": HumanStudyProtocol}
+
+
+def register_protocol_kind(kind: str, model: type[BaseModel]) -> None:
+    """Make ``load_protocol`` accept files with ``kind: <kind>``."""
+    PROTOCOL_KINDS[kind] = model
+
+
+class _LineLoader(yaml.SafeLoader):
+    """A safe loader that remembers the line of every mapping key and sequence item."""
+
+
+def _construct_mapping(loader: _LineLoader, node: yaml.MappingNode) -> dict[str, Any]:
+    mapping = loader.construct_mapping(node, deep=True)
+    lines = {}
+    for key_node, _value in node.value:
+        lines[key_node.value] = key_node.start_mark.line + 1
+    mapping["__lines__"] = lines
+    return mapping
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _strip_lines(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _strip_lines(v) for k, v in data.items() if k != "__lines__"}
+    if isinstance(data, list):
+        return [_strip_lines(v) for v in data]
+    return data
+
+
+def _line_of(data: Any, loc: tuple[Any, ...]) -> int | None:
+    line = None
+    node = data
+    for part in loc:
+        if isinstance(node, dict):
+            line = node.get("__lines__", {}).get(part, line)
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            break
+    return line
+
+
+def load_protocol(path: str | Path, kind: str | None = None) -> BaseModel:
+    """Load and validate a protocol YAML file.
+
+    ``kind`` restricts the accepted kind (e.g. ``"human-study"``); by default
+    the file's own ``kind`` key chooses the model.
+
+    Examples
+    --------
+    >>> p = load_protocol(packaged_protocol("paper-human-study"))
+    >>> p.kind, p.design.repeats_per_reference, p.participants
+    ('human-study', 4, 10)
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ProtocolError(f"{path}: no such protocol file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProtocolError(f"{path}: cannot read ({exc})") from None
+    try:
+        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f": line {mark.line + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ProtocolError(f"{path}{where}: not valid YAML ({problem})") from None
+    if not isinstance(data, dict):
+        raise ProtocolError(f"{path}: a protocol must be a YAML mapping with a 'kind' key")
+    file_kind = data.get("kind")
+    if file_kind not in PROTOCOL_KINDS:
+        known = ", ".join(sorted(PROTOCOL_KINDS))
+        raise ProtocolError(f"{path}: line {data['__lines__'].get('kind', 1)}: kind "
+                            f"{file_kind!r} is not one of: {known}")
+    if kind is not None and file_kind != kind:
+        raise ProtocolError(f"{path}: expected a '{kind}' protocol, found '{file_kind}'")
+    model = PROTOCOL_KINDS[file_kind]
+    try:
+        return model.model_validate(_strip_lines(data))
+    except ValidationError as exc:
+        lines = []
+        for error in exc.errors():
+            loc = tuple(error["loc"])
+            line = _line_of(data, loc)
+            where = f": line {line}" if line else ""
+            dotted = ".".join(str(p) for p in loc) or "(top level)"
+            message = error["msg"]
+            if error["type"] == "extra_forbidden":
+                message = "unknown key"
+            lines.append(f"{path}{where}: {dotted}: {message}")
+        raise ProtocolError("\n".join(lines)) from None
+
+
+def packaged_protocol(name: str) -> Path:
+    """Path of a protocol file shipped with the suite (``protocols/<name>.yaml``)."""
+    path = PROTOCOL_DIR / f"{name}.yaml"
+    if not path.exists():
+        shipped = ", ".join(sorted(p.stem for p in PROTOCOL_DIR.glob("*.yaml")))
+        raise ProtocolError(f"no packaged protocol {name!r} (shipped: {shipped})")
+    return path

@@ -1,0 +1,295 @@
+"""The record types of the suite: design, trials, touches and rounds.
+
+Each record is a frozen dataclass whose fields are the TSV columns, in order,
+exactly as ARCHITECTURE.md lists them. A field's metadata holds its
+:class:`Column` (type, range, description), so the dataclass is the one
+source of truth for the readers, the writers, the validation and the JSON
+sidecars' column descriptions.
+
+Examples
+--------
+>>> [c.name for c in TOUCHES.columns]
+['agent', 'session', 'trial', 'onset', 'duration', 'object', 'source']
+>>> TOUCHES.suffix
+'events'
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "DESIGN",
+    "ROUNDS",
+    "SCHEMAS",
+    "TOUCHES",
+    "TRIALS",
+    "Column",
+    "DesignRow",
+    "RoundRecord",
+    "TableSchema",
+    "TouchRecord",
+    "TrialRecord",
+    "records_from_frame",
+    "records_to_frame",
+]
+
+Kind = Literal["label", "fabric", "ident", "int", "float", "enum"]
+
+LABEL_PATTERN = r"[0-9a-zA-Z]+"
+FABRIC_PATTERN = r"[A-Za-z0-9]+"
+IDENT_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
+N_COMPARISONS = 4
+OBJECTS = tuple(range(N_COMPARISONS + 1))  # 0 = reference, 1-4 = comparisons
+
+
+@dataclass(frozen=True)
+class Column:
+    """One TSV column: its type, allowed values and meaning."""
+
+    name: str
+    kind: Kind
+    description: str
+    nullable: bool = False
+    minimum: float | None = None
+    maximum: float | None = None
+    levels: tuple[str, ...] = ()
+    units: str | None = None
+
+    def sidecar(self) -> dict[str, Any]:
+        """The BIDS-style description of this column for a JSON sidecar."""
+        entry: dict[str, Any] = {"Description": self.description}
+        if self.levels:
+            entry["Levels"] = {level: level for level in self.levels}
+        if self.units:
+            entry["Units"] = self.units
+        if self.minimum is not None or self.maximum is not None:
+            entry["Range"] = [self.minimum, self.maximum]
+        if self.nullable:
+            entry["Missing"] = "n/a"
+        return entry
+
+
+def _col(kind: Kind, description: str, **options: Any) -> Any:
+    return field(metadata={"column": (kind, description, options)})
+
+
+# A row check takes the typed frame and returns a boolean mask of bad rows,
+# the column to blame and a message.
+RowCheck = Callable[[pd.DataFrame], tuple[pd.Series, str, str]]
+
+
+@dataclass(frozen=True)
+class TableSchema:
+    """A record table: its columns, BIDS suffix, unique key and cross-column rules."""
+
+    name: str
+    suffix: str
+    record_type: type
+    key: tuple[str, ...]
+    row_checks: tuple[RowCheck, ...] = ()
+
+    @property
+    def columns(self) -> tuple[Column, ...]:
+        out = []
+        for f in fields(self.record_type):
+            kind, description, options = f.metadata["column"]
+            out.append(Column(f.name, kind, description, **options))
+        return tuple(out)
+
+    @property
+    def column_names(self) -> list[str]:
+        return [c.name for c in self.columns]
+
+    def column(self, name: str) -> Column:
+        for c in self.columns:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+_POSITION = {"minimum": 1, "maximum": N_COMPARISONS}
+_COUNT = {"minimum": 1}
+
+
+@dataclass(frozen=True)
+class DesignRow:
+    """One trial of a participant's design, in presentation order."""
+
+    participant: str = _col("label", "Participant label (sub-<label>), or 'canonical'")
+    trial: int = _col("int", "Presentation order within the session, from 1", **_COUNT)
+    design_trial: int = _col("int", "Id of the trial in the canonical design", **_COUNT)
+    reference: str = _col("fabric", "Fabric on platform 0 (the reference)")
+    comparison_1: str = _col("fabric", "Fabric on platform 1 (leftmost comparison)")
+    comparison_2: str = _col("fabric", "Fabric on platform 2")
+    comparison_3: str = _col("fabric", "Fabric on platform 3")
+    comparison_4: str = _col("fabric", "Fabric on platform 4 (rightmost comparison)")
+    match_position: int = _col("int", "Platform (1-4) holding the reference's fabric", **_POSITION)
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One completed trial, by a participant or a robot strategy run."""
+
+    agent: str = _col("label", "Participant label or robot run agent label")
+    agent_kind: str = _col("enum", "Who did the trial", levels=("human", "robot"))
+    strategy: str | None = _col("ident", "Robot acquisition strategy (n/a for humans)", nullable=True)
+    matched_to: str | None = _col(
+        "label", "Participant whose touch budget this robot trial used", nullable=True
+    )
+    session: str = _col("label", "Session label (ses-<label>) or robot run label")
+    trial: int = _col("int", "Presentation order within the session, from 1", **_COUNT)
+    design_trial: int | None = _col(
+        "int", "Id of the trial in the canonical design", nullable=True, **_COUNT
+    )
+    reference: str = _col("fabric", "Fabric on platform 0 (the reference)")
+    comparison_1: str = _col("fabric", "Fabric on platform 1")
+    comparison_2: str = _col("fabric", "Fabric on platform 2")
+    comparison_3: str = _col("fabric", "Fabric on platform 3")
+    comparison_4: str = _col("fabric", "Fabric on platform 4")
+    match_position: int = _col("int", "Platform (1-4) holding the reference's fabric", **_POSITION)
+    response: int | None = _col("int", "Chosen platform (1-4)", nullable=True, **_POSITION)
+    correct: int = _col("int", "1 if response == match_position else 0", minimum=0, maximum=1)
+    n_touches: int = _col("int", "Touches in the trial, the initial five included", minimum=0)
+    response_time: float | None = _col(
+        "float", "Time from trial start to the response", nullable=True, minimum=0, units="s"
+    )
+
+
+@dataclass(frozen=True)
+class TouchRecord:
+    """One touch: a human visit to an object, or one robot press."""
+
+    agent: str = _col("label", "Participant label or robot run agent label")
+    session: str = _col("label", "Session label or robot run label")
+    trial: int = _col("int", "Trial (presentation order) the touch belongs to", **_COUNT)
+    onset: float = _col("float", "Start of the touch from trial start", minimum=0, units="s")
+    duration: float = _col("float", "Length of the touch", minimum=0, units="s")
+    object: int = _col("int", "Touched object: 0 = reference, 1-4 = comparisons", minimum=0,
+                       maximum=N_COMPARISONS)
+    source: str = _col("enum", "How the touch was recorded", levels=("live", "video", "robot"))
+
+
+@dataclass(frozen=True)
+class RoundRecord:
+    """The robot model's state after one round of a trial."""
+
+    agent: str = _col("label", "Robot run agent label")
+    trial: int = _col("int", "Trial (presentation order)", **_COUNT)
+    round: int = _col("int", "Round: 0 = just after the initial five touches", minimum=0)
+    n_touches: int = _col("int", "Touches so far, the initial five included", minimum=0)
+    touched: int | None = _col(
+        "int", "Object touched in this round (n/a in round 0)", nullable=True, minimum=0,
+        maximum=N_COMPARISONS,
+    )
+    prediction: int = _col("int", "Predicted match platform (argmax of p)", **_POSITION)
+    p_1: float = _col("float", "Mean predicted probability of platform 1", minimum=0, maximum=1)
+    p_2: float = _col("float", "Mean predicted probability of platform 2", minimum=0, maximum=1)
+    p_3: float = _col("float", "Mean predicted probability of platform 3", minimum=0, maximum=1)
+    p_4: float = _col("float", "Mean predicted probability of platform 4", minimum=0, maximum=1)
+    var_1: float = _col("float", "MC-dropout variance score of platform 1", minimum=0)
+    var_2: float = _col("float", "MC-dropout variance score of platform 2", minimum=0)
+    var_3: float = _col("float", "MC-dropout variance score of platform 3", minimum=0)
+    var_4: float = _col("float", "MC-dropout variance score of platform 4", minimum=0)
+    entropy: float = _col("float", "Entropy of the mean prediction (nats)", minimum=0)
+    correct: int = _col("int", "1 if prediction is the match platform", minimum=0, maximum=1)
+
+
+# --- cross-column rules -------------------------------------------------------------------
+
+COMPARISONS = [f"comparison_{i}" for i in range(1, N_COMPARISONS + 1)]
+
+
+def _match_holds_reference(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    layout = frame[COMPARISONS].to_numpy(dtype=object)
+    positions = frame["match_position"].to_numpy(dtype=np.int64)
+    chosen = layout[np.arange(len(frame)), positions - 1]
+    bad = chosen != frame["reference"].to_numpy(dtype=object)
+    return pd.Series(bad, index=frame.index), "match_position", (
+        "the comparison at match_position is not the reference's fabric"
+    )
+
+
+def _one_match_only(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    layout = frame[COMPARISONS].to_numpy(dtype=object)
+    hits = (layout == frame["reference"].to_numpy(dtype=object)[:, None]).sum(axis=1)
+    return pd.Series(hits > 1, index=frame.index), "reference", (
+        "the reference's fabric lies on more than one comparison platform"
+    )
+
+
+def _correct_matches_response(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    response = frame["response"].astype("float64").to_numpy()
+    expected = np.where(np.isnan(response), 0, response == frame["match_position"].to_numpy())
+    bad = expected.astype(np.int64) != frame["correct"].to_numpy(dtype=np.int64)
+    return pd.Series(bad, index=frame.index), "correct", "does not equal (response == match_position)"
+
+
+def _strategy_by_kind(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    human = frame["agent_kind"].to_numpy(dtype=object) == "human"
+    has_strategy = frame["strategy"].notna().to_numpy()
+    bad = human == has_strategy
+    return pd.Series(bad, index=frame.index), "strategy", (
+        "must be n/a for a human and set for a robot"
+    )
+
+
+def _humans_are_not_matched(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    human = frame["agent_kind"].to_numpy(dtype=object) == "human"
+    bad = human & frame["matched_to"].notna().to_numpy()
+    return pd.Series(bad, index=frame.index), "matched_to", "must be n/a for a human"
+
+
+def _probabilities_sum_to_one(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:
+    total = frame[[f"p_{i}" for i in range(1, N_COMPARISONS + 1)]].to_numpy(dtype=float).sum(1)
+    bad = np.abs(total - 1.0) > 1e-3
+    return pd.Series(bad, index=frame.index), "p_1", "p_1..p_4 must sum to 1 (within 0.001)"
+
+
+DESIGN = TableSchema("design", "design", DesignRow, ("participant", "trial"),
+                     (_match_holds_reference, _one_match_only))
+TRIALS = TableSchema("trials", "beh", TrialRecord, ("agent", "session", "trial"),
+                     (_match_holds_reference, _one_match_only, _correct_matches_response,
+                      _strategy_by_kind, _humans_are_not_matched))
+TOUCHES = TableSchema("touches", "events", TouchRecord, ())
+ROUNDS = TableSchema("rounds", "rounds", RoundRecord, ("agent", "trial", "round"),
+                     (_probabilities_sum_to_one,))
+
+SCHEMAS: dict[str, TableSchema] = {s.name: s for s in (DESIGN, TRIALS, TOUCHES, ROUNDS)}
+
+
+# --- records <-> frames -------------------------------------------------------------------
+
+def records_to_frame(records: list[Any], schema: TableSchema) -> pd.DataFrame:
+    """Turn a list of record dataclasses (or dicts) into a frame with the schema's columns."""
+    names = schema.column_names
+    rows = [r if isinstance(r, dict) else {n: getattr(r, n) for n in names} for r in records]
+    frame = pd.DataFrame(rows, columns=names)
+    return frame
+
+
+def _plain(value: Any) -> Any:
+    if value is None or value is pd.NA:
+        return None
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value
+
+
+def records_from_frame(frame: pd.DataFrame, schema: TableSchema) -> list[Any]:
+    """Turn a validated frame back into record dataclasses (``None`` for n/a)."""
+    names = schema.column_names
+    out = []
+    for row in frame[names].itertuples(index=False, name=None):
+        out.append(schema.record_type(*(_plain(v) for v in row)))
+    return out

@@ -1,0 +1,1 @@
+"""The robot side: sensors, arm, MC-dropout model, acquisition strategies, trial loop."""

@@ -1,0 +1,1 @@
+"""The human side: counterbalanced designs, the experimenter GUI, touch coding."""

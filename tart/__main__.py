@@ -1,0 +1,3 @@
+from tart.cli import main
+
+raise SystemExit(main())
