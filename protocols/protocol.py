@@ -178,7 +178,7 @@ def load_protocol(path: str | Path, kind: str | None = None) -> BaseModel:
     except (OSError, UnicodeDecodeError) as exc:
         raise ProtocolError(f"{path}: cannot read ({exc})") from None
     try:
-        data = yaml.load(text, Loader=_LineLoader)  # noqa: S506 - a SafeLoader subclass
+        data = yaml.load(text, Loader=_LineLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f": line {mark.line + 1}" if mark else ""

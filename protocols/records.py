@@ -139,7 +139,9 @@ class TrialRecord:
 
     agent: str = _col("label", "Participant label or robot run agent label")
     agent_kind: str = _col("enum", "Who did the trial", levels=("human", "robot"))
-    strategy: str | None = _col("ident", "Robot acquisition strategy (n/a for humans)", nullable=True)
+    strategy: str | None = _col(
+        "ident", "Robot acquisition strategy (n/a for humans)", nullable=True
+    )
     matched_to: str | None = _col(
         "label", "Participant whose touch budget this robot trial used", nullable=True
     )
@@ -228,7 +230,8 @@ def _correct_matches_response(frame: pd.DataFrame) -> tuple[pd.Series, str, str]
     response = frame["response"].astype("float64").to_numpy()
     expected = np.where(np.isnan(response), 0, response == frame["match_position"].to_numpy())
     bad = expected.astype(np.int64) != frame["correct"].to_numpy(dtype=np.int64)
-    return pd.Series(bad, index=frame.index), "correct", "does not equal (response == match_position)"
+    message = "does not equal (response == match_position)"
+    return pd.Series(bad, index=frame.index), "correct", message
 
 
 def _strategy_by_kind(frame: pd.DataFrame) -> tuple[pd.Series, str, str]:

@@ -3,7 +3,133 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from protocols import TartError, load_protocol
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this wing's subcommands to the ``tart`` parser."""
+    register_design(subparsers)
+
+
+def register_design(subparsers: argparse._SubParsersAction) -> None:
+    design = subparsers.add_parser(
+        "design",
+        help="generate a counterbalanced study design (or check one)",
+        description="Generate the canonical 4AFC design and one counterbalanced order per "
+                    "participant, with sidecars and printable setup sheets. "
+                    "`tart design check FILE...` validates existing design files.",
+    )
+    source = design.add_argument_group("fabrics (one of)")
+    source.add_argument("--fabrics", help="comma-separated fabric ids, e.g. F01,F02,...")
+    source.add_argument("--catalogue", type=Path,
+                        help="fabric catalogue (TSV/CSV with a 'fabric' column, YAML, or text)")
+    source.add_argument("--confusion", type=Path,
+                        help="confusion matrix TSV (reference x chosen counts): choose the "
+                             "--k most-confused fabrics of the catalogue")
+    design.add_argument("--k", type=int, default=None, help="fabrics to choose with --confusion "
+                        "(default: the protocol's, 8)")
+    design.add_argument("--selection", choices=("pairwise", "per-fabric"), default="pairwise",
+                        help="how --confusion ranks fabrics (default: %(default)s)")
+    design.add_argument("--protocol", type=Path,
+                        help="a human-study protocol YAML giving the defaults "
+                             "(e.g. protocols/paper-human-study.yaml)")
+    design.add_argument("--participants", type=int, default=None)
+    design.add_argument("--seed", type=int, default=None)
+    design.add_argument("--session", default="01", help="session label (default: %(default)s)")
+    design.add_argument("--repeats", type=int, default=None,
+                        help="trials per reference, a multiple of 4 (default: 4)")
+    design.add_argument("--max-match-run", type=int, default=None,
+                        help="at most this many consecutive trials with the same match position")
+    design.add_argument("--allow-repeat-reference", action="store_true",
+                        help="allow the same reference in consecutive trials")
+    design.add_argument("--no-minimise-swaps", action="store_true",
+                        help="do not reorder blocks to reduce fabric swaps")
+    design.add_argument("--counterbalance", choices=("williams", "random"), default=None)
+    design.add_argument("--out", type=Path, help="output folder")
+    design.add_argument("--force", action="store_true", help="overwrite existing design files")
+    design.set_defaults(func=run_design)
+
+    commands = design.add_subparsers(dest="design_command", metavar="check")
+    check = commands.add_parser("check", help="validate design.tsv files against the rules")
+    check.add_argument("paths", nargs="+", type=Path, help="design.tsv files or folders")
+    check.add_argument("--max-match-run", type=int, default=None)
+    check.add_argument("--allow-repeat-reference", action="store_true")
+    check.set_defaults(func=run_design_check)
+
+
+def _fabric_set(args: argparse.Namespace, protocol) -> list[str]:
+    from study.fabric_selection import read_catalogue, read_confusion, select_confused_fabrics
+
+    given = [bool(args.fabrics), args.catalogue is not None]
+    if args.confusion is not None:
+        confusion = read_confusion(args.confusion)
+        catalogue = read_catalogue(args.catalogue) if args.catalogue else None
+        k = args.k if args.k is not None else (protocol.fabrics.k if protocol else 8)
+        return select_confused_fabrics(confusion, k, catalogue, method=args.selection)
+    if all(given):
+        raise TartError("give --fabrics or --catalogue, not both")
+    if args.fabrics:
+        return [f.strip() for f in args.fabrics.split(",")]
+    if args.catalogue:
+        return read_catalogue(args.catalogue)
+    if protocol and protocol.fabrics.ids:
+        return list(protocol.fabrics.ids)
+    raise TartError("no fabrics: give --fabrics, --catalogue (with --confusion to choose the "
+                    "most confused) or a --protocol that lists them")
+
+
+def run_design(args: argparse.Namespace) -> int:
+    from study.design import OrderConstraints
+    from study.design_files import write_study_design
+
+    protocol = load_protocol(args.protocol, kind="human-study") if args.protocol else None
+    if args.out is None:
+        raise TartError("--out is required (the folder for the design files)")
+    fabrics = _fabric_set(args, protocol)
+    settings = protocol.design if protocol else None
+    participants = (args.participants if args.participants is not None
+                    else protocol.participants if protocol else 10)
+    seed = args.seed if args.seed is not None else (protocol.seed if protocol else 0)
+    repeats = (args.repeats if args.repeats is not None
+               else settings.repeats_per_reference if settings else 4)
+    rules = settings.constraints if settings else None
+    constraints = OrderConstraints(
+        no_repeat_reference=False if args.allow_repeat_reference else (
+            rules.no_repeat_reference if rules else True),
+        max_match_position_run=args.max_match_run or (
+            rules.max_match_position_run if rules else None),
+    )
+    counterbalance = args.counterbalance or (settings.counterbalance if settings else "williams")
+    minimise = not args.no_minimise_swaps and (settings.minimise_swaps if settings else True)
+    paths = write_study_design(
+        fabrics, participants, seed, args.out, repeats_per_reference=repeats,
+        constraints=constraints, counterbalance=counterbalance, minimise_swaps=minimise,
+        session=args.session, protocol=str(args.protocol) if args.protocol else None,
+        force=args.force, title=protocol.name if protocol else "",
+    )
+    print(f"wrote {len(paths)} participant design(s) for fabrics {','.join(fabrics)} "
+          f"(seed {seed}) under {args.out}")
+    for path in paths:
+        print(f"  {path}")
+    return 0
+
+
+def run_design_check(args: argparse.Namespace) -> int:
+    from study.design import OrderConstraints
+    from study.design_check import check_design
+    from study.design_files import read_designs
+
+    design = read_designs(args.paths)
+    constraints = OrderConstraints(no_repeat_reference=not args.allow_repeat_reference,
+                                   max_match_position_run=args.max_match_run)
+    problems = check_design(design, constraints)
+    participants = design["participant"].nunique()
+    if problems:
+        for problem in problems:
+            print(problem)
+        print(f"{len(problems)} violation(s) in {participants} participant design(s)")
+        return 1
+    print(f"ok: {participants} participant design(s), {len(design)} trials, no violations")
+    return 0

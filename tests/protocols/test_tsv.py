@@ -1,0 +1,200 @@
+"""Readers and writers of the record tables: round trips and located error reports."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from protocols import (
+    DESIGN,
+    ROUNDS,
+    TOUCHES,
+    TRIALS,
+    DesignRow,
+    RecordError,
+    TouchRecord,
+    TrialRecord,
+    read_sidecar,
+    read_table,
+    records_from_frame,
+    write_table,
+)
+from protocols.tsv import schema_for_path
+
+HEADER_TOUCHES = "agent\tsession\ttrial\tonset\tduration\tobject\tsource\n"
+
+
+def human_trial(**changes):
+    base = dict(agent="01", agent_kind="human", strategy=None, matched_to=None, session="01",
+                trial=1, design_trial=3, reference="F01", comparison_1="F02",
+                comparison_2="F01", comparison_3="F03", comparison_4="F04", match_position=2,
+                response=2, correct=1, n_touches=7, response_time=41.25)
+    base.update(changes)
+    return TrialRecord(**base)
+
+
+def test_round_trip_keeps_every_value(tmp_path):
+    path = tmp_path / "sub-01_ses-01_task-fabric4afc_beh.tsv"
+    records = [human_trial(), human_trial(trial=2, response=None, correct=0,
+                                          response_time=None)]
+    write_table(path, records, TRIALS, {"seed": 5})
+    assert records_from_frame(read_table(path), TRIALS) == records
+
+
+def test_file_format_is_the_contract(tmp_path):
+    path = tmp_path / "run-a_task-fabric4afc_events.tsv"
+    write_table(path, [TouchRecord("a", "a", 1, 0.1, 2.0, 3, "robot")], TOUCHES)
+    # Written out by hand from ARCHITECTURE.md: tab separated, header row, n/a.
+    assert path.read_text() == HEADER_TOUCHES + "a\ta\t1\t0.1\t2.0\t3\trobot\n"
+    side = json.loads(path.with_suffix(".json").read_text())
+    assert side["Provenance"]["tool"] == "tart"
+    assert side["Columns"]["onset"]["Units"] == "s"
+    assert side["Columns"]["source"]["Levels"] == {"live": "live", "video": "video",
+                                                   "robot": "robot"}
+
+
+def test_missing_values_are_written_as_na(tmp_path):
+    path = tmp_path / "x_beh.tsv"
+    write_table(path, [human_trial(response=None, correct=0, response_time=None)], TRIALS)
+    row = path.read_text().splitlines()[1].split("\t")
+    assert row[2] == row[3] == row[13] == row[16] == "n/a"
+
+
+def test_sidecar_carries_provenance(tmp_path):
+    path = tmp_path / "x_design.tsv"
+    row = DesignRow("01", 1, 1, "A", "A", "B", "C", "D", 1)
+    write_table(path, [row], DESIGN, {"seed": 11, "protocol": "p.yaml"}, {"Balance": {"x": 1}})
+    side = read_sidecar(path)
+    assert side["Provenance"]["seed"] == 11
+    assert side["Provenance"]["protocol"] == "p.yaml"
+    assert side["Balance"] == {"x": 1}
+
+
+def write_touches(tmp_path, body: str, header: str = HEADER_TOUCHES):
+    path = tmp_path / "sub-01_ses-01_task-fabric4afc_events.tsv"
+    path.write_text(header + body, encoding="utf-8")
+    return path
+
+
+NUMBER_0_4 = "is not a whole number in [0, 4]"
+
+
+@pytest.mark.parametrize(
+    ("row", "expected"),
+    [
+        ("01\t01\t1\t0.0\t-1\t0\tlive\n",
+         "row 2: column 'duration': '-1' is not a finite number >= 0"),
+        ("01\t01\t1\t0.0\t1\t5\tlive\n", f"row 2: column 'object': '5' {NUMBER_0_4}"),
+        ("01\t01\t1\t0.0\t1\tx\tlive\n", "row 2: column 'object': 'x' is not a whole number"),
+        ("01\t01\t1\t0.0\t1\t1\tvid\n",
+         "row 2: column 'source': 'vid' is not one of live, video, robot"),
+        ("01\t01\t0\t0.0\t1\t1\tlive\n", "row 2: column 'trial': '0' is not a whole number >= 1"),
+        ("01\t01\t1\tnan\t1\t1\tlive\n", "row 2: column 'onset': 'nan' is not a finite number"),
+        ("s-1\t01\t1\t0\t1\t1\tlive\n", "row 2: column 'agent': 's-1' is not a label"),
+        ("01\t01\t1\t\t1\t1\tlive\n", "row 2: column 'onset': an empty cell (write n/a"),
+        ("01\t01\t1\tn/a\t1\t1\tlive\n", "row 2: column 'onset': n/a, but a value is required"),
+    ],
+)
+def test_bad_cells_are_located(tmp_path, row, expected):
+    path = write_touches(tmp_path, row)
+    with pytest.raises(RecordError) as err:
+        read_table(path)
+    assert str(err.value).startswith(f"{path}: {expected}")
+    assert len(err.value.faults) == 1
+
+
+def test_faults_are_reported_in_row_order_one_line_each(tmp_path):
+    good = "01\t01\t1\t0.0\t1.0\t1\tlive\n"
+    path = write_touches(tmp_path, good + "01\t01\t1\t0.0\t1.0\t9\tlive\n" + good
+                         + "01\t01\t1\t0.0\t-2\t1\tbad\n")
+    with pytest.raises(RecordError) as err:
+        read_table(path)
+    lines = str(err.value).splitlines()
+    assert [line.split(": ")[1:3] for line in lines] == [
+        ["row 3", "column 'object'"], ["row 5", "column 'duration'"], ["row 5", "column 'source'"]]
+
+
+def test_many_faults_are_capped_with_a_count(tmp_path):
+    path = write_touches(tmp_path, "01\t01\t1\t0.0\t1.0\t9\tlive\n" * 25)
+    with pytest.raises(RecordError) as err:
+        read_table(path)
+    assert len(err.value.faults) == 10
+    assert str(err.value).endswith("... and 15 more faults")
+
+
+def test_missing_and_unknown_columns_are_named(tmp_path):
+    header = "agent\tsession\ttrial\tonset\tduration\tobj\tsource\n"
+    path = write_touches(tmp_path, "01\t01\t1\t0\t1\t1\tlive\n", header)
+    with pytest.raises(RecordError) as err:
+        read_table(path)
+    message = str(err.value)
+    assert "row 1: missing column(s) object" in message
+    assert "unknown column(s) obj" in message
+
+
+def test_ragged_row_is_located(tmp_path):
+    path = write_touches(tmp_path, "01\t01\t1\t0\t1\tlive\n")
+    with pytest.raises(RecordError, match=r"row 2: 6 cells, but the header has 7 columns"):
+        read_table(path)
+
+
+def test_not_utf8_is_reported(tmp_path):
+    path = tmp_path / "x_events.tsv"
+    path.write_bytes(HEADER_TOUCHES.encode() + b"\xff\xfe\n")
+    with pytest.raises(RecordError, match="not UTF-8"):
+        read_table(path)
+
+
+def test_cross_column_rules(tmp_path):
+    path = tmp_path / "x_beh.tsv"
+    write_table(path, [human_trial()], TRIALS)
+    text = path.read_text()
+    # response 3 while correct says 1: correct must equal (response == match_position)
+    bad = text.replace("\t2\t2\t1\t7\t", "\t2\t3\t1\t7\t")
+    path.write_text(bad)
+    with pytest.raises(RecordError, match=r"row 2: column 'correct': does not equal"):
+        read_table(path)
+    # a human with a strategy
+    path.write_text(text.replace("human\tn/a", "human\tvariance"))
+    with pytest.raises(RecordError, match=r"column 'strategy': must be n/a for a human"):
+        read_table(path)
+
+
+def test_match_position_must_hold_the_reference(tmp_path):
+    path = tmp_path / "x_design.tsv"
+    path.write_text("\t".join(DESIGN.column_names) + "\n01\t1\t1\tA\tB\tA\tC\tD\t1\n")
+    with pytest.raises(RecordError, match=r"column 'match_position': the comparison at "):
+        read_table(path)
+
+
+def test_duplicate_keys_are_rejected(tmp_path):
+    path = tmp_path / "x_design.tsv"
+    row = "01\t1\t1\tA\tA\tB\tC\tD\t1\n"
+    path.write_text("\t".join(DESIGN.column_names) + "\n" + row + row)
+    with pytest.raises(RecordError, match=r"row 3: column 'trial': duplicate row for "
+                                          r"participant=01, trial=1"):
+        read_table(path)
+
+
+def test_rounds_probabilities_must_sum_to_one(tmp_path):
+    path = tmp_path / "x_rounds.tsv"
+    cells = ["r1", "1", "0", "5", "n/a", "1", "0.5", "0.5", "0.5", "0.0",
+             "0.1", "0.1", "0.1", "0.1", "1.0", "1"]
+    path.write_text("\t".join(ROUNDS.column_names) + "\n" + "\t".join(cells) + "\n")
+    with pytest.raises(RecordError, match=r"p_1..p_4 must sum to 1"):
+        read_table(path)
+
+
+def test_writer_refuses_invalid_records_and_leaves_no_file(tmp_path):
+    path = tmp_path / "x_events.tsv"
+    with pytest.raises(RecordError, match="column 'object'"):
+        write_table(path, [TouchRecord("01", "01", 1, 0.0, 1.0, 7, "live")], TOUCHES)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_schema_is_chosen_from_the_name():
+    assert schema_for_path("sub-01_ses-01_task-fabric4afc_beh.tsv") is TRIALS
+    assert schema_for_path("touches.tsv") is TOUCHES
+    with pytest.raises(RecordError, match="cannot tell the record type"):
+        schema_for_path("notes.tsv")
