@@ -1,0 +1,173 @@
+"""Accuracy: per agent, per group, and the paper's Table I and Table II layouts.
+
+A group's accuracy is the mean of its agents' accuracies (mean of ``correct``
+per unit) ± the SD across those units, with a Wilson CI and an exact binomial
+test against chance over the group's pooled trials.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy.stats import binomtest
+
+from analysis.load import group_order
+
+__all__ = ["accuracy", "binomial_test", "participant_accuracy", "wilson_ci"]
+
+
+def wilson_ci(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``k / n``.
+
+    Parameters
+    ----------
+    k, n : int
+        Successes and trials (``n > 0``).
+    confidence : float
+        Coverage of the interval.
+
+    Returns
+    -------
+    (low, high) : tuple of float
+
+    Notes
+    -----
+    :math:`\\frac{\\hat p + z^2/2n \\pm z\\sqrt{\\hat p(1-\\hat p)/n + z^2/4n^2}}{1 + z^2/n}`,
+    computed by ``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``.
+
+    Examples
+    --------
+    >>> [round(x, 6) for x in wilson_ci(18, 20)]
+    [0.698966, 0.972134]
+    """
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def binomial_test(k: int, n: int, p: float = 0.25, confidence: float = 0.95) -> dict[str, float]:
+    """Exact two-sided binomial test of ``k`` successes in ``n`` against ``p``.
+
+    Returns a dict with ``p_val`` (two-sided, as R's ``binom.test``) and the
+    Clopper–Pearson interval ``cp_low``, ``cp_high``.
+
+    Examples
+    --------
+    >>> round(binomial_test(20, 100)["p_val"], 10)
+    0.298372097
+    """
+    result = binomtest(int(k), int(n), p, alternative="two-sided")
+    ci = result.proportion_ci(confidence_level=confidence, method="exact")
+    return {"p_val": float(result.pvalue), "cp_low": float(ci.low), "cp_high": float(ci.high)}
+
+
+def accuracy(
+    data: pd.DataFrame,
+    dv: str = "correct",
+    group: str | Sequence[str] = "group",
+    unit: str = "unit",
+    chance: float = 0.25,
+    ddof: int = 1,
+    confidence: float = 0.95,
+) -> pd.DataFrame:
+    """Accuracy of each group: mean ± SD across units, Wilson CI and binomial test.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        Long format, one row per trial, with ``dv`` (0/1), the ``group`` column(s)
+        and ``unit`` (the agent an SD is taken across).
+    dv, group, unit : str
+        Column names; ``group`` may be a list (e.g. ``["configuration", "group"]``).
+    chance : float
+        Success probability under the null (0.25 for four comparisons).
+    ddof : int
+        Delta degrees of freedom of the SD across units (1: sample SD).
+    confidence : float
+        Coverage of the Wilson and Clopper–Pearson intervals.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group: the group column(s), ``n_units``, ``n_trials``,
+        ``n_correct``, ``mean`` (mean of the units' accuracies), ``sd`` (across
+        units; NaN with a single unit), ``pooled`` (``n_correct / n_trials``),
+        ``ci_low``/``ci_high`` (Wilson, pooled trials), ``cp_low``/``cp_high``
+        (Clopper–Pearson), ``p_val`` (exact two-sided binomial test against
+        ``chance``).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"group": ["h"] * 4, "unit": ["a", "a", "b", "b"],
+    ...                   "correct": [1, 1, 1, 0]})
+    >>> r = accuracy(d)
+    >>> float(r["mean"].iloc[0]), round(float(r["sd"].iloc[0]), 4), float(r["pooled"].iloc[0])
+    (0.75, 0.3536, 0.75)
+    """
+    groups = [group] if isinstance(group, str) else list(group)
+    frame = data[[*groups, unit, dv]].copy()
+    frame[dv] = frame[dv].astype("float64")
+    per_unit = frame.groupby([*groups, unit], sort=True, observed=True)[dv].mean()
+    units = per_unit.groupby(level=list(range(len(groups))), sort=True, observed=True)
+    pooled = frame.groupby(groups, sort=True, observed=True)[dv].agg(["size", "sum"])
+    out = pd.DataFrame({
+        "n_units": units.size(),
+        "n_trials": pooled["size"].astype(np.int64),
+        "n_correct": pooled["sum"].round().astype(np.int64),
+        "mean": units.mean(),
+        "sd": units.std(ddof=ddof),
+    })
+    out["pooled"] = out["n_correct"] / out["n_trials"]
+    ci = [wilson_ci(k, n, confidence) for k, n in zip(out["n_correct"], out["n_trials"],
+                                                       strict=True)]
+    tests = [binomial_test(k, n, chance, confidence)
+             for k, n in zip(out["n_correct"], out["n_trials"], strict=True)]
+    out["ci_low"] = [c[0] for c in ci]
+    out["ci_high"] = [c[1] for c in ci]
+    out["cp_low"] = [t["cp_low"] for t in tests]
+    out["cp_high"] = [t["cp_high"] for t in tests]
+    out["p_val"] = [t["p_val"] for t in tests]
+    out = out.reset_index()
+    if "group" in groups:
+        order = {g: i for i, g in enumerate(group_order(out["group"].astype(str).tolist()))}
+        sort_cols = [g if g != "group" else "_order" for g in groups]
+        out["_order"] = out["group"].astype(str).map(order)
+        out = out.sort_values(sort_cols, kind="stable").drop(columns="_order")
+    return out.reset_index(drop=True)
+
+
+def participant_accuracy(trials: pd.DataFrame, confidence: float = 0.95) -> pd.DataFrame:
+    """Accuracy of each human participant over all their trials.
+
+    Returns one row per participant: ``participant``, ``n_trials``,
+    ``n_correct``, ``accuracy``, ``ci_low``, ``ci_high`` (Wilson), ``p_val``
+    (binomial test against 0.25) and ``mean_touches``.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> d = pd.DataFrame({"agent": ["01", "01"], "agent_kind": ["human"] * 2,
+    ...                   "group": ["humans"] * 2, "unit": ["01"] * 2,
+    ...                   "correct": [1, 0], "n_touches": [6, 8]})
+    >>> participant_accuracy(d)[["participant", "accuracy", "mean_touches"]].values.tolist()
+    [['01', 0.5, 7.0]]
+    """
+    human = trials[trials["agent_kind"] == "human"]
+    if human.empty:
+        return pd.DataFrame(columns=["participant", "n_trials", "n_correct", "accuracy",
+                                     "ci_low", "ci_high", "p_val", "mean_touches"])
+    acc = accuracy(human.assign(_p=human["unit"]), group="_p", unit="unit",
+                   confidence=confidence).rename(columns={"_p": "unit"})
+    touches = human.groupby("unit", sort=True)["n_touches"].mean().astype("float64")
+    return pd.DataFrame({
+        "participant": acc["unit"].astype(str),
+        "n_trials": acc["n_trials"],
+        "n_correct": acc["n_correct"],
+        "accuracy": acc["pooled"],
+        "ci_low": acc["ci_low"],
+        "ci_high": acc["ci_high"],
+        "p_val": acc["p_val"],
+        "mean_touches": touches.reindex(acc["unit"]).to_numpy(),
+    })

@@ -1,0 +1,219 @@
+"""Figures: matplotlib (object API, Agg), saved as PNG and PDF with the same bytes every time.
+
+Each function takes the tidy frame an analysis function returned and gives back
+a :class:`matplotlib.figure.Figure`; :func:`save_figure` writes it. No pyplot
+state is used, so figures never leak between calls.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from analysis.learning import CURVE_MEASURES
+from analysis.load import group_title
+
+__all__ = [
+    "RC",
+    "accuracy_figure",
+    "confusion_figure",
+    "heatmap_figure",
+    "learning_figure",
+    "most_touched_figure",
+    "save_figure",
+    "touches_distribution_figure",
+    "touches_per_trial_figure",
+]
+
+# Fixed fonts and hash salt: the same figure gives the same bytes on every run.
+RC = {
+    "font.family": "DejaVu Sans",
+    "font.size": 9,
+    "svg.hashsalt": "tart",
+    "pdf.fonttype": 42,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "figure.dpi": 100,
+}
+# Colours after the paper's plots (orange, green, light blue, pink) and grey for humans.
+COLOURS = {"humans": "#555555", "variance": "#e8871e", "entropy": "#3a9a47",
+           "random": "#5aa9e6", "yoto": "#d9649a"}
+_EXTRA = ["#7b5ea7", "#8c6d31", "#1f77b4", "#bcbd22", "#17becf"]
+
+
+def colour(group: str, i: int = 0) -> str:
+    return COLOURS.get(str(group).lower(), _EXTRA[i % len(_EXTRA)])
+
+
+def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
+    """Write ``stem.png`` (150 dpi) and ``stem.pdf`` without timestamps; return the paths."""
+    stem = Path(stem)
+    png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
+    with matplotlib.rc_context(RC):
+        fig.savefig(png, dpi=150, metadata={"Software": None})
+        fig.savefig(pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
+                                   "Creator": None})
+    return [png, pdf]
+
+
+def _figure(width: float, height: float, **kwargs) -> tuple[Figure, object]:
+    with matplotlib.rc_context(RC):
+        fig = Figure(figsize=(width, height), layout="constrained")
+        axes = fig.subplots(**kwargs)
+    return fig, axes
+
+
+def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25) -> Figure:
+    """Bars of each group's mean accuracy with its Wilson 95 % CI, chance dashed."""
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(max(3.2, 0.9 * len(acc) + 1.2), 2.8)
+        x = np.arange(len(acc))
+        mean = acc["mean"].to_numpy(float)
+        low = np.clip(acc["pooled"].to_numpy(float) - acc["ci_low"].to_numpy(float), 0, None)
+        high = np.clip(acc["ci_high"].to_numpy(float) - acc["pooled"].to_numpy(float), 0, None)
+        ax.bar(x, mean, color=[colour(g, i) for i, g in enumerate(acc["group"])], width=0.65)
+        ax.errorbar(x, acc["pooled"].to_numpy(float), yerr=[low, high], fmt="none",
+                    ecolor="black", capsize=3, linewidth=1)
+        ax.axhline(chance, color="black", linestyle="--", linewidth=0.8)
+        ax.text(len(acc) - 0.5, chance + 0.01, "chance", ha="right", va="bottom", fontsize=7)
+        for xi, m in zip(x, mean, strict=True):
+            ax.text(xi, 0.02, f"{100 * m:.1f}%", ha="center", va="bottom", fontsize=7,
+                    color="white")
+        ax.set_xticks(x, [group_title(g) for g in acc["group"]])
+        ax.set_ylim(0, 1)
+        ax.set_ylabel("Accuracy")
+    return fig
+
+
+def touches_per_trial_figure(tpt: pd.DataFrame) -> Figure:
+    """Mean touches per design trial across participants, standard-error bars."""
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(max(4.0, 0.18 * len(tpt) + 1.5), 2.6)
+        x = tpt["design_trial"].to_numpy(int)
+        ax.bar(x, tpt["mean"].to_numpy(float), yerr=tpt["se"].fillna(0).to_numpy(float),
+               color=COLOURS["humans"], alpha=0.8, capsize=2, width=0.75,
+               error_kw={"linewidth": 0.8})
+        ax.axhline(5, color="black", linestyle=":", linewidth=0.8)
+        ax.set_xticks(x, [str(v) for v in x], fontsize=6)
+        ax.set_xlim(x.min() - 0.7, x.max() + 0.7)
+        ax.set_xlabel("Design trial")
+        ax.set_ylabel("Touches (mean ± SE)")
+    return fig
+
+
+def touches_distribution_figure(dist: pd.DataFrame) -> Figure:
+    """Share of each group's trials that used each number of touches."""
+    counts = [c for c in dist.columns if isinstance(c, int)]
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(max(4.0, 0.45 * len(counts) * max(1, len(dist)) / 2 + 1.5), 2.6)
+        width = 0.8 / max(1, len(dist))
+        x = np.arange(len(counts))
+        for i in range(len(dist)):
+            values = dist.iloc[i][counts].to_numpy(float)
+            share = values / values.sum() if values.sum() else values
+            ax.bar(x + (i - (len(dist) - 1) / 2) * width, share, width=width,
+                   color=colour(dist.iloc[i, 0], i), label=group_title(dist.iloc[i, 0]))
+        ax.set_xticks(x, [str(c) for c in counts])
+        ax.set_xlabel("Touches in the trial")
+        ax.set_ylabel("Share of trials")
+        ax.legend(frameon=False, fontsize=7, ncols=min(5, len(dist)))
+    return fig
+
+
+def heatmap_figure(matrix: pd.DataFrame, label: str, vmin: float = 0.0,
+                   vmax: float | None = None, fmt: str = "{:.2f}", cmap: str = "YlOrRd",
+                   xlabel: str = "", ylabel: str = "", ax=None) -> Figure:
+    """An annotated heatmap of a matrix (NaN cells left blank)."""
+    with matplotlib.rc_context(RC):
+        if ax is None:
+            n_rows, n_cols = matrix.shape
+            fig, ax = _figure(max(3.0, 0.5 * n_cols + 1.8), max(2.4, 0.38 * n_rows + 1.2))
+        else:
+            fig = ax.figure
+        values = matrix.to_numpy(dtype=float)
+        top = vmax if vmax is not None else (np.nanmax(values) if np.isfinite(values).any()
+                                             else 1.0)
+        image = ax.imshow(np.ma.masked_invalid(values), cmap=cmap, vmin=vmin, vmax=top,
+                          aspect="auto")
+        norm = image.norm
+        for (r, c), v in np.ndenumerate(values):
+            if np.isfinite(v):
+                shade = image.cmap(norm(v))
+                light = 0.299 * shade[0] + 0.587 * shade[1] + 0.114 * shade[2] > 0.55
+                ax.text(c, r, fmt.format(v), ha="center", va="center", fontsize=6.5,
+                        color="black" if light else "white")
+        ax.set_xticks(range(matrix.shape[1]), [group_title(c) for c in matrix.columns],
+                      rotation=45 if matrix.shape[1] > 5 else 0,
+                      ha="right" if matrix.shape[1] > 5 else "center")
+        ax.set_yticks(range(matrix.shape[0]), [group_title(r) for r in matrix.index])
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.spines[:].set_visible(False)
+        fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+    return fig
+
+
+def confusion_figure(matrices: dict[str, pd.DataFrame]) -> Figure:
+    """Row-normalised confusion matrices of the groups side by side, shares annotated."""
+    n = len(matrices)
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    size = max(len(m) for m in matrices.values())
+    with matplotlib.rc_context(RC):
+        fig, axes = _figure(cols * (0.42 * size + 1.9), rows * (0.4 * size + 1.2),
+                            nrows=rows, ncols=cols, squeeze=False)
+        for ax, (group, matrix) in zip(axes.flat, matrices.items(), strict=False):
+            heatmap_figure(matrix, "share of trials", vmin=0, vmax=1, fmt="{:.2f}",
+                           cmap="Blues", xlabel="chosen fabric", ylabel="reference fabric",
+                           ax=ax)
+            ax.set_title(group_title(group))
+        for ax in list(axes.flat)[n:]:
+            ax.set_visible(False)
+    return fig
+
+
+def learning_figure(curves: pd.DataFrame, title: str = "") -> Figure:
+    """Accuracy, mean variance and entropy against round, mean line and ±SD band per strategy."""
+    with matplotlib.rc_context(RC):
+        fig, axes = _figure(8.4, 2.6, ncols=3)
+        groups = list(dict.fromkeys(curves["group"].astype(str)))
+        for ax, (measure, label) in zip(axes, CURVE_MEASURES.items(), strict=True):
+            for i, group in enumerate(groups):
+                part = curves[curves["group"] == group]
+                x = part["round"].to_numpy(float)
+                mean = part[f"{measure}_mean"].to_numpy(float)
+                sd = part[f"{measure}_sd"].fillna(0).to_numpy(float)
+                c = colour(group, i)
+                ax.fill_between(x, mean - sd, mean + sd, color=c, alpha=0.18, linewidth=0)
+                ax.plot(x, mean, color=c, label=group_title(group), linewidth=1.4,
+                        marker="o" if len(x) == 1 else None, markersize=3)
+            ax.set_xlabel("Round")
+            ax.set_ylabel(label)
+        axes[0].set_ylim(0, 1.02)
+        axes[0].legend(frameon=False, fontsize=7, title="± SD shaded", title_fontsize=7)
+        if title:
+            fig.suptitle(title, fontsize=9)
+    return fig
+
+
+def most_touched_figure(table: pd.DataFrame) -> Figure:
+    """Share of trials in which the most-touched comparison was the chosen one."""
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(max(3.2, 0.9 * len(table) + 1.2), 2.6)
+        x = np.arange(len(table))
+        share = table["share"].to_numpy(float)
+        ax.bar(x, share, color=[colour(g, i) for i, g in enumerate(table["group"])], width=0.65)
+        for xi, s in zip(x, share, strict=True):
+            if np.isfinite(s):
+                ax.text(xi, s + 0.01, f"{100 * s:.1f}%", ha="center", va="bottom", fontsize=7)
+        ax.set_xticks(x, [group_title(g) for g in table["group"]])
+        ax.set_ylim(0, 1)
+        ax.set_ylabel("Most touched = chosen")
+    return fig
