@@ -50,8 +50,9 @@ def most_touched(trials: pd.DataFrame, touches: pd.DataFrame, group: str = "grou
     ...                   "response": [2, 1], "group": ["humans"] * 2})
     >>> e = pd.DataFrame({"agent": ["a"] * 5, "session": ["1"] * 5,
     ...                   "trial": [1, 1, 1, 2, 2], "object": [2, 2, 3, 1, 4]})
-    >>> most_touched(t, e)[["n_trials", "n_tied", "credit", "share"]].values.tolist()
-    [[2, 1, 1.5, 0.75]]
+    >>> r = most_touched(t, e).iloc[0]
+    >>> int(r["n_trials"]), int(r["n_tied"]), float(r["credit"]), float(r["share"])
+    (2, 1, 1.5, 0.75)
     """
     if tie not in TIE_RULES:
         raise TartError(f"tie rule {tie!r} is not one of {', '.join(TIE_RULES)}")

@@ -6,8 +6,6 @@ import json
 import shutil
 from pathlib import Path
 
-import pytest
-
 from analysis.report import build_report
 from analysis.synthetic import write_synthetic_records
 from protocols import read_table

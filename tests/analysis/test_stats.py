@@ -7,8 +7,7 @@ import math
 import pytest
 from scipy.stats import t as t_dist
 
-from analysis.stats import cochran_strategies, mcnemar_test, mcnemar_vs_humans, \
-    paired_participants
+from analysis.stats import cochran_strategies, mcnemar_test, mcnemar_vs_humans, paired_participants
 
 from .conftest import frame, trial
 
