@@ -1,1 +1,48 @@
-"""Numbers, tables and figures from records, whoever made them."""
+"""Numbers, tables and figures from records, whoever made them.
+
+Flat, pingouin-style functions (a tidy DataFrame in, a tidy DataFrame out) and
+``tart analyze``. The names below are imported lazily, so ``import analysis``
+(and every ``tart`` command) stays fast. ``accuracy`` and ``most_touched`` share
+their module's name, so import them from it: ``from analysis.accuracy import
+accuracy``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "load_records": "analysis.load",
+    "comparison_set": "analysis.load",
+    "sweep_set": "analysis.load",
+    "participant_accuracy": "analysis.accuracy",
+    "wilson_ci": "analysis.accuracy",
+    "binomial_test": "analysis.accuracy",
+    "touches_per_trial": "analysis.touches",
+    "touches_distribution": "analysis.touches",
+    "dwell_distributions": "analysis.dwell",
+    "jensenshannon": "analysis.dwell",
+    "js_inter_participant": "analysis.dwell",
+    "js_participant_strategy": "analysis.dwell",
+    "js_strategy_strategy": "analysis.dwell",
+    "js_matrix": "analysis.dwell",
+    "confusion_matrix": "analysis.confusion",
+    "fabric_accuracy": "analysis.confusion",
+    "learning_curves": "analysis.learning",
+    "mcnemar_test": "analysis.stats",
+    "mcnemar_vs_humans": "analysis.stats",
+    "cochran_strategies": "analysis.stats",
+    "paired_participants": "analysis.stats",
+    "analyze": "analysis.report",
+    "build_report": "analysis.report",
+    "write_synthetic_records": "analysis.synthetic",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'analysis' has no attribute {name!r}")

@@ -163,7 +163,7 @@ def heatmap_figure(matrix: pd.DataFrame, label: str, vmin: float = 0.0,
 def confusion_figure(matrices: dict[str, pd.DataFrame]) -> Figure:
     """Row-normalised confusion matrices of the groups side by side, shares annotated."""
     n = len(matrices)
-    cols = min(3, n)
+    cols = min(2, n)
     rows = int(np.ceil(n / cols))
     size = max(len(m) for m in matrices.values())
     with matplotlib.rc_context(RC):

@@ -201,6 +201,8 @@ def write_synthetic_records(
             target = response if human_hit[i] else int(
                 rng.choice([q for q in range(1, 5) if q != response]))
             visits = _human_visits(target, int(rng.integers(1, 5)), rng)
+            if rng.random() < 0.4 and visits[-1] != 0:
+                visits.append(0)  # a last check of the reference
             onset = 0.0
             for obj in visits:
                 duration = float(round(rng.uniform(0.5, 4.0), 3))

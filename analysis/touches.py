@@ -66,8 +66,8 @@ def touches_distribution(trials: pd.DataFrame, group: str = "group") -> pd.DataF
     --------
     >>> import pandas as pd
     >>> d = pd.DataFrame({"group": ["humans", "humans", "yoto"], "n_touches": [6, 8, 5]})
-    >>> touches_distribution(d)[["group", "median", 5, 6, 8]].values.tolist()
-    [['humans', 7.0, 0, 1, 1], ['yoto', 5.0, 1, 0, 0]]
+    >>> touches_distribution(d)[["group", "median", 5, 6, 7, 8]].values.tolist()
+    [['humans', 7.0, 0, 1, 0, 1], ['yoto', 5.0, 1, 0, 0, 0]]
     """
     frame = trials[[group, "n_touches"]].copy()
     frame["n_touches"] = frame["n_touches"].astype(np.int64)
@@ -75,7 +75,9 @@ def touches_distribution(trials: pd.DataFrame, group: str = "group") -> pd.DataF
     stats = frame.groupby(group, sort=True)["n_touches"].agg(
         n_trials="size", mean="mean", sd="std", median="median", min="min", max="max")
     counts = pd.crosstab(frame[group], frame["n_touches"])
-    counts = counts.reindex(columns=sorted(counts.columns), fill_value=0)
+    if len(counts.columns):
+        full = range(int(min(counts.columns)), int(max(counts.columns)) + 1)
+        counts = counts.reindex(columns=list(full), fill_value=0)
     out = stats.join(counts).reindex(group_order(stats.index.tolist()))
     out.index.name = group
     out.columns = [c if isinstance(c, str) else int(c) for c in out.columns]

@@ -26,3 +26,10 @@ def test_public_functions_have_examples(name):
         obj = getattr(module, public)
         if callable(obj) and not isinstance(obj, type):
             assert obj.__doc__, f"{name}.{public} has no docstring"
+
+
+def test_package_exports_resolve_to_functions():
+    import analysis
+
+    for name in analysis.__all__:
+        assert callable(getattr(analysis, name)), name
