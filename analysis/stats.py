@@ -135,7 +135,10 @@ def paired_participants(trials: pd.DataFrame) -> pd.DataFrame:
     the design trials they share). Returns one row per strategy: ``n``,
     ``mean_human``, ``mean_robot``, ``T``, ``dof``, ``p_t``, ``cohen_d`` (from
     ``pingouin.ttest(paired=True)``), ``W`` and ``p_w`` (from
-    ``pingouin.wilcoxon``; NaN when every difference is 0).
+    ``pingouin.wilcoxon``; NaN when every difference is 0). Like R's
+    ``wilcox.test(paired = TRUE)``, the Wilcoxon p-value is exact below 50
+    participants without tied or zero differences, and otherwise the normal
+    approximation with continuity correction (zero differences dropped).
     """
     import pingouin as pg
 
@@ -158,10 +161,20 @@ def paired_participants(trials: pd.DataFrame) -> pd.DataFrame:
                 row.update(T=_value(t, "T"), dof=_value(t, "dof"),
                            p_t=_value(t, "p_val", "p-val"),
                            cohen_d=_value(t, "cohen_d", "cohen-d"))
-                w = pg.wilcoxon(x, y)
+                w = pg.wilcoxon(x, y, **_wilcoxon_method(x - y))
                 row.update(W=_value(w, "W_val", "W-val"), p_w=_value(w, "p_val", "p-val"))
         rows.append(row)
     return pd.DataFrame(rows, columns=columns)
+
+
+def _wilcoxon_method(diff: np.ndarray) -> dict[str, object]:
+    """R's ``wilcox.test`` choice: exact below 50 pairs without ties or zeros, else the
+    normal approximation with continuity correction (scipy would run a permutation test)."""
+    nonzero = np.abs(diff[diff != 0])
+    ties = len(np.unique(nonzero)) < len(nonzero) or len(nonzero) < len(diff)
+    if len(nonzero) < 50 and not ties:
+        return {"method": "exact"}
+    return {"method": "approx", "correction": True}
 
 
 def _value(frame: pd.DataFrame, *names: str) -> float:

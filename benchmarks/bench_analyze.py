@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -30,14 +31,19 @@ sys.path.insert(0, str(ROOT))
 from analysis.synthetic import write_synthetic_records  # noqa: E402
 
 
-def run(data: Path, out: Path, figures: bool) -> float:
+def run(data: Path, out: Path, figures: bool) -> tuple[float, float]:
+    """Wall seconds and CPU seconds (user + system) of one ``tart analyze`` process."""
     cmd = [sys.executable, "-m", "tart", "analyze", str(data), "--out", str(out)]
     if not figures:
         cmd.append("--no-figures")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     subprocess.run(cmd, check=True, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
 
 
 def in_process(data: Path) -> dict[str, float]:
@@ -85,12 +91,16 @@ def main() -> int:
                 for s in ("beh", "events", "rounds")}
         print(f"record set: {len(paths)} files, {rows['beh']} trials, {rows['events']} "
               f"touches, {rows['rounds']} rounds (written in {made:.1f} s)")
-        print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPU(s)")
+        print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPU(s), load average "
+              f"{os.getloadavg()[0]:.1f} (other work on the machine inflates wall times)")
         for figures in (False, True):
-            times = [run(data, Path(tmp) / f"r{i}", figures) for i in range(args.repeat)]
-            label = "with figures   " if figures else "tables only    "
-            print(f"tart analyze {label}: median {statistics.median(times):.2f} s, "
-                  f"min {min(times):.2f} s, max {max(times):.2f} s over {args.repeat} runs")
+            runs = [run(data, Path(tmp) / f"r{i}", figures) for i in range(args.repeat)]
+            walls = [w for w, _ in runs]
+            cpus = [c for _, c in runs]
+            label = "with figures" if figures else "tables only "
+            print(f"tart analyze, {label}: wall median {statistics.median(walls):.2f} s "
+                  f"(min {min(walls):.2f}, max {max(walls):.2f}); CPU median "
+                  f"{statistics.median(cpus):.2f} s; {args.repeat} runs")
         print("tables, in one process (first run):")
         for name, seconds in in_process(data).items():
             print(f"  {name:32s} {seconds:6.2f} s")

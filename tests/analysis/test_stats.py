@@ -69,3 +69,21 @@ def test_paired_t_and_wilcoxon_hand_computed():
     assert out["p_t"] == pytest.approx(2 * t_dist.sf(3.872983346207417, 3), rel=1e-9)
     assert out["W"] == 0.0
     assert out["p_w"] == pytest.approx(0.125)
+
+
+def test_wilcoxon_with_ties_uses_the_normal_approximation_like_r():
+    # Robot gets (1, 1, 2, 2, 3, 0) of 4 right, humans none: d = (.25, .25, .5, .5, .75, 0).
+    # By hand, as R's wilcox.test(paired = TRUE, correct = TRUE): the zero is dropped, n = 5,
+    # ranks (1.5, 1.5, 3.5, 3.5, 5), V = 15; var = 5*6*11/24 - (6 + 6)/48 = 13.5;
+    # z = (15 - 7.5 - 0.5) / sqrt(13.5); p = 2 * (1 - Phi(z)) = 0.05676.
+    rows = []
+    for i, (p, k) in enumerate(zip(("01", "02", "03", "04", "05", "06"), (1, 1, 2, 2, 3, 0),
+                                   strict=True)):
+        for d in range(1, 5):
+            rows.append(trial(p, d, 0))
+            rows.append(trial("var", d, int(d <= k), kind="robot", strategy="variance",
+                              matched_to=p, trial=10 * i + d, session="r"))
+    out = paired_participants(frame(rows)).iloc[0]
+    z = 7 / math.sqrt(13.5)
+    assert out["p_w"] == pytest.approx(math.erfc(z / math.sqrt(2)), rel=1e-9)
+    assert out["p_w"] == pytest.approx(0.05676, abs=5e-6)
