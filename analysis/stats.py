@@ -53,8 +53,9 @@ def mcnemar_test(table: np.ndarray | list[list[int]]) -> dict[str, float]:
 def _paired(trials: pd.DataFrame) -> pd.DataFrame:
     """Each matched robot trial next to its human trial (same participant, design trial)."""
     keys = ["participant", "design_trial"]
-    human = trials[trials["agent_kind"] == "human"]
-    robot = trials[(trials["agent_kind"] == "robot") & trials["matched_to"].notna()]
+    has_design = trials["design_trial"].notna()
+    human = trials[(trials["agent_kind"] == "human") & has_design]
+    robot = trials[(trials["agent_kind"] == "robot") & trials["matched_to"].notna() & has_design]
     lhs = human[[*keys, "correct"]].astype({"participant": object, "design_trial": object})
     rhs = robot[[*keys, "group", "correct"]].astype(
         {"participant": object, "design_trial": object, "group": object})
@@ -106,7 +107,7 @@ def cochran_strategies(trials: pd.DataFrame) -> pd.DataFrame:
     import pingouin as pg
 
     columns = ["n_strategies", "n_trials", "Q", "dof", "p_val"]
-    robot = trials[trials["agent_kind"] == "robot"]
+    robot = trials[(trials["agent_kind"] == "robot") & trials["design_trial"].notna()]
     robot = robot.assign(
         subject=robot["participant"].astype(object).where(robot["participant"].notna(), "")
         + "|" + robot["design_trial"].astype(object).astype(str),

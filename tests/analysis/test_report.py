@@ -173,3 +173,29 @@ def test_partial_inputs_are_left_out_with_a_note(small_records, tmp_path):
     report = build_report(cut)
     assert any("belong to no completed trial" in n and "sub-02" in n for n in report.notes)
     assert read_table(beh).shape[0] == len(lines) - 2
+
+
+def test_unanswered_trials_and_runs_without_design_trials(small_records, tmp_path):
+    # A participant who gave no answer in a trial, and a robot run on random fabric subsets
+    # (no design trial): the report still builds and counts them where they belong.
+    data = tmp_path / "data"
+    shutil.copytree(small_records, data)
+    beh = next(data.rglob("sub-01_ses-01_task-fabric4afc_beh.tsv"))
+    header, *rows = beh.read_text().splitlines()
+    names = header.split("\t")
+    cells = rows[0].split("\t")
+    cells[names.index("response")] = "n/a"
+    cells[names.index("correct")] = "0"
+    rows[0] = "\t".join(cells)
+    beh.write_text("\n".join([header, *rows]) + "\n")
+    run = next(p for p in (data / "robot").rglob("*_beh.tsv") if "noDAs0" in p.name)
+    header, *rows = run.read_text().splitlines()
+    column = header.split("\t").index("design_trial")
+    rows = ["\t".join(c if i != column else "n/a" for i, c in enumerate(r.split("\t")))
+            for r in rows]
+    run.write_text("\n".join([header, *rows]) + "\n")
+    report = build_report(data)
+    tables = {i.name: i for s in report.sections for i in s.items if hasattr(i, "display")}
+    assert "(1 unanswered trials left out)" in tables["confusion_humans"].how
+    assert int(tables["confusion_humans"].data.to_numpy().sum()) == 3 * 16 - 1
+    assert "table1_configurations" in tables
