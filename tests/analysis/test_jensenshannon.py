@@ -6,6 +6,9 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 from scipy.spatial.distance import jensenshannon as scipy_js
 
 from analysis.dwell import jensenshannon
@@ -52,3 +55,21 @@ def test_near_identical_gives_zero_where_scipy_gives_nan():
     ours = jensenshannon(p, q)
     assert np.isfinite(ours) and 0.0 <= ours < 1e-7
     assert jensenshannon(p, p) == 0.0
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(np.float64, (2, 5), elements=st.floats(0, 10, allow_subnormal=False)))
+def test_properties_against_scipy(pair):
+    p, q = pair
+    if p.sum() < 1e-3 or q.sum() < 1e-3:
+        return  # an empty distribution has no dwell distribution
+    d = float(jensenshannon(p, q))
+    assert 0.0 <= d <= 1.0 + 1e-12
+    assert d == pytest.approx(float(jensenshannon(q, p)), abs=1e-12)  # symmetric
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = scipy_js(p, q, base=2)
+    if np.isfinite(ref):
+        assert d == pytest.approx(ref, abs=1e-7)
+    else:
+        assert d < 1e-6  # scipy's NaN case (issue 20083): identical up to rounding
