@@ -275,11 +275,15 @@ def _dwell_section(records: Records, comp: pd.DataFrame, exclude: Sequence[str],
     else:
         people = sorted(set(inter["row"]) | set(inter["col"]))
         m = js_matrix(inter, rows=people, cols=people)
+        with_mean = pd.concat([m, m.mean(axis=0).to_frame("mean over other participants").T])
+        overall = float(inter.loc[inter["row"] != inter["col"], "mean"].mean())
         section.items.append(Table(
             "js_inter_participant", "Jensen–Shannon distance between participants",
             how_js.format(pairs="the pairs of their trials with the same design trial (a "
-                          "trial is never paired with itself, so the diagonal is empty)"),
-            inter, _js_display(m), index=True))
+                          "trial is never paired with itself, so the diagonal is empty)")
+            + f" Last row = each participant's mean distance to the others; over all pairs "
+              f"{fmt_number(overall, 3)}.",
+            inter, _js_display(with_mean), index=True))
         section.items.append(Plot(
             "js_inter_participant", "Inter-participant Jensen–Shannon distance",
             "Cell = mean distance over shared design trials; 0 = identical time allocation.",

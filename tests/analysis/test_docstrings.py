@@ -20,7 +20,7 @@ def test_examples(name):
 
 
 @pytest.mark.parametrize("name", MODULES)
-def test_public_functions_have_examples(name):
+def test_public_functions_have_docstrings(name):
     module = importlib.import_module(name)
     for public in getattr(module, "__all__", []):
         obj = getattr(module, public)
