@@ -91,6 +91,8 @@ class EventLog:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         existed = self.path.exists()
+        if existed:
+            _drop_torn_tail(self.path)
         self._handle = open(self.path, "ab")  # noqa: SIM115 - closed in close()
         if not existed:
             fsync_dir(self.path.parent)
@@ -115,6 +117,35 @@ class EventLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _drop_torn_tail(path: Path) -> None:
+    """Cut a last line without its newline (a write a crash interrupted) off the log.
+
+    Without this, the next append would be glued to the torn line and corrupt
+    the log; the torn line was never acknowledged, so nothing is lost.
+    """
+    with open(path, "r+b") as handle:
+        size = handle.seek(0, os.SEEK_END)
+        if size == 0:
+            return
+        handle.seek(size - 1)
+        if handle.read(1) == b"\n":
+            return
+        # find the last newline, reading backwards in blocks
+        end, keep = size, 0
+        while end > 0:
+            start = max(0, end - 65536)
+            handle.seek(start)
+            block = handle.read(end - start)
+            cut = block.rfind(b"\n")
+            if cut >= 0:
+                keep = start + cut + 1
+                break
+            end = start
+        handle.truncate(keep)
+        handle.flush()
+        os.fsync(handle.fileno())
 
 
 def read_event_log(path: str | Path) -> Iterator[dict[str, Any]]:

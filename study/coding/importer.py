@@ -1,0 +1,311 @@
+"""Cut video-coded touches into trials, validate them, and add them to a session's records.
+
+The coded stream is in media time. Trials are cut either by **marker** states
+(the mapping's ``trial`` code; the n-th marker is the n-th trial of the
+trials record) or by the **session log** (each confirmed trial runs from its
+start key to its answer key, in seconds since the session began; media time
+minus ``offset`` is session time). The plain CSV already names its trials and
+times touches from the trial start.
+
+Everything is checked before anything is written, and every fault is reported
+with its place: unpaired states, overlapping touches (a fingertip is on one
+object at a time), touches outside every trial or across a trial's edge,
+codes the mapping does not know, point events coded as touches, and trials
+left with no touch. Then the touches record gets the touches with
+``source=video`` (replacing an earlier import; live touches stay) and each
+trial's ``n_touches`` becomes the count of its video-coded touches.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import pandas as pd
+
+from protocols import (
+    TOUCHES,
+    TRIALS,
+    RecordError,
+    TouchRecord,
+    read_event_log,
+    read_sidecar,
+    read_table,
+    records_from_frame,
+    write_table,
+)
+from protocols.records import OBJECTS
+from study.coding.mapping import VideoCodingMapping
+from study.coding.readers import CodedEvent, read_coded
+from study.session.runner import session_paths
+
+__all__ = ["CodingError", "ImportResult", "import_video_coding", "log_trial_windows"]
+
+
+class CodingError(RecordError):
+    """A video coding cannot be imported; one located line per fault."""
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """What an import wrote (or, with ``dry_run``, would write)."""
+
+    format: str
+    touches: list[TouchRecord]
+    n_touches: dict[int, int]  # trial -> video-coded touches
+    n_live: dict[int, int]  # trial -> live-coded touches (for comparison)
+    trials_from: str
+    paths: dict[str, Path]
+
+
+def log_trial_windows(log_path: str | Path) -> dict[int, tuple[float, float]]:
+    """Session-time windows ``trial -> (start, answer)`` of the confirmed attempts in a log.
+
+    Session time is seconds of wall clock since the log's ``session_start``;
+    aborted attempts are left out (a rerun trial has its last attempt's times).
+    """
+    events = list(read_event_log(log_path))
+    if not events or events[0].get("event") != "session_start":
+        raise CodingError([f"{log_path}: line 1: not a session log (no session_start)"])
+    zero = float(events[0]["wall"])
+    started: dict[int, float] = {}
+    answered: dict[int, float] = {}
+    windows: dict[int, tuple[float, float]] = {}
+    for event in events:
+        kind = event.get("event")
+        if kind == "trial_start":
+            started[event["trial"]] = float(event["wall"]) - zero
+            answered.pop(event["trial"], None)
+        elif kind == "answer":
+            answered[event["trial"]] = float(event["wall"]) - zero
+        elif kind == "confirm" and event["trial"] in answered:
+            windows[event["trial"]] = (started[event["trial"]], answered[event["trial"]])
+    return windows
+
+
+def _object_of(event: CodedEvent, mapping: VideoCodingMapping | None, fmt: str) -> int | None:
+    if mapping is not None and event.code in mapping.objects:
+        return mapping.objects[event.code]
+    if fmt == "csv" and event.code.isdigit() and int(event.code) in OBJECTS:
+        return int(event.code)
+    return None
+
+
+def _known(mapping: VideoCodingMapping | None) -> str:
+    if mapping is None:
+        return "objects are 0-4 (or give a mapping file)"
+    return f"the mapping knows: {', '.join(sorted(mapping.objects))}" + (
+        f", trial marker {mapping.trial!r}" if mapping.trial else "")
+
+
+def import_video_coding(
+    source: str | Path,
+    data_root: str | Path,
+    participant: str,
+    session: str,
+    mapping: VideoCodingMapping | None = None,
+    *,
+    fmt: str | None = None,
+    offset: float = 0.0,
+    trials_from: Literal["markers", "log"] | None = None,
+    tolerance: float = 0.0,
+    dry_run: bool = False,
+) -> ImportResult:
+    """Import a video coding into a session's touches and trials records.
+
+    Parameters
+    ----------
+    source
+        A BORIS export, an ELAN ``.eaf`` or a plain CSV.
+    data_root, participant, session
+        Which session's records to update (they must exist: run the session first).
+    mapping
+        Codes to objects and the trial marker (needed for BORIS and ELAN).
+    fmt
+        ``"boris"``, ``"elan"`` or ``"csv"``; by default from the file.
+    offset
+        Media time of session time zero (seconds), for ``trials_from="log"``.
+    trials_from
+        ``"markers"`` (default when the mapping names a trial code) or ``"log"``.
+    tolerance
+        Seconds a touch may reach past a trial's edge; it is clipped to the trial.
+    dry_run
+        Check and report, but write nothing.
+
+    Returns
+    -------
+    ImportResult
+
+    Raises
+    ------
+    CodingError
+        With one located line per fault; nothing is written then.
+
+    Examples
+    --------
+    >>> # tart coding import coded.tsv --mapping map.yaml --data data -p 01 -s 01
+    >>> # (see tests/study/test_coding_import.py for complete runs)
+    """
+    source = Path(source)
+    paths = session_paths(data_root, participant, session)
+    trials = read_table(paths["trials"], TRIALS)
+    existing = read_table(paths["touches"], TOUCHES) if paths["touches"].exists() else None
+    fmt, events, faults = read_coded(source, fmt, mapping.tiers if mapping else None)
+    if fmt != "csv" and mapping is None:
+        raise CodingError([f"{source}: a {fmt.upper()} file needs a mapping file (--mapping)"])
+
+    # --- subjects --------------------------------------------------------------------------
+    if fmt == "boris":
+        subjects = sorted({e.subject or "" for e in events})
+        wanted = mapping.subject if mapping else None
+        if wanted is not None:
+            events = [e for e in events if e.subject == wanted]
+            if not events:
+                faults.append(f"{source}: no events of subject {wanted!r} "
+                              f"(subjects: {', '.join(subjects)})")
+        elif len(subjects) > 1:
+            faults.append(f"{source}: events of several subjects ({', '.join(subjects)}); "
+                          "name the one to import with 'subject:' in the mapping file")
+
+    # --- classify -------------------------------------------------------------------------
+    touches: list[tuple[CodedEvent, int]] = []
+    markers: list[CodedEvent] = []
+    unknown: dict[str, list[CodedEvent]] = defaultdict(list)
+    ignored = set(mapping.ignore) if mapping else set()
+    for event in events:
+        if event.code in ignored:
+            continue
+        if mapping is not None and mapping.trial is not None and event.code == mapping.trial:
+            if event.stop is None:
+                faults.append(f"{event.where}: trial marker {event.code!r} at {event.span()} is "
+                              "a point; a trial marker must be a state spanning the trial")
+            else:
+                markers.append(event)
+            continue
+        obj = _object_of(event, mapping, fmt)
+        if obj is None:
+            unknown[event.code].append(event)
+        elif event.stop is None:
+            faults.append(f"{event.where}: {event.code!r} at {event.span()} is a point event; "
+                          "a touch must be a state with a start and a stop")
+        else:
+            touches.append((event, obj))
+    for code, where in unknown.items():
+        extra = f" (and {len(where) - 1} more)" if len(where) > 1 else ""
+        faults.append(f"{where[0].where}: unknown code {code!r}{extra}; {_known(mapping)}")
+
+    # --- overlaps -------------------------------------------------------------------------
+    by_stream: dict[int | None, list[tuple[CodedEvent, int]]] = defaultdict(list)
+    for item in touches:
+        by_stream[item[0].trial].append(item)
+    for stream in by_stream.values():
+        stream.sort(key=lambda item: (item[0].start, item[0].stop))
+        reach: CodedEvent | None = None  # the touch reaching furthest so far
+        for b, _ in stream:
+            if reach is not None and reach.stop is not None and b.start < reach.stop:
+                faults.append(f"{b.where}: {b.code!r} at {b.span()} overlaps {reach.code!r} at "
+                              f"{reach.span()} ({reach.where.split(': ', 1)[-1]}); a fingertip "
+                              "is on one object at a time")
+            if reach is None or (b.stop or 0) > (reach.stop or 0):
+                reach = b
+
+    # --- trial windows --------------------------------------------------------------------
+    trial_numbers = sorted(int(t) for t in trials["trial"])
+    response_time = dict(zip(trials["trial"].astype(int), trials["response_time"], strict=True))
+    windows: dict[int, tuple[float, float]] = {}  # trial -> (start, stop) in coded time
+    if fmt == "csv":
+        mode = "csv"
+        for n in trial_numbers:
+            rt = response_time[n]
+            windows[n] = (0.0, float(rt) if pd.notna(rt) else float("inf"))
+    else:
+        mode = trials_from or ("markers" if mapping and mapping.trial else "log")
+        if mode == "markers":
+            if mapping is None or mapping.trial is None:
+                faults.append(f"{source}: cutting trials by markers needs 'trial:' in the "
+                              "mapping file (or use the session log)")
+            markers.sort(key=lambda e: e.start)
+            if len(markers) != len(trial_numbers):
+                faults.append(f"{source}: {len(markers)} trial markers, but {paths['trials']} "
+                              f"has {len(trial_numbers)} trials")
+            for n, marker in zip(trial_numbers, markers, strict=False):
+                assert marker.stop is not None
+                windows[n] = (marker.start, marker.stop)
+        else:
+            logged = log_trial_windows(paths["log"])
+            for n in trial_numbers:
+                if n not in logged:
+                    faults.append(f"{paths['log']}: no confirmed attempt of trial {n}")
+                else:
+                    s0, s1 = logged[n]
+                    windows[n] = (s0 + offset, s1 + offset)
+
+    # --- assign ---------------------------------------------------------------------------
+    out: list[TouchRecord] = []
+    counts: dict[int, int] = {n: 0 for n in trial_numbers}
+    for event, obj in touches:
+        assert event.stop is not None
+        if fmt == "csv":
+            assert event.trial is not None
+            candidates = [event.trial] if event.trial in windows else []
+            if not candidates:
+                faults.append(f"{event.where}: trial {event.trial} is not in {paths['trials']}")
+                continue
+        else:
+            candidates = [n for n, (w0, w1) in windows.items()
+                          if event.stop > w0 - tolerance and event.start < w1 + tolerance]
+        if not candidates:
+            faults.append(f"{event.where}: {event.code!r} at {event.span()} lies outside every "
+                          "trial")
+            continue
+        if len(candidates) > 1:
+            faults.append(f"{event.where}: {event.code!r} at {event.span()} spans trials "
+                          f"{', '.join(map(str, candidates))}")
+            continue
+        n = candidates[0]
+        w0, w1 = windows[n]
+        if event.start < w0 - tolerance or event.stop > w1 + tolerance:
+            edge = "start" if event.start < w0 - tolerance else "end"
+            faults.append(f"{event.where}: {event.code!r} at {event.span()} crosses the {edge} "
+                          f"of trial {n} ({w0:.3f}-{w1:.3f} s)")
+            continue
+        start, stop = max(event.start, w0), min(event.stop, w1)
+        out.append(TouchRecord(participant, session, n, round(start - w0, 6),
+                               round(max(0.0, stop - start), 6), obj, "video"))
+        counts[n] += 1
+    if not faults:
+        for n in trial_numbers:
+            if counts[n] == 0:
+                w0, w1 = windows.get(n, (float("nan"), float("nan")))
+                faults.append(f"{source}: trial {n} ({w0:.3f}-{w1:.3f} s) has no video-coded "
+                              "touches")
+    if faults:
+        raise CodingError(faults, total=len(faults))
+
+    # --- write ----------------------------------------------------------------------------
+    kept = [] if existing is None else [
+        t for t in records_from_frame(existing, TOUCHES)
+        if not (t.source == "video" and t.agent == participant and t.session == session)]
+    all_touches = sorted(kept + out, key=lambda t: (t.trial, t.source != "live", t.onset))
+    n_live = {n: sum(1 for t in kept if t.trial == n and t.source == "live")
+              for n in trial_numbers}
+    result = ImportResult(fmt, out, counts, n_live, mode, paths)
+    if dry_run:
+        return result
+    new_trials = trials.copy()
+    new_trials["n_touches"] = [counts[int(n)] for n in new_trials["trial"]]
+    info: dict[str, Any] = {"format": fmt, "file": str(source.resolve()),
+                            "sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
+                            "trials_from": mode, "offset": offset, "tolerance": tolerance}
+    side = read_sidecar(paths["trials"])
+    description = {k: v for k, v in side.items() if k not in ("Provenance", "Columns")}
+    description["VideoCoding"] = {**info, "n_touches_from": "video"}
+    earlier = {k: v for k, v in side.get("Provenance", {}).items()
+               if k not in ("tool", "version", "command")}
+    provenance = {**earlier, "video_coding": info}
+    write_table(paths["touches"], all_touches, TOUCHES, provenance)
+    write_table(paths["trials"], new_trials, TRIALS, provenance, description)
+    return result
