@@ -86,9 +86,9 @@ def boris_tabular(rows):
 def eaf(tiers):
     """An ELAN file: {tier: [(start_ms, stop_ms, value)]}."""
     slots, tier_xml, n, a = [], [], 0, 0
-    for tier, annotations in tiers.items():
+    for tier, spans in tiers.items():
         anns = []
-        for start, stop, value in annotations:
+        for start, stop, value in spans:
             slots += [f'<TIME_SLOT TIME_SLOT_ID="ts{n + 1}" TIME_VALUE="{start}"/>',
                       f'<TIME_SLOT TIME_SLOT_ID="ts{n + 2}" TIME_VALUE="{stop}"/>']
             a += 1
@@ -207,13 +207,13 @@ BAD_CASES = {
                  "row 5: unpaired state 'c1': starts at 17.000 s and never stops"),
     "overlap": (MARKERS + [("ref", 15.5, 17.0), ("c1", 16.5, 19.5), ("c3", 36.0, 38.0)],
                 "row 5: 'c1' at 16.500-19.500 s overlaps 'ref' at 15.500-17.000 s (row 4)"),
-    "outside": (MARKERS + TOUCHES + [("c4", 27.0, 28.0)],
+    "outside": ([*MARKERS, *TOUCHES, ("c4", 27.0, 28.0)],
                 "row 9: 'c4' at 27.000-28.000 s lies outside every trial"),
     "unknown": (MARKERS + TOUCHES + [("c5", 16.0, 16.2), ("c5", 37.0, 37.1)],
                 "row 9: unknown code 'c5' (and 1 more)"),
     "empty trial": (MARKERS + TOUCHES[:3],
                     "trial 2 (35.000-45.000 s) has no video-coded touches"),
-    "crosses": (MARKERS + TOUCHES + [("c4", 24.5, 26.0)],
+    "crosses": ([*MARKERS, *TOUCHES, ("c4", 24.5, 26.0)],
                 "'c4' at 24.500-26.000 s crosses the end of trial 1 (15.000-25.000 s)"),
     "marker count": (MARKERS[:1] + TOUCHES[:3],
                      "1 trial markers, but"),
@@ -252,7 +252,7 @@ def test_several_subjects_need_a_choice(session):
     text = boris_new(MARKERS + TOUCHES) + boris_new([("ref", 16, 17)], "Experimenter").split(
         "\n", 1)[1]
     src.write_text(text)
-    with pytest.raises(CodingError, match="several subjects .*Experimenter, No focal subject"):
+    with pytest.raises(CodingError, match=r"several subjects \(Experimenter, No focal subject\)"):
         import_video_coding(src, data, "01", "01", load_mapping(tmp / "map.yaml"))
 
 
@@ -277,7 +277,7 @@ def test_cli_reports_one_line_per_fault_and_exit_2(session, capsys):
 
 
 def test_cli_imports_and_prints_counts(session, capsys):
-    tmp, data, paths = session
+    tmp, data, _ = session
     src = tmp / "boris.tsv"
     src.write_text(boris_new(MARKERS + TOUCHES))
     assert main(["coding", "import", str(src), "--data", str(data), "-p", "01",
