@@ -203,9 +203,9 @@ def test_reimport_replaces_the_earlier_video_touches(session):
 
 
 BAD_CASES = {
-    "unpaired": (MARKERS + [("ref", 15.5, 17.0), ("c1", 17.0, "open")],
+    "unpaired": ([*MARKERS, ("ref", 15.5, 17.0), ("c1", 17.0, "open")],
                  "row 5: unpaired state 'c1': starts at 17.000 s and never stops"),
-    "overlap": (MARKERS + [("ref", 15.5, 17.0), ("c1", 16.5, 19.5), ("c3", 36.0, 38.0)],
+    "overlap": ([*MARKERS, ("ref", 15.5, 17.0), ("c1", 16.5, 19.5), ("c3", 36.0, 38.0)],
                 "row 5: 'c1' at 16.500-19.500 s overlaps 'ref' at 15.500-17.000 s (row 4)"),
     "outside": ([*MARKERS, *TOUCHES, ("c4", 27.0, 28.0)],
                 "row 9: 'c4' at 27.000-28.000 s lies outside every trial"),
