@@ -464,9 +464,12 @@ class SessionMachine:
         out = []
         for trial in self.trials:
             if trial.done:
-                out.extend(TouchRecord(self.participant, self.session, trial.row.trial,
-                                       round(onset, 6), round(duration, 6), obj, "live")
-                           for onset, duration, obj in trial.touches)
+                for onset, duration, obj in trial.touches:
+                    # round the ends, not the length, so that a touch ends where the next begins
+                    start = round(onset, 6)
+                    length = round(round(onset + duration, 6) - start, 6)
+                    out.append(TouchRecord(self.participant, self.session, trial.row.trial,
+                                           start, length, obj, "live"))
         return out
 
     def corrections(self) -> list[dict[str, Any]]:
