@@ -8,6 +8,10 @@ from the state. ``resume`` rebuilds the state by replaying the log, marks an
 interrupted attempt as aborted (it stays in the log and in the trials
 sidecar) and continues at the first unconfirmed trial.
 
+Every key press is one fsynced line (``key`` when it meant nothing on that
+screen); a change of screen adds a ``screen_shown`` line after it, which
+replay ignores.
+
 Files, under ``<data>/sub-<p>/ses-<s>/beh/``:
 
 - ``..._log.jsonl`` the event log (one JSON object a line; the history);
@@ -191,10 +195,16 @@ class SessionRunner:
         """Append one event (fsynced), then apply it; rewrite the records when it matters."""
         event = {**event}
         event.setdefault("wall", self._wall())
+        before = self.machine.phase
         logged = self.log.append(event)
         self.machine.apply(logged)
         if logged["event"] in _WRITE_AFTER:
             self.write_records()
+        if self.machine.phase != before:
+            # the history of screens, for the record; replay does not need it
+            self.log.append({"event": "screen_shown", "t": event.get("t", 0.0),
+                             "wall": event["wall"], "screen": self.machine.phase,
+                             "after": logged["seq"]})
         return logged
 
     def press(self, key: str, t: float, wall: float | None = None) -> list[dict[str, Any]]:

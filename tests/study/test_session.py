@@ -124,9 +124,12 @@ def test_runner_writes_records_and_log_after_each_confirmed_trial(tmp_path, desi
     assert [(h["kind"], h["response"]) for h in side["Responses"]] == [("confirm", 2),
                                                                       ("correct", 4)]
     events = list(read_event_log(r.paths["log"]))
-    # one log line per key press, plus session_start
-    assert len(events) == 1 + len(TRIAL_1) + len(CORRECT_1)
-    assert [e["event"] for e in events[-3:]] == ["screen", "correction_choice", "correct"]
+    # one log line per key press, plus session_start, plus one per change of screen
+    keyed = [e for e in events if e["event"] != "screen_shown"]
+    assert len(keyed) == 1 + len(TRIAL_1) + len(CORRECT_1)
+    assert [e["event"] for e in keyed[-3:]] == ["screen", "correction_choice", "correct"]
+    screens = [e["screen"] for e in events if e["event"] == "screen_shown"]
+    assert screens == ["running", "response", "setup", "correcting", "setup"]
     r.close()
 
 
@@ -209,3 +212,17 @@ def test_screening_from_the_command_line(tmp_path, design):
     assert read_sidecar(r.paths["trials"])["Screening"]["override_reason"] == (
         "2.5 mm threshold, PI approved")
     r.close()
+
+
+def test_tart_session_without_psychopy_is_one_clear_line(tmp_path, design, capsys):
+    import importlib.util
+
+    from tart.cli import main
+
+    if importlib.util.find_spec("psychopy") is not None:
+        pytest.skip("PsychoPy is installed here")
+    status = main(["session", "-p", "01", "--design", str(design), "--data",
+                   str(tmp_path / "data")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "tart session needs PsychoPy" in err[0]
+    assert not (tmp_path / "data").exists()  # nothing half-started

@@ -27,7 +27,7 @@ pytest.importorskip("psychopy")
 if not (shutil.which("Xvfb") and shutil.which("xdotool")):
     pytest.skip("needs Xvfb and xdotool", allow_module_level=True)
 
-from protocols import DESIGN, DesignRow, read_sidecar, read_table, write_table  # noqa: E402
+from protocols import DESIGN, DesignRow, read_sidecar, read_table, write_table
 
 pytestmark = [pytest.mark.gui, pytest.mark.slow]
 
@@ -75,10 +75,11 @@ class Session:
         time.sleep(0.3)
 
     def lines(self) -> int:
-        return self.log.read_bytes().count(b"\n") if self.log.exists() else 0
+        """Logged key presses (``screen_shown`` lines carry no key)."""
+        return self.log.read_bytes().count(b'"key": "') if self.log.exists() else 0
 
     def key(self, *names: str) -> None:
-        """Press each key and wait until its event is in the log (every key logs >= 1 line)."""
+        """Press each key and wait until its event is in the log (every key logs one line)."""
         for name in names:
             before = self.lines()
             subprocess.run(["xdotool", "key", name], env=self.env, check=True, timeout=10)
