@@ -65,6 +65,7 @@ def session_paths(root: str | Path, participant: str, session: str) -> dict[str,
         "trials": human_path(root, participant, session, TRIALS.suffix),
         "touches": human_path(root, participant, session, TOUCHES.suffix),
         "sheet": human_path(root, participant, session, "setupsheet", ext=".txt"),
+        "design": human_path(root, participant, session, DESIGN.suffix),
     }
 
 
@@ -102,8 +103,9 @@ class SessionRunner:
     participant, session
         Labels (letters and digits).
     design
-        The design file (``tart design``); needed to start, optional to resume
-        (the log keeps the rows; a given file must agree with them).
+        The design file (``tart design``); by default the participant's
+        ``..._design.tsv`` in the data folder. Optional to resume (the log
+        keeps the rows; a given file must agree with them).
     resume
         Continue the session from its event log.
     blind
@@ -141,8 +143,11 @@ class SessionRunner:
         if resume:
             self._open_resume(design, blind)
         else:
-            if design is None:
-                raise SessionError("a design file is needed to start a session (--design)")
+            if design is None:  # `tart design --out <data>` puts it here
+                design = self.paths["design"]
+                if not design.exists():
+                    raise SessionError(f"no --design given and no design at {design} (make one "
+                                       "with `tart design --out <data>`)")
             if log_path.exists() or self.paths["trials"].exists():
                 raise SessionError(f"{log_path.parent}: a session sub-{participant} ses-{session} "
                                    "already exists; continue it with --resume, or choose "
@@ -250,7 +255,7 @@ class SessionRunner:
         for t in self.machine.trials:
             r = t.row
             cells = [r.reference, r.comparison_1, r.comparison_2, r.comparison_3, r.comparison_4]
-            lines.append(f"{r.trial:>5}  " + "  ".join(f"{c:<6}" for c in cells))
+            lines.append((f"{r.trial:>5}  " + "  ".join(f"{c:<6}" for c in cells)).rstrip())
         atomic_write_text(self.paths["sheet"], "\n".join(lines) + "\n")
 
     def close(self) -> None:

@@ -19,6 +19,7 @@ __all__ = ["KEY_HELP", "SessionWindow"]
 
 KEY_HELP = {
     "screening": "Y  passed     O  override (type the reason, ENTER)     ESC  quit",
+    "reason": "type the reason     ENTER  record the override     ESC  cancel",
     "setup": "SPACE  start trial     C  correct last answer     P  pause     ESC  quit",
     "running": "0-4  finger on object     L  lifted     A  answered     P  pause     ESC  quit",
     "response": "1-4  choose     ENTER  confirm",
@@ -66,7 +67,7 @@ class SessionWindow:
                                  title="TART session")
         self.kb = keyboard.Keyboard()
         self.screenshots = Path(screenshots) if screenshots else None
-        self._shots: set[str] = set()
+        self._shots: dict[str, tuple[int, str | None]] = {}  # name -> (number, reason text)
         self._n_shots = 0
         text = {"font": "DejaVu Sans", "color": _FG, "wrapWidth": 1.5}
         self.header = visual.TextStim(self.win, pos=(0, 0.45), height=0.03, **text)
@@ -128,8 +129,8 @@ class SessionWindow:
             big = ""
             body = f"{self.screening_text}: passed?"
             if m.reason_text is not None:
-                body = f"Override - reason:  {m.reason_text}_\n(ENTER to record, ESC to cancel)"
-                name = "screening-override"
+                body = f"Screening override.  Reason:  {m.reason_text}_"
+                name = "screening-override" if m.reason_text else "screening-reason"
         elif phase == "setup" and cur is not None:
             title = f"SET UP TRIAL {cur.row.trial}"
             last = m.last_done()
@@ -176,7 +177,8 @@ class SessionWindow:
             big = f"{m.n_done} trials"
             body = "Records written. The participant may remove the blindfold."
         self.title.text, self.big.text, self.body.text = title, big, body
-        self.help.text = KEY_HELP.get(phase, "")
+        typing = phase == "screening" and m.reason_text is not None
+        self.help.text = KEY_HELP["reason"] if typing else KEY_HELP.get(phase, "")
         for stim in (self.title, self.big, self.body, self.help):
             if stim.text:
                 stim.draw()
@@ -185,13 +187,22 @@ class SessionWindow:
     # --- the loop -------------------------------------------------------------------------
 
     def _screenshot(self, name: str) -> None:
-        if self.screenshots is None or name in self._shots:
+        """Save the first frame of each screen (the override's again as the reason grows)."""
+        if self.screenshots is None:
             return
-        self._shots.add(name)
-        self._n_shots += 1
+        if name == "screening-override":
+            text = self.runner.machine.reason_text
+            if self._shots.get(name, (None, ""))[1] == text:
+                return
+        elif name in self._shots:
+            return
+        if name not in self._shots:
+            self._n_shots += 1
+        number = self._shots[name][0] if name in self._shots else self._n_shots
+        self._shots[name] = (number, self.runner.machine.reason_text)
         self.screenshots.mkdir(parents=True, exist_ok=True)
         self.win.getMovieFrame(buffer="back")
-        self.win.saveMovieFrames(str(self.screenshots / f"{self._n_shots:02d}-{name}.png"))
+        self.win.saveMovieFrames(str(self.screenshots / f"{number:02d}-{name}.png"))
 
     def _keys(self) -> list[tuple[str, float]]:
         out = []

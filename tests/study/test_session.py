@@ -226,3 +226,15 @@ def test_tart_session_without_psychopy_is_one_clear_line(tmp_path, design, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and "tart session needs PsychoPy" in err[0]
     assert not (tmp_path / "data").exists()  # nothing half-started
+
+
+def test_the_design_defaults_to_the_participants_file_in_the_data_folder(tmp_path):
+    data = tmp_path / "data"
+    with pytest.raises(SessionError, match="no --design given and no design at"):
+        SessionRunner(data, "01", "01")
+    # where `tart design --out data` writes it
+    target = data / "sub-01" / "ses-01" / "beh" / "sub-01_ses-01_task-fabric4afc_design.tsv"
+    write_table(target, ROWS[:3], DESIGN)
+    r = SessionRunner(data, "01", "01", screening_required=False)
+    assert [t.row.design_trial for t in r.machine.trials] == [5, 9, 2]
+    r.close()

@@ -105,7 +105,8 @@ def test_session_with_correction_killed_mid_trial_then_resumed(display, tmp_path
     args = ["-p", "01", "--design", str(design), "--data", str(data)]
 
     s = Session(display, [*args, "--screenshots", str(shots / "first")], log)
-    s.key("o", "o", "k", "Escape", "y")  # start an override reason, cancel, screening passed
+    # start an override reason, think better of it (Escape), record the screening as passed
+    s.key("o", "n", "e", "e", "d", "s", "space", "g", "l", "a", "s", "s", "e", "s", "Escape", "y")
     # trial 1: on 0, 1, 2; answered; chose 3, changed to 2, confirmed
     s.key("space", "0", "1", "2", "a", "3", "2", "Return")
     s.key("c", "4", "Return")  # correction of trial 1: 2 -> 4
@@ -152,6 +153,6 @@ def test_session_with_correction_killed_mid_trial_then_resumed(display, tmp_path
     assert side["Screening"]["passed"] is True
 
     names = {p.stem.split("-", 1)[1] for p in shots.rglob("*.png")}
-    assert {"screening", "screening-override", "setup", "running", "running-touch",
+    assert {"screening", "screening-reason", "screening-override", "setup", "running", "running-touch",
             "response", "response-chosen", "correcting", "paused", "quitting",
             "done"} <= names
