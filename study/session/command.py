@@ -21,7 +21,8 @@ def add_session_parser(subparsers: argparse._SubParsersAction) -> None:
                     "first unfinished trial.")
     p.add_argument("--participant", "-p", required=True, help="participant label (e.g. 01)")
     p.add_argument("--session", "-s", default="01", help="session label (default: %(default)s)")
-    p.add_argument("--design", type=Path, help="design.tsv from `tart design` (default: the participant's "
+    p.add_argument("--design", type=Path,
+                   help="design.tsv from `tart design` (default: the participant's "
                         "sub-<p>_ses-<s>_task-fabric4afc_design.tsv in --data)")
     p.add_argument("--data", type=Path, required=True, help="data folder (BIDS root)")
     p.add_argument("--resume", action="store_true",

@@ -106,7 +106,7 @@ def test_session_with_correction_killed_mid_trial_then_resumed(display, tmp_path
 
     s = Session(display, [*args, "--screenshots", str(shots / "first")], log)
     # start an override reason, think better of it (Escape), record the screening as passed
-    s.key("o", "n", "e", "e", "d", "s", "space", "g", "l", "a", "s", "s", "e", "s", "Escape", "y")
+    s.key("o", *"needs", "space", *"glasses", "Escape", "y")
     # trial 1: on 0, 1, 2; answered; chose 3, changed to 2, confirmed
     s.key("space", "0", "1", "2", "a", "3", "2", "Return")
     s.key("c", "4", "Return")  # correction of trial 1: 2 -> 4
