@@ -153,6 +153,6 @@ def test_session_with_correction_killed_mid_trial_then_resumed(display, tmp_path
     assert side["Screening"]["passed"] is True
 
     names = {p.stem.split("-", 1)[1] for p in shots.rglob("*.png")}
-    assert {"screening", "screening-reason", "screening-override", "setup", "running", "running-touch",
-            "response", "response-chosen", "correcting", "paused", "quitting",
+    assert {"screening", "screening-reason", "screening-override", "setup", "running",
+            "running-touch", "response", "response-chosen", "correcting", "paused", "quitting",
             "done"} <= names
