@@ -26,7 +26,7 @@ from __future__ import annotations
 import hashlib
 import time
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -37,10 +37,12 @@ from protocols import (
     DesignRow,
     EventLog,
     TartError,
+    TouchRecord,
     __version__,
     atomic_write_text,
     human_path,
     read_event_log,
+    read_sidecar,
     read_table,
     records_from_frame,
     write_table,
@@ -245,8 +247,28 @@ class SessionRunner:
                              for o, d, obj in a.touches]}
                 for a in m.aborted],
         }
-        write_table(self.paths["touches"], m.touch_records(), TOUCHES, provenance)
-        write_table(self.paths["trials"], m.trial_records(), TRIALS, provenance, description)
+        touches = m.touch_records()
+        trials = m.trial_records()
+        # Touches imported from video (`tart coding import`) are not in the log: keep them,
+        # and their counts, when the session is resumed (e.g. for a correction) afterwards.
+        video = self._imported_touches()
+        if video:
+            side = read_sidecar(self.paths["trials"])
+            if "VideoCoding" in side:
+                description["VideoCoding"] = side["VideoCoding"]
+            counts = {n: sum(1 for t in video if t.trial == n) for n in {t.trial for t in video}}
+            trials = [replace(t, n_touches=counts.get(t.trial, t.n_touches)) for t in trials]
+            touches = sorted(touches + video, key=lambda t: (t.trial, t.source != "live",
+                                                             t.onset))
+        write_table(self.paths["touches"], touches, TOUCHES, provenance)
+        write_table(self.paths["trials"], trials, TRIALS, provenance, description)
+
+    def _imported_touches(self) -> list[TouchRecord]:
+        path = self.paths["touches"]
+        if not path.exists():
+            return []
+        return [t for t in records_from_frame(read_table(path, TOUCHES), TOUCHES)
+                if t.source != "live"]
 
     def _write_sheet(self) -> None:
         lines = [f"Setup sheet: sub-{self.participant} ses-{self.session} "

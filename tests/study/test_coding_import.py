@@ -285,3 +285,20 @@ def test_cli_imports_and_prints_counts(session, capsys):
     out = capsys.readouterr().out
     assert "5 video-coded touches in 2 trials" in out
     assert "    1      3     1" in out
+
+
+def test_a_correction_after_the_import_keeps_the_video_touches(session):
+    tmp, data, paths = session
+    src = tmp / "plain.csv"
+    src.write_text("trial,object,start,stop\n1,0,0.5,2.0\n1,1,2.0,4.5\n2,3,1,3\n")
+    import_video_coding(src, data, "01", "01")
+    r = SessionRunner(data, "01", "01", resume=True)
+    r.press("c", 1.0)  # corrects the last confirmed trial (2): 4 -> 1
+    r.press("1", 1.1)
+    r.press("return", 1.2)
+    r.close()
+    trials = read_table(paths["trials"])
+    assert trials["response"].tolist() == [2, 1]
+    assert trials["n_touches"].tolist() == [2, 1]  # still the video counts
+    assert video_rows(paths) == [(1, 0.5, 1.5, 0), (1, 2.0, 2.5, 1), (2, 1.0, 2.0, 3)]
+    assert "VideoCoding" in read_sidecar(paths["trials"])
