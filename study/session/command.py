@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import sys
 from pathlib import Path
 
 from protocols import TartError
@@ -58,6 +60,10 @@ def run_session(args: argparse.Namespace) -> int:
     except ImportError:
         raise TartError("tart session needs PsychoPy: pip install 'tart-suite[gui]' (in its own "
                         "virtual environment: PsychoPy brings opencv-python)") from None
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or
+                                                 os.environ.get("WAYLAND_DISPLAY")):
+        raise TartError("tart session needs a display (no DISPLAY is set; under a headless "
+                        "machine use xvfb-run)")
     runner = SessionRunner(args.data, args.participant, args.session, args.design,
                            resume=args.resume, blind=args.blind,
                            screening_required=screening.required)
