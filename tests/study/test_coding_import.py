@@ -302,3 +302,20 @@ def test_a_correction_after_the_import_keeps_the_video_touches(session):
     assert trials["n_touches"].tolist() == [2, 1]  # still the video counts
     assert video_rows(paths) == [(1, 0.5, 1.5, 0), (1, 2.0, 2.5, 1), (2, 1.0, 2.0, 3)]
     assert "VideoCoding" in read_sidecar(paths["trials"])
+
+
+def test_log_windows_use_the_confirmed_attempt_of_a_rerun_trial(tmp_path):
+    from study.coding.importer import log_trial_windows
+
+    design = write_table(tmp_path / "design.tsv", ROWS[:1], DESIGN)
+    r = SessionRunner(tmp_path / "data", "01", "01", design, screening_required=False,
+                      wall=lambda: 1000.0)
+    r.press("space", 3.0, wall=1003.0)
+    r.press("a", 9.0, wall=1009.0)  # answered, never confirmed: then the crash
+    del r
+    r = SessionRunner(tmp_path / "data", "01", "01", resume=True, wall=lambda: 1020.0)
+    for key, t in [("space", 25.0), ("0", 26.0), ("a", 31.5), ("2", 32.0), ("return", 32.5)]:
+        r.press(key, t, wall=1000.0 + t)
+    # seconds since session_start (wall 1000): the second attempt, 25 to 31.5
+    assert log_trial_windows(r.paths["log"]) == {1: (25.0, 31.5)}
+    r.close()
