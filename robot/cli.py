@@ -1,9 +1,113 @@
-"""Subcommands of the ``robot`` wing (registered into ``tart`` by :mod:`tart.cli`)."""
+"""Subcommands of the ``robot`` wing (registered into ``tart`` by :mod:`tart.cli`).
+
+``tart robot COMMAND``; each group of commands registers itself in its own
+function below so that later additions (the trial loop, the hardware) merge
+cleanly.
+"""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from robot.errors import SensorError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this wing's subcommands to the ``tart`` parser."""
+    robot = subparsers.add_parser("robot", help="the robot side: sensors, fabrics, runs")
+    robot_sub = robot.add_subparsers(dest="robot_command", metavar="COMMAND")
+    robot.set_defaults(func=lambda args: (robot.print_help(), 2)[1])
+    register_sensor_commands(robot_sub)
+
+
+# --------------------------------------------------------------------------- sensors
+
+
+def _fabric_list(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    return [f.strip() for f in text.split(",") if f.strip()]
+
+
+def _add_catalogue_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--catalogue", metavar="YAML",
+                        help="fabric catalogue (default: the packaged 25 fabrics)")
+    parser.add_argument("--fabrics", metavar="IDS", help="comma-separated subset, e.g. F01,F02")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the poses (default: 0)")
+    parser.add_argument("--cache-dir", metavar="DIR",
+                        help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
+    parser.add_argument("--no-cache", action="store_true", help="render afresh, write no cache")
+
+
+def register_sensor_commands(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot fabrics`` and ``tart robot difficulty``."""
+    fabrics = robot_sub.add_parser(
+        "fabrics", help="write a contact sheet (PNG) of the synthetic fabric catalogue")
+    fabrics.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    fabrics.add_argument("--touches", type=int, default=4, help="touches per fabric (default: 4)")
+    fabrics.add_argument("--scale", type=float, default=0.5,
+                         help="thumbnail size relative to 320x240 (default: 0.5)")
+    fabrics.add_argument("--columns", type=int, default=5, help="fabrics per row (default: 5)")
+    fabrics.add_argument("--colors", type=int, default=None,
+                         help="quantise the PNG to this many colours (smaller file)")
+    _add_catalogue_args(fabrics)
+    fabrics.set_defaults(func=run_fabrics)
+
+    difficulty = robot_sub.add_parser(
+        "difficulty", help="measure how hard the catalogue is with texture features")
+    difficulty.add_argument("--touches", type=int, default=12,
+                            help="touches per fabric (default: 12)")
+    difficulty.add_argument("--trials", type=int, default=2000,
+                            help="simulated 4AFC trials (default: 2000)")
+    difficulty.add_argument("--out", metavar="DIR", help="also write difficulty.json here")
+    _add_catalogue_args(difficulty)
+    difficulty.set_defaults(func=run_difficulty)
+
+
+def _sensor_and_fabrics(args: argparse.Namespace):
+    from robot.synthetic import SyntheticSensor
+
+    sensor = SyntheticSensor(args.catalogue, cache_dir=args.cache_dir,
+                             use_cache=not args.no_cache)
+    chosen = _fabric_list(args.fabrics) or list(sensor.fabrics)
+    unknown = [f for f in chosen if f not in sensor.catalogue]
+    if unknown:
+        raise SensorError(f"--fabrics: not in the catalogue: {', '.join(unknown)} "
+                          f"(known: {', '.join(sensor.fabrics)})")
+    return sensor, chosen
+
+
+def run_fabrics(args: argparse.Namespace) -> int:
+    from robot.contact_sheet import contact_sheet, write_contact_sheet
+
+    if args.colors is not None and not 2 <= args.colors <= 256:
+        raise SensorError("--colors must be in 2..256")
+    sensor, chosen = _sensor_and_fabrics(args)
+    names = {f: sensor.catalogue[f].name for f in chosen}
+    sheet = contact_sheet(sensor, chosen, names=names, touches=args.touches, seed=args.seed,
+                          scale=args.scale, columns=args.columns)
+    path = write_contact_sheet(Path(args.out) / "fabrics-contact-sheet.png", sheet,
+                               colors=args.colors)
+    print(f"contact sheet: {len(chosen)} fabrics x {args.touches} touches -> {path} "
+          f"({sensor.misses} rendered, {sensor.hits} from the cache)")
+    return 0
+
+
+def run_difficulty(args: argparse.Namespace) -> int:
+    import json
+
+    from protocols.atomic import atomic_write_text
+    from robot.difficulty import measure_difficulty
+
+    if args.touches < 3 or args.trials < 1:
+        raise SensorError("--touches must be >= 3 and --trials >= 1")
+    sensor, chosen = _sensor_and_fabrics(args)
+    result = measure_difficulty(sensor, chosen, touches=args.touches, seed=args.seed,
+                                trials=args.trials)
+    print(result.summary())
+    if args.out:
+        path = atomic_write_text(Path(args.out) / "difficulty.json",
+                                 json.dumps(result.as_dict(), indent=2) + "\n")
+        print(f"written: {path}")
+    return 0

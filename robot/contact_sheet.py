@@ -1,0 +1,101 @@
+"""A contact sheet of a fabric catalogue: several touches of each fabric side by side.
+
+One cell per fabric, in catalogue order, ``columns`` cells to a row; a cell
+shows the fabric's id and name above ``touches`` touches at seeded random
+poses (:func:`robot.sensor.sample_pose`), so a person can judge at a glance
+how real the images look and how alike the fabrics are.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from protocols.atomic import atomic_write_bytes
+from robot.errors import SensorError
+from robot.sensor import IMAGE_HEIGHT, IMAGE_WIDTH, PoseLimits, Sensor, sample_pose
+
+__all__ = ["contact_sheet", "write_contact_sheet"]
+
+_LABEL_PX = 16
+_GAP_PX = 6
+
+
+def contact_sheet(
+    sensor: Sensor,
+    fabrics: Sequence[str],
+    *,
+    names: dict[str, str] | None = None,
+    touches: int = 4,
+    seed: int = 0,
+    scale: float = 0.5,
+    columns: int = 5,
+    limits: PoseLimits | None = None,
+) -> Image.Image:
+    """Build the contact sheet image.
+
+    Parameters
+    ----------
+    sensor
+        Any :class:`~robot.sensor.Sensor`.
+    fabrics
+        Fabric ids, in the order shown.
+    names
+        Optional description per fabric id, printed after the id.
+    touches
+        Touches per fabric, laid out in a near-square block.
+    seed
+        Seed of the poses (fabric ``i`` uses ``seed + i``).
+    scale
+        Size of each touch relative to 320x240.
+    columns
+        Fabric cells per row of the sheet.
+    limits
+        Pose ranges (default :class:`~robot.sensor.PoseLimits`).
+    """
+    if touches < 1 or columns < 1 or not 0.05 <= scale <= 1.0:
+        raise SensorError("contact sheet: touches and columns must be >= 1 and scale in "
+                          "[0.05, 1]")
+    if not fabrics:
+        raise SensorError("contact sheet: no fabrics to show")
+    names = names or {}
+    tw, th = max(1, round(IMAGE_WIDTH * scale)), max(1, round(IMAGE_HEIGHT * scale))
+    per_row = math.ceil(math.sqrt(touches))
+    block_rows = math.ceil(touches / per_row)
+    cell_w = per_row * tw
+    cell_h = _LABEL_PX + block_rows * th
+    grid_cols = min(columns, len(fabrics))
+    grid_rows = math.ceil(len(fabrics) / grid_cols)
+    sheet = Image.new("RGB", (grid_cols * cell_w + (grid_cols + 1) * _GAP_PX,
+                              grid_rows * cell_h + (grid_rows + 1) * _GAP_PX), (24, 24, 24))
+    draw = ImageDraw.Draw(sheet)
+    font = ImageFont.load_default()
+    for index, fabric in enumerate(fabrics):
+        rng = np.random.default_rng(seed + index)
+        gx, gy = index % grid_cols, index // grid_cols
+        x0 = _GAP_PX + gx * (cell_w + _GAP_PX)
+        y0 = _GAP_PX + gy * (cell_h + _GAP_PX)
+        label = f"{fabric}  {names.get(fabric, '')}".strip()
+        max_chars = max(4, cell_w // 6)
+        draw.text((x0 + 2, y0 + 2), label[:max_chars], fill=(235, 235, 235), font=font)
+        sensor.reset(seed=seed + index)
+        for k in range(touches):
+            reading = sensor.touch(fabric, sample_pose(rng, limits))
+            thumb = Image.fromarray(reading.image)
+            if (tw, th) != (IMAGE_WIDTH, IMAGE_HEIGHT):
+                thumb = thumb.resize((tw, th), Image.Resampling.LANCZOS)
+            sheet.paste(thumb, (x0 + (k % per_row) * tw, y0 + _LABEL_PX + (k // per_row) * th))
+    return sheet
+
+
+def write_contact_sheet(path: str | Path, sheet: Image.Image, *, colors: int | None = None) -> Path:
+    """Write ``sheet`` as PNG atomically; ``colors`` quantises it (smaller files)."""
+    image = sheet.quantize(colors=colors, method=Image.Quantize.MEDIANCUT) if colors else sheet
+    buffer = io.BytesIO()
+    image.save(buffer, format="PNG", optimize=True)
+    return atomic_write_bytes(path, buffer.getvalue())
