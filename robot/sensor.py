@@ -53,6 +53,7 @@ __all__ = [
     "check_image",
     "check_sensor",
     "sample_pose",
+    "simulated_duration",
 ]
 
 IMAGE_HEIGHT = 240
@@ -173,6 +174,20 @@ def sample_pose(
         depth_mm=float(low + (high - low) * u[3]),
         platform=platform,
     )
+
+
+def simulated_duration(pose: TouchPose, *, dwell_s: float = 1.0,
+                       press_speed_mm_s: float = 2.0) -> float:
+    """Seconds a press at ``pose`` takes when it is simulated or replayed.
+
+    ``dwell_s + 2 * depth_mm / press_speed_mm_s``: press in, dwell, release.
+
+    Examples
+    --------
+    >>> simulated_duration(TouchPose(depth_mm=0.5))
+    1.5
+    """
+    return float(dwell_s + 2.0 * pose.depth_mm / press_speed_mm_s)
 
 
 @dataclass(frozen=True)

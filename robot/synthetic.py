@@ -34,6 +34,7 @@ Examples
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +44,14 @@ from scipy.ndimage import map_coordinates
 from robot.cache import TouchCache, touch_key
 from robot.errors import SensorError
 from robot.fabrics import MM_PER_PX, SWATCH_PX, Catalogue, FabricParams, load_catalogue, swatch
-from robot.sensor import IMAGE_HEIGHT, IMAGE_WIDTH, Sensor, TactileReading, TouchPose
+from robot.sensor import (
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
+    Sensor,
+    TactileReading,
+    TouchPose,
+    simulated_duration,
+)
 
 __all__ = ["MAX_OFFSET_MM", "RENDERER_VERSION", "SyntheticSensor", "render_touch"]
 
@@ -72,8 +80,10 @@ def _taxim() -> Any:
                               "pip install 'tart-suite[sim]'") from exc
         # taxim's gradients are in pixels of its 640x480 calibration; at 320x240
         # one output pixel spans 2 * pixmm, so pixmm = MM_PER_PX / 2.
-        _TAXIM = Taxim(calib_folder=CALIB_GELSIGHT_MINI, backend="jax", device="cpu",
-                       params={"sensor": {"pixmm": MM_PER_PX / 2}})
+        with warnings.catch_warnings():  # taxim 1.4 passes device= to jax.jit (deprecated)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            _TAXIM = Taxim(calib_folder=CALIB_GELSIGHT_MINI, backend="jax", device="cpu",
+                           params={"sensor": {"pixmm": MM_PER_PX / 2}})
     return _TAXIM
 
 
@@ -202,7 +212,8 @@ class SyntheticSensor(Sensor):
             self.misses += 1
         else:
             self.hits += 1
-        duration = self.dwell_s + 2.0 * pose.depth_mm / self.press_speed_mm_s
+        duration = simulated_duration(pose, dwell_s=self.dwell_s,
+                                      press_speed_mm_s=self.press_speed_mm_s)
         metadata = {
             "fabric": fabric,
             "pose": pose.as_dict(),

@@ -1,0 +1,54 @@
+"""`tart robot fabrics` and `tart robot difficulty` from the command line."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from PIL import Image
+
+from tart.cli import main
+
+pytest.importorskip("taxim")
+
+
+def test_fabrics_writes_a_contact_sheet(tmp_path, capsys):
+    out = tmp_path / "sheet"
+    code = main(["robot", "fabrics", "--out", str(out), "--fabrics", "F01,F14,F18",
+                 "--touches", "2", "--scale", "0.25", "--columns", "2"])
+    assert code == 0
+    path = out / "fabrics-contact-sheet.png"
+    with Image.open(path) as im:
+        # 2 cells across of 2 thumbnails 80 px wide, 6 px gaps: 2*160 + 3*6 = 338;
+        # 2 rows of (16 px label + one 60 px row of thumbnails), 3 gaps: 2*76 + 18 = 170
+        assert im.size == (338, 170)
+    assert "3 fabrics x 2 touches" in capsys.readouterr().out
+
+
+def test_unknown_fabric_is_one_error_line(tmp_path, capsys):
+    code = main(["robot", "fabrics", "--out", str(tmp_path / "x"), "--fabrics", "F01,Q7"])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("tart: error: --fabrics: not in the catalogue: Q7")
+    assert not (tmp_path / "x").exists()
+
+
+def test_bad_catalogue_is_reported_with_its_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("kind: fabric-catalogue\nfabrics:\n  - id: A1\n    ends_per_cm: 0\n",
+                   encoding="utf-8")
+    code = main(["robot", "fabrics", "--out", str(tmp_path / "x"), "--catalogue", str(bad)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert f"tart: error: {bad}: line 3: fabrics[0] (A1): ends_per_cm" in err
+    assert "Traceback" not in err
+
+
+def test_difficulty_command_writes_json(tmp_path, capsys):
+    code = main(["robot", "difficulty", "--fabrics", "F14,F18,F16", "--touches", "3",
+                 "--trials", "50", "--out", str(tmp_path)])
+    assert code == 0
+    result = json.loads((tmp_path / "difficulty.json").read_text(encoding="utf-8"))
+    assert result["fabrics"] == ["F14", "F18", "F16"] and result["touches"] == 3
+    assert 0.0 <= result["afc_accuracy"] <= 1.0
+    assert "1-NN accuracy" in capsys.readouterr().out

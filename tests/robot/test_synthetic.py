@@ -1,0 +1,140 @@
+"""Synthetic GelSight Mini touches: image contract, determinism, variation, the cache."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter
+
+pytest.importorskip("taxim")
+pytest.importorskip("jax")
+
+from robot.errors import SensorError
+from robot.fabrics import default_catalogue_path, load_catalogue
+from robot.sensor import TouchPose, check_sensor, sample_pose
+from robot.synthetic import MAX_OFFSET_MM, SyntheticSensor
+
+pytestmark = pytest.mark.sim
+
+
+def _texture(image: np.ndarray) -> np.ndarray:
+    gray = image.astype(float).mean(axis=2)
+    return gray - gaussian_filter(gray, 8.0)
+
+
+@pytest.fixture
+def sensor(tmp_path):
+    return SyntheticSensor(cache_dir=tmp_path / "cache")
+
+
+def test_image_contract(sensor):
+    reading = sensor.touch("F01", TouchPose(yaw_deg=20, x_mm=1.0, y_mm=-2.0, depth_mm=0.5))
+    assert reading.image.shape == (240, 320, 3)
+    assert reading.image.dtype == np.uint8
+    assert 0 <= reading.image.min() < reading.image.max() <= 255
+    # a GelSight Mini frame is lit, not black or saturated: mid-range mean, greenish-blue
+    mean = reading.image.reshape(-1, 3).mean(axis=0)
+    assert 40 < mean.mean() < 200
+    assert mean[1] > mean[0] * 0.8 and mean[2] > mean[0] * 0.8
+    assert reading.duration == pytest.approx(1.0 + 2 * 0.5 / 2.0)
+    assert reading.metadata["fabric"] == "F01" and reading.metadata["source"] == "synthetic"
+
+
+def test_same_seed_same_images_across_sensors(tmp_path):
+    poses = [sample_pose(np.random.default_rng(7)) for _ in range(2)]
+    a = SyntheticSensor(use_cache=False)
+    b = SyntheticSensor(cache_dir=tmp_path / "other")
+    for pose in poses:
+        np.testing.assert_array_equal(a.touch("F05", pose).image, b.touch("F05", pose).image)
+
+
+def test_touches_of_one_fabric_vary_with_the_pose(sensor):
+    base = TouchPose(yaw_deg=0.0, x_mm=0.0, y_mm=0.0, depth_mm=0.5)
+    image = sensor.touch("F14", base).image.astype(float)
+    for other in (TouchPose(yaw_deg=40.0, depth_mm=0.5), TouchPose(x_mm=1.3, depth_mm=0.5)):
+        moved = sensor.touch("F14", other).image.astype(float)
+        assert np.abs(moved - image).mean() > 2.0
+
+
+def test_a_deeper_press_shows_more_texture(sensor):
+    light = sensor.touch("F01", TouchPose(depth_mm=0.1)).image
+    deep = sensor.touch("F01", TouchPose(depth_mm=0.7)).image
+    assert _texture(deep).std() > 1.3 * _texture(light).std()
+
+
+def test_distinct_fabrics_differ(sensor):
+    pose = TouchPose(yaw_deg=10.0, depth_mm=0.6)
+    images = {f: sensor.touch(f, pose).image.astype(float) for f in ("F01", "F03", "F14", "F18")}
+    for a in images:
+        for b in images:
+            if a < b:
+                assert np.abs(images[a] - images[b]).mean() > 2.0, (a, b)
+    # canvas (coarse plain weave) has more relief than sateen (fine, flat floats)
+    assert _texture(images["F14"].astype(np.uint8)).std() > \
+        _texture(images["F18"].astype(np.uint8)).std()
+
+
+def test_cache_hit_returns_the_same_image(sensor, tmp_path):
+    pose = TouchPose(yaw_deg=5.0, depth_mm=0.4)
+    first = sensor.touch("F02", pose)
+    second = sensor.touch("F02", pose)
+    assert not first.metadata["cached"] and second.metadata["cached"]
+    np.testing.assert_array_equal(first.image, second.image)
+    assert len(list((tmp_path / "cache").rglob("*.png"))) == 1
+    assert (sensor.hits, sensor.misses) == (1, 1)
+
+
+def test_cache_is_invalidated_when_a_fabric_changes(tmp_path):
+    text = default_catalogue_path().read_text(encoding="utf-8")
+    edited = tmp_path / "edited.yaml"
+    renamed = tmp_path / "renamed.yaml"
+    # F22 (chambray): change the weft thread count, or only its name
+    old = "  - id: F22\n    name: chambray\n    weave: plain\n    ends_per_cm: 32\n" \
+          "    picks_per_cm: 28\n"
+    assert old in text
+    edited.write_text(text.replace(old, old.replace("picks_per_cm: 28", "picks_per_cm: 22")),
+                      encoding="utf-8")
+    renamed.write_text(text.replace(old, old.replace("name: chambray", "name: shirt")),
+                       encoding="utf-8")
+    cache = tmp_path / "cache"
+    pose = TouchPose(yaw_deg=15.0, depth_mm=0.6)
+    original = SyntheticSensor(cache_dir=cache).touch("F22", pose)
+    changed = SyntheticSensor(edited, cache_dir=cache).touch("F22", pose)
+    same = SyntheticSensor(renamed, cache_dir=cache).touch("F22", pose)
+    untouched = SyntheticSensor(edited, cache_dir=cache).touch("F01", pose)
+    assert not changed.metadata["cached"]
+    assert changed.metadata["fabric_hash"] != original.metadata["fabric_hash"]
+    assert np.abs(changed.image.astype(float) - original.image).mean() > 1.0
+    assert same.metadata["cached"]  # a new name is not a new fabric
+    assert not untouched.metadata["cached"]  # F01 was never rendered at this pose
+    again = SyntheticSensor(cache_dir=cache).touch("F01", pose)
+    assert again.metadata["cached"]  # ...and editing F22 did not invalidate F01
+
+
+def test_render_settings_are_part_of_the_key(tmp_path):
+    text = default_catalogue_path().read_text(encoding="utf-8")
+    noisy = tmp_path / "noisy.yaml"
+    noisy.write_text(text.replace("noise_sd: 1.5", "noise_sd: 6.0"), encoding="utf-8")
+    pose = TouchPose(depth_mm=0.5)
+    a = SyntheticSensor(cache_dir=tmp_path / "c").touch("F11", pose)
+    b = SyntheticSensor(noisy, cache_dir=tmp_path / "c").touch("F11", pose)
+    assert not b.metadata["cached"]
+    diff = b.image.astype(float) - a.image
+    assert 3.0 < diff.std() < 9.0  # sqrt(6^2 - 1.5^2) ~ 5.8 grey levels of extra noise
+
+
+def test_synthetic_sensor_passes_the_conformance_check(sensor):
+    check_sensor(sensor, ["F01", "F18"], touches=1)
+
+
+def test_unknown_fabric_and_offset_off_the_sample(sensor):
+    with pytest.raises(SensorError, match=r"fabric 'F99' is not in the catalogue"):
+        sensor.touch("F99", TouchPose())
+    with pytest.raises(SensorError, match="off the"):
+        sensor.touch("F01", TouchPose(x_mm=MAX_OFFSET_MM + 0.5))
+
+
+def test_catalogue_object_is_accepted(tmp_path):
+    cat = load_catalogue()
+    sensor = SyntheticSensor(cat, use_cache=False)
+    assert sensor.fabrics == tuple(cat)
