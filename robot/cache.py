@@ -1,10 +1,13 @@
 """An on-disk cache of rendered tactile images, keyed by content hashes.
 
-Each image is a lossless PNG (fast zlib level 1) at
-``<root>/<key[:2]>/<key>.png``, written atomically (temp file, fsync, rename)
-so a killed run never leaves half an image. The key is a hash of everything
-that determines the image (see :func:`touch_key`); nothing is ever stale, so
-the cache needs no index and can be deleted at any time.
+Each image is an uncompressed ``.npy`` file (230 kB) at
+``<root>/<key[:2]>/<key>.npy``, written atomically (temp file, fsync, rename)
+so a killed run never leaves half an image. Uncompressed because the sensor
+noise makes the images nearly incompressible and decoding a PNG of one costs
+~6 ms, over the 5 ms budget of a cached touch; ``np.load`` takes ~0.1 ms.
+The key is a hash of everything that determines the image (see
+:func:`touch_key`); nothing is ever stale, so the cache needs no index and can
+be deleted at any time.
 
 The default root is ``$TART_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/tart/touches`` (``~/.cache/tart/touches``).
@@ -20,7 +23,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from PIL import Image
 
 from protocols.atomic import atomic_write_bytes
 
@@ -49,26 +51,28 @@ def touch_key(**parts: Any) -> str:
 
 
 class TouchCache:
-    """PNG files under ``root`` keyed by :func:`touch_key` strings."""
+    """``.npy`` images under ``root`` keyed by :func:`touch_key` strings."""
 
     def __init__(self, root: str | Path | None = None):
         self.root = Path(root) if root is not None else default_cache_dir()
 
     def path(self, key: str) -> Path:
-        return self.root / key[:2] / f"{key}.png"
+        return self.root / key[:2] / f"{key}.npy"
 
     def get(self, key: str) -> np.ndarray | None:
-        """The cached image for ``key``, or ``None`` (also for an unreadable entry)."""
-        path = self.path(key)
+        """The cached image for ``key``, or ``None`` (also for a damaged entry)."""
         try:
-            with Image.open(path) as im:
-                return np.asarray(im.convert("RGB"))
+            image = np.load(self.path(key), allow_pickle=False)
         except (FileNotFoundError, NotADirectoryError):
             return None
-        except OSError:  # a damaged entry is a miss; it will be rewritten
+        except (OSError, ValueError, EOFError):  # damaged: a miss, rewritten by put()
             return None
+        if image.dtype != np.uint8 or image.ndim != 3:
+            return None
+        return image
 
     def put(self, key: str, image: np.ndarray) -> Path:
+        """Store ``image`` (uint8 HxWx3) under ``key``, atomically."""
         buffer = io.BytesIO()
-        Image.fromarray(image).save(buffer, format="PNG", compress_level=1)
+        np.save(buffer, np.ascontiguousarray(image, dtype=np.uint8), allow_pickle=False)
         return atomic_write_bytes(self.path(key), buffer.getvalue())

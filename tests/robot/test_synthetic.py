@@ -80,7 +80,7 @@ def test_cache_hit_returns_the_same_image(sensor, tmp_path):
     second = sensor.touch("F02", pose)
     assert not first.metadata["cached"] and second.metadata["cached"]
     np.testing.assert_array_equal(first.image, second.image)
-    assert len(list((tmp_path / "cache").rglob("*.png"))) == 1
+    assert len(list((tmp_path / "cache").rglob("*.npy"))) == 1
     assert (sensor.hits, sensor.misses) == (1, 1)
 
 
@@ -138,3 +138,14 @@ def test_catalogue_object_is_accepted(tmp_path):
     cat = load_catalogue()
     sensor = SyntheticSensor(cat, use_cache=False)
     assert sensor.fabrics == tuple(cat)
+
+
+def test_a_damaged_cache_entry_is_rendered_again(sensor):
+    pose = TouchPose(yaw_deg=-30.0, depth_mm=0.45)
+    first = sensor.touch("F07", pose)
+    path = sensor.cache.path(sensor.key("F07", pose))
+    path.write_bytes(b"\x93NUMPY garbage")  # what a disk fault might leave
+    again = sensor.touch("F07", pose)
+    assert not again.metadata["cached"]
+    np.testing.assert_array_equal(again.image, first.image)
+    assert sensor.touch("F07", pose).metadata["cached"]

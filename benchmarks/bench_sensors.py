@@ -1,0 +1,116 @@
+"""Speed of the tactile data sources: synthetic render (cold, fresh, cached) and replay.
+
+Run from the repository root::
+
+    PYTHONPATH=$PWD python benchmarks/bench_sensors.py [--touches 30]
+
+Prints, for each path, the median and 90th-percentile milliseconds per touch
+and the images per second (1 / mean). Targets (issue 4): a cached touch under
+5 ms, a fresh render under 0.5 s.
+
+- *cold*: the first touch in a fresh process (taxim loads its calibration and
+  JAX compiles the renderer) — paid once per process, and only on a cache miss;
+- *first touch of a fabric*: builds that fabric's 40 mm height map (memoised);
+- *fresh*: a new pose of a fabric already seen (what a simulated trial pays);
+- *cached*: the same poses again from the on-disk cache, by a new sensor;
+- *replay*: a recorded data set of PNG files (written here from synthetic touches).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from robot.replay import ReplaySensor
+from robot.sensor import TouchPose, sample_pose
+from robot.synthetic import SyntheticSensor
+
+
+def _row(label: str, seconds: list[float]) -> str:
+    ms = sorted(1000.0 * s for s in seconds)
+    p90 = ms[min(len(ms) - 1, round(0.9 * (len(ms) - 1)))]
+    rate = 1000.0 / statistics.fmean(ms)
+    return f"{label:<34} {len(ms):>4} {statistics.median(ms):>10.2f} {p90:>10.2f} {rate:>10.1f}"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--touches", type=int, default=30, help="touches per measurement")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    n = args.touches
+    rng = np.random.default_rng(args.seed)
+    fabrics = ["F01", "F11", "F14", "F18", "F20"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = Path(tmp) / "cache"
+        sensor = SyntheticSensor(cache_dir=cache)
+
+        t0 = time.perf_counter()
+        sensor.touch(fabrics[0], TouchPose())
+        rows.append(_row("cold (taxim init + JIT, 1st touch)", [time.perf_counter() - t0]))
+
+        firsts = []
+        for fabric in fabrics[1:]:
+            t0 = time.perf_counter()
+            sensor.touch(fabric, TouchPose())
+            firsts.append(time.perf_counter() - t0)
+        rows.append(_row("first touch of a fabric", firsts))
+
+        poses = [(fabrics[i % len(fabrics)], sample_pose(rng)) for i in range(n)]
+        fresh, images = [], []
+        for fabric, pose in poses:
+            t0 = time.perf_counter()
+            reading = sensor.touch(fabric, pose)
+            fresh.append(time.perf_counter() - t0)
+            images.append((fabric, reading.image))
+        rows.append(_row("fresh render (+ cache write)", fresh))
+
+        uncached = SyntheticSensor(use_cache=False)
+        plain = []
+        for fabric, pose in poses[: max(5, n // 3)]:
+            t0 = time.perf_counter()
+            uncached.touch(fabric, pose)
+            plain.append(time.perf_counter() - t0)
+        rows.append(_row("fresh render (no cache)", plain))
+
+        again = SyntheticSensor(cache_dir=cache)
+        cached = []
+        for fabric, pose in poses:
+            t0 = time.perf_counter()
+            reading = again.touch(fabric, pose)
+            cached.append(time.perf_counter() - t0)
+            assert reading.metadata["cached"]
+        rows.append(_row("cached (disk)", cached))
+
+        root = Path(tmp) / "dataset"
+        for k, (fabric, image) in enumerate(images):
+            (root / fabric).mkdir(parents=True, exist_ok=True)
+            Image.fromarray(image).save(root / fabric / f"{k:04d}.png")
+        replay = ReplaySensor(root)
+        replay.reset(seed=args.seed)
+        counts: dict[str, int] = {}
+        replayed = []
+        for fabric, _image in images:
+            counts[fabric] = counts.get(fabric, 0) + 1
+            t0 = time.perf_counter()
+            replay.touch(fabric, TouchPose())
+            replayed.append(time.perf_counter() - t0)
+        rows.append(_row("replay (PNG data set)", replayed))
+
+    print(f"{'path':<34} {'n':>4} {'median ms':>10} {'p90 ms':>10} {'images/s':>10}")
+    print("\n".join(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
