@@ -32,9 +32,10 @@ Examples
 
 from __future__ import annotations
 
+import importlib
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -52,6 +53,8 @@ __all__ = [
     "TouchPose",
     "check_image",
     "check_sensor",
+    "make_sensor",
+    "register_sensor",
     "sample_pose",
     "simulated_duration",
 ]
@@ -368,3 +371,51 @@ def check_sensor(
         faults.append("touch of an unknown fabric returned a reading, expected SensorError")
     if faults:
         raise SensorCheckError(faults)
+
+
+# --------------------------------------------------------------------------- registry
+
+SENSORS: dict[str, str | Callable[..., Sensor]] = {
+    "synthetic": "robot.synthetic:SyntheticSensor",
+    "replay": "robot.replay:ReplaySensor",
+}
+"""Sensor kinds by name: a factory, or ``"module:attribute"`` imported on first use."""
+
+
+def register_sensor(kind: str, factory: str | Callable[..., Sensor]) -> None:
+    """Make ``make_sensor(kind, ...)`` build sensors with ``factory`` (e.g. a live GelSight)."""
+    SENSORS[kind] = factory
+
+
+def make_sensor(kind: str = "synthetic", **options: Any) -> Sensor:
+    """Build a sensor by kind name, like ``gymnasium.make``.
+
+    Parameters
+    ----------
+    kind
+        A registered kind: ``synthetic`` (options of
+        :class:`robot.synthetic.SyntheticSensor`) or ``replay`` (options of
+        :class:`robot.replay.ReplaySensor`, ``root`` required), or one added
+        with :func:`register_sensor`.
+    **options
+        Passed to the factory.
+
+    Examples
+    --------
+    >>> make_sensor("replay", root="/no/such/folder")
+    Traceback (most recent call last):
+    ...
+    robot.errors.SensorError: /no/such/folder: replay data set folder not found
+    """
+    try:
+        factory = SENSORS[kind]
+    except KeyError:
+        raise SensorError(f"unknown sensor {kind!r} (known: {', '.join(sorted(SENSORS))})") \
+            from None
+    if isinstance(factory, str):
+        module, _, attribute = factory.partition(":")
+        factory = getattr(importlib.import_module(module), attribute)
+    try:
+        return factory(**options)
+    except TypeError as exc:
+        raise SensorError(f"sensor {kind!r}: {exc}") from None

@@ -131,3 +131,20 @@ def test_np_random_is_seeded_by_reset():
     first = sensor.np_random.random()
     sensor.reset(seed=3)
     assert sensor.np_random.random() == first
+
+
+def test_make_sensor_builds_registered_kinds(tmp_path):
+    from robot.replay import ReplaySensor
+    from robot.sensor import make_sensor, register_sensor
+
+    (tmp_path / "F1").mkdir()
+    from PIL import Image
+
+    Image.new("RGB", (320, 240), (1, 2, 3)).save(tmp_path / "F1" / "a.png")
+    assert isinstance(make_sensor("replay", root=tmp_path), ReplaySensor)
+    register_sensor("good", _GoodSensor)
+    assert isinstance(make_sensor("good"), _GoodSensor)
+    with pytest.raises(SensorError, match="unknown sensor 'gelsight9'"):
+        make_sensor("gelsight9")
+    with pytest.raises(SensorError, match=r"sensor 'replay': .*unexpected keyword"):
+        make_sensor("replay", root=tmp_path, colour="red")
