@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import math
+import zlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -50,7 +51,9 @@ def contact_sheet(
     touches
         Touches per fabric, laid out in a near-square block.
     seed
-        Seed of the poses (fabric ``i`` uses ``seed + i``).
+        Seed of the poses; a fabric's poses come from
+        ``numpy.random.default_rng([seed, crc32(fabric id)])``, so they do not
+        depend on which other fabrics are shown.
     scale
         Size of each touch relative to 320x240.
     columns
@@ -76,14 +79,15 @@ def contact_sheet(
     draw = ImageDraw.Draw(sheet)
     font = ImageFont.load_default()
     for index, fabric in enumerate(fabrics):
-        rng = np.random.default_rng(seed + index)
+        stream = [seed, zlib.crc32(fabric.encode("utf-8"))]
+        rng = np.random.default_rng(stream)
         gx, gy = index % grid_cols, index // grid_cols
         x0 = _GAP_PX + gx * (cell_w + _GAP_PX)
         y0 = _GAP_PX + gy * (cell_h + _GAP_PX)
         label = f"{fabric}  {names.get(fabric, '')}".strip()
         max_chars = max(4, cell_w // 6)
         draw.text((x0 + 2, y0 + 2), label[:max_chars], fill=(235, 235, 235), font=font)
-        sensor.reset(seed=seed + index)
+        sensor.reset(seed=stream[1] + seed)
         for k in range(touches):
             reading = sensor.touch(fabric, sample_pose(rng, limits))
             thumb = Image.fromarray(reading.image)
@@ -95,7 +99,8 @@ def contact_sheet(
 
 def write_contact_sheet(path: str | Path, sheet: Image.Image, *, colors: int | None = None) -> Path:
     """Write ``sheet`` as PNG atomically; ``colors`` quantises it (smaller files)."""
-    image = sheet.quantize(colors=colors, method=Image.Quantize.MEDIANCUT) if colors else sheet
+    image = (sheet.quantize(colors=colors, method=Image.Quantize.MEDIANCUT,
+                            dither=Image.Dither.NONE) if colors else sheet)
     buffer = io.BytesIO()
     image.save(buffer, format="PNG", optimize=True)
     return atomic_write_bytes(path, buffer.getvalue())

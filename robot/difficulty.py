@@ -38,6 +38,7 @@ Examples
 from __future__ import annotations
 
 import itertools
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -292,13 +293,16 @@ def measure_difficulty(sensor: Sensor, fabrics: Sequence[str] | None = None, *,
                        limits: PoseLimits | None = None) -> DifficultyResult:
     """Touch every fabric ``touches`` times at seeded poses and measure the difficulty.
 
-    Fabric ``i``'s poses come from ``numpy.random.default_rng([seed, i])``.
+    A fabric's poses come from ``numpy.random.default_rng([seed, crc32(fabric id)])``,
+    so they do not depend on which other fabrics are measured (and a subset
+    reuses the touches cached by a run on the whole catalogue).
     """
     fabrics = list(fabrics if fabrics is not None else sensor.fabrics or ())
     rows, labels = [], []
-    for i, fabric in enumerate(fabrics):
-        rng = np.random.default_rng([seed, i])
-        sensor.reset(seed=seed + i)
+    for fabric in fabrics:
+        stream = [seed, zlib.crc32(fabric.encode("utf-8"))]
+        rng = np.random.default_rng(stream)
+        sensor.reset(seed=stream[1] + seed)
         for _ in range(touches):
             reading = sensor.touch(fabric, sample_pose(rng, limits))
             rows.append(texture_features(reading.image))
