@@ -87,8 +87,11 @@ def run_fabrics(args: argparse.Namespace) -> int:
     names = {f: sensor.catalogue[f].name for f in chosen}
     sheet = contact_sheet(sensor, chosen, names=names, touches=args.touches, seed=args.seed,
                           scale=args.scale, columns=args.columns)
-    path = write_contact_sheet(Path(args.out) / "fabrics-contact-sheet.png", sheet,
-                               colors=args.colors)
+    target = Path(args.out) / "fabrics-contact-sheet.png"
+    try:
+        path = write_contact_sheet(target, sheet, colors=args.colors)
+    except OSError as exc:
+        raise SensorError(f"{target}: cannot write ({exc.strerror or exc})") from None
     print(f"contact sheet: {len(chosen)} fabrics x {args.touches} touches -> {path} "
           f"({sensor.misses} rendered, {sensor.hits} from the cache)")
     return 0
@@ -107,7 +110,10 @@ def run_difficulty(args: argparse.Namespace) -> int:
                                 trials=args.trials)
     print(result.summary())
     if args.out:
-        path = atomic_write_text(Path(args.out) / "difficulty.json",
-                                 json.dumps(result.as_dict(), indent=2) + "\n")
+        target = Path(args.out) / "difficulty.json"
+        try:
+            path = atomic_write_text(target, json.dumps(result.as_dict(), indent=2) + "\n")
+        except OSError as exc:
+            raise SensorError(f"{target}: cannot write ({exc.strerror or exc})") from None
         print(f"written: {path}")
     return 0

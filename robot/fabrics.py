@@ -166,6 +166,15 @@ class _CatalogueFile(BaseModel):
     description: str = ""
     render: RenderSettings = RenderSettings()
     defaults: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("defaults")
+    @classmethod
+    def _defaults_are_fabric_fields(cls, defaults: dict[str, Any]) -> dict[str, Any]:
+        allowed = set(FabricParams.model_fields) - {"id", "name"}
+        unknown = sorted(set(defaults) - allowed)
+        if unknown:
+            raise ValueError(f"not fabric parameters: {', '.join(unknown)}")
+        return defaults
     fabrics: list[_FabricEntry] = Field(min_length=1)
 
 

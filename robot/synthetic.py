@@ -177,15 +177,21 @@ class SyntheticSensor(Sensor):
     def fabrics(self) -> tuple[str, ...]:
         return tuple(self.catalogue)
 
+    @staticmethod
+    def _rounded(pose: TouchPose) -> TouchPose:
+        """The pose as rendered and keyed: to 1e-6 deg / mm, so a key names one image."""
+        return TouchPose(yaw_deg=round(pose.yaw_deg, 6), x_mm=round(pose.x_mm, 6),
+                         y_mm=round(pose.y_mm, 6), depth_mm=round(pose.depth_mm, 6))
+
     def key(self, fabric: str, pose: TouchPose) -> str:
         """The cache key of a touch (renderer, fabric parameters, render settings, pose)."""
         params = self._params(fabric)
+        r = self._rounded(pose)
         return touch_key(
             renderer=RENDERER_VERSION,
             fabric=params.param_hash,
             render=self.catalogue.render.model_dump(),
-            pose=[round(pose.yaw_deg, 6), round(pose.x_mm, 6), round(pose.y_mm, 6),
-                  round(pose.depth_mm, 6)],
+            pose=[r.yaw_deg, r.x_mm, r.y_mm, r.depth_mm],
         )
 
     def _params(self, fabric: str) -> FabricParams:
@@ -204,7 +210,7 @@ class SyntheticSensor(Sensor):
         cached = image is not None
         if image is None:
             settings = self.catalogue.render
-            image = render_touch(params, pose, noise_sd=settings.noise_sd,
+            image = render_touch(params, self._rounded(pose), noise_sd=settings.noise_sd,
                                  gain_jitter=settings.gain_jitter, shadow=settings.shadow,
                                  noise_seed=int(key[:16], 16))
             if self.cache is not None:

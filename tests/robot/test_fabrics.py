@@ -155,6 +155,8 @@ def test_small_catalogue_loads(tmp_path):
     (GOOD.replace("kind: fabric-catalogue", "kind: fabric-catalogue\nrender: {noise_sd: -1}"),
      r"cat\.yaml: line 2: render\.noise_sd"),
     ("kind: fabric-catalogue\nfabrics: [\n", r"cat\.yaml: line \d+: not valid YAML"),
+    (GOOD.replace("fabrics:", "defaults: {thickness: 2}\nfabrics:"),
+     r"cat\.yaml: line 2: defaults: Value error, not fabric parameters: thickness"),
 ])
 def test_bad_catalogue_names_file_line_and_field(tmp_path, text, expected):
     with pytest.raises(CatalogueError, match=expected):

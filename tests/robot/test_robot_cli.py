@@ -52,3 +52,13 @@ def test_difficulty_command_writes_json(tmp_path, capsys):
     assert result["fabrics"] == ["F14", "F18", "F16"] and result["touches"] == 3
     assert 0.0 <= result["afc_accuracy"] <= 1.0
     assert "1-NN accuracy" in capsys.readouterr().out
+
+
+def test_unwritable_output_is_one_error_line(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")  # --out names a file, not a folder
+    code = main(["robot", "fabrics", "--out", str(blocker), "--fabrics", "F14", "--touches", "1",
+                 "--scale", "0.1"])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot write" in err[0]
