@@ -64,6 +64,17 @@ def register_sensor_commands(robot_sub: argparse._SubParsersAction) -> None:
     _add_catalogue_args(difficulty)
     difficulty.set_defaults(func=run_difficulty)
 
+    dataset = robot_sub.add_parser(
+        "dataset", help="check a recorded tactile data set for replay (reads every image)")
+    dataset.add_argument("root", help="the data set's folder")
+    dataset.add_argument("--pattern", default="{fabric}/{sample}.{ext}",
+                         help="relative path pattern (default: %(default)s)")
+    dataset.add_argument("--resize", action="store_true",
+                         help="accept images of another size (resized to 320x240 on replay)")
+    dataset.add_argument("--min-samples", type=int, default=1,
+                         help="fewest samples a fabric may have (default: 1)")
+    dataset.set_defaults(func=run_dataset)
+
 
 def _sensor_and_fabrics(args: argparse.Namespace):
     from robot.synthetic import SyntheticSensor
@@ -116,4 +127,16 @@ def run_difficulty(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise SensorError(f"{target}: cannot write ({exc.strerror or exc})") from None
         print(f"written: {path}")
+    return 0
+
+
+def run_dataset(args: argparse.Namespace) -> int:
+    from robot.replay import ReplaySensor
+
+    sensor = ReplaySensor(args.root, pattern=args.pattern, resize=args.resize,
+                          min_samples=args.min_samples)
+    sensor.verify()
+    counts = {fabric: len(sensor.samples(fabric)) for fabric in sensor.fabrics}
+    print(f"{args.root}: {len(counts)} fabrics, {sum(counts.values())} images, "
+          f"{min(counts.values())}-{max(counts.values())} per fabric; all readable")
     return 0

@@ -62,3 +62,19 @@ def test_unwritable_output_is_one_error_line(tmp_path, capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot write" in err[0]
+
+
+def test_dataset_command_checks_every_image(tmp_path, capsys):
+    for fabric, n in (("F1", 2), ("F2", 3)):
+        (tmp_path / fabric).mkdir()
+        for k in range(n):
+            Image.new("RGB", (320, 240), (k, 9, 9)).save(tmp_path / fabric / f"{k}.png")
+    assert main(["robot", "dataset", str(tmp_path)]) == 0
+    assert "2 fabrics, 5 images, 2-3 per fabric" in capsys.readouterr().out
+    Image.new("RGB", (64, 48)).save(tmp_path / "F2" / "small.jpg")
+    (tmp_path / "F1" / "broken.png").write_bytes(b"\x89PNG broken")
+    assert main(["robot", "dataset", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2
+    assert any("F1/broken.png: cannot read image" in line for line in err)
+    assert any("F2/small.jpg: image is 64x48, expected 320x240" in line for line in err)
