@@ -12,6 +12,7 @@ and the images per second (1 / mean). Targets (issue 4): a cached touch under
   JAX compiles the renderer) — paid once per process, and only on a cache miss;
 - *first touch of a fabric*: builds that fabric's 40 mm height map (memoised);
 - *fresh*: a new pose of a fabric already seen (what a simulated trial pays);
+- *batched*: fresh touches rendered 8 at a time by ``touch_many`` (per image);
 - *cached*: the same poses again from the on-disk cache, by a new sensor;
 - *replay*: a recorded data set of PNG files (written here from synthetic touches).
 """
@@ -82,6 +83,17 @@ def main() -> int:
             uncached.touch(fabric, pose)
             plain.append(time.perf_counter() - t0)
         rows.append(_row("fresh render (no cache)", plain))
+
+        batched_sensor = SyntheticSensor(use_cache=False)
+        batch = poses[: 2 * 8]
+        t0 = time.perf_counter()
+        batched_sensor.touch_many(batch[:8])  # compiles the batched renderer once
+        compile_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        batched_sensor.touch_many(batch[8:])
+        per_image = (time.perf_counter() - t0) / len(batch[8:])
+        rows.append(_row("fresh, batched touch_many (8)", [per_image]))
+        rows.append(_row("  first batch (compiles, per image)", [compile_s / 8]))
 
         again = SyntheticSensor(cache_dir=cache)
         cached = []

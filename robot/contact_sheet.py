@@ -53,7 +53,7 @@ def contact_sheet(
     seed
         Seed of the poses; a fabric's poses come from
         ``numpy.random.default_rng([seed, crc32(fabric id)])``, so they do not
-        depend on which other fabrics are shown.
+        depend on which other fabrics are shown; the sensor is reset with ``seed``.
     scale
         Size of each touch relative to 320x240.
     columns
@@ -78,19 +78,21 @@ def contact_sheet(
                               grid_rows * cell_h + (grid_rows + 1) * _GAP_PX), (24, 24, 24))
     draw = ImageDraw.Draw(sheet)
     font = ImageFont.load_default()
+    requests = []
+    for fabric in fabrics:
+        rng = np.random.default_rng([seed, zlib.crc32(fabric.encode("utf-8"))])
+        requests += [(fabric, sample_pose(rng, limits)) for _ in range(touches)]
+    sensor.reset(seed=seed)
+    readings = sensor.touch_many(requests)  # batched where the backend can
     for index, fabric in enumerate(fabrics):
-        stream = [seed, zlib.crc32(fabric.encode("utf-8"))]
-        rng = np.random.default_rng(stream)
         gx, gy = index % grid_cols, index // grid_cols
         x0 = _GAP_PX + gx * (cell_w + _GAP_PX)
         y0 = _GAP_PX + gy * (cell_h + _GAP_PX)
         label = f"{fabric}  {names.get(fabric, '')}".strip()
         max_chars = max(4, cell_w // 6)
         draw.text((x0 + 2, y0 + 2), label[:max_chars], fill=(235, 235, 235), font=font)
-        sensor.reset(seed=stream[1] + seed)
         for k in range(touches):
-            reading = sensor.touch(fabric, sample_pose(rng, limits))
-            thumb = Image.fromarray(reading.image)
+            thumb = Image.fromarray(readings[index * touches + k].image)
             if (tw, th) != (IMAGE_WIDTH, IMAGE_HEIGHT):
                 thumb = thumb.resize((tw, th), Image.Resampling.LANCZOS)
             sheet.paste(thumb, (x0 + (k % per_row) * tw, y0 + _LABEL_PX + (k // per_row) * th))

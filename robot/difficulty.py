@@ -299,12 +299,13 @@ def measure_difficulty(sensor: Sensor, fabrics: Sequence[str] | None = None, *,
     """
     fabrics = list(fabrics if fabrics is not None else sensor.fabrics or ())
     rows, labels = [], []
+    requests = []
     for fabric in fabrics:
-        stream = [seed, zlib.crc32(fabric.encode("utf-8"))]
-        rng = np.random.default_rng(stream)
-        sensor.reset(seed=stream[1] + seed)
-        for _ in range(touches):
-            reading = sensor.touch(fabric, sample_pose(rng, limits))
-            rows.append(texture_features(reading.image))
-            labels.append(fabric)
+        rng = np.random.default_rng([seed, zlib.crc32(fabric.encode("utf-8"))])
+        requests += [(fabric, sample_pose(rng, limits)) for _ in range(touches)]
+    sensor.reset(seed=seed)
+    for fabric, reading in zip([f for f, _ in requests], sensor.touch_many(requests),
+                               strict=True):
+        rows.append(texture_features(reading.image))
+        labels.append(fabric)
     return difficulty_from_features(np.array(rows), labels, seed=seed, trials=trials, k=k)

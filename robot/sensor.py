@@ -251,6 +251,11 @@ class Sensor(ABC):
             If the fabric is unknown to this sensor or its data cannot be read.
         """
 
+    def touch_many(self, requests: Sequence[tuple[str, TouchPose]]) -> list[TactileReading]:
+        """Touch several ``(fabric, pose)`` pairs in order; same result as calling
+        :meth:`touch` for each. Backends that can batch (synthetic) override it."""
+        return [self.touch(fabric, pose) for fabric, pose in requests]
+
     def close(self) -> None:  # noqa: B027 - optional hook, like gymnasium.Env.close
         """Release devices and files (nothing by default)."""
 
@@ -355,6 +360,14 @@ def check_sensor(
 
     first = run_once()
     second = run_once()
+    sensor.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    batch = [(fabric, sample_pose(rng)) for fabric in fabrics for _ in range(touches)]
+    many = [np.asarray(r.image) for r in sensor.touch_many(batch)]
+    if len(many) != len(first) or any(
+        a.shape != b.shape or not np.array_equal(a, b) for a, b in zip(first, many, strict=False)
+    ):
+        faults.append("touch_many gave other images than the same touches one by one")
     if len(first) == len(second) and any(
         a.shape != b.shape or not np.array_equal(a, b) for a, b in zip(first, second, strict=True)
     ):

@@ -149,3 +149,19 @@ def test_a_damaged_cache_entry_is_rendered_again(sensor):
     assert not again.metadata["cached"]
     np.testing.assert_array_equal(again.image, first.image)
     assert sensor.touch("F07", pose).metadata["cached"]
+
+
+def test_batched_touches_equal_single_touches(tmp_path):
+    rng = np.random.default_rng(21)
+    requests = [(f, sample_pose(rng)) for f in ("F01", "F12", "F16") for _ in range(4)]
+    batched = SyntheticSensor(use_cache=False).touch_many(requests)  # 12 = one full batch + 4
+    single = SyntheticSensor(use_cache=False)
+    for (fabric, pose), reading in zip(requests, batched, strict=True):
+        np.testing.assert_array_equal(reading.image, single.touch(fabric, pose).image)
+        assert reading.metadata["fabric"] == fabric
+    # a batch mixing cache hits and misses keeps the order
+    sensor = SyntheticSensor(cache_dir=tmp_path / "c")
+    sensor.touch(*requests[5])
+    mixed = sensor.touch_many(requests[4:8])
+    assert [r.metadata["cached"] for r in mixed] == [False, True, False, False]
+    np.testing.assert_array_equal(mixed[1].image, batched[5].image)
