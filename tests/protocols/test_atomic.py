@@ -87,3 +87,14 @@ def test_corrupt_line_inside_the_log_is_an_error(tmp_path):
     path.write_bytes(b'{"seq": 0}\nnot json\n{"seq": 2}\n')
     with pytest.raises(RecordError, match=r"events.jsonl: line 2: not a JSON event"):
         list(read_event_log(path))
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        target = atomic_write_text(tmp_path / "a.tsv", "x\n")
+        plain = tmp_path / "b.tsv"
+        plain.write_text("x\n")
+    finally:
+        os.umask(old)
+    assert target.stat().st_mode & 0o777 == plain.stat().st_mode & 0o777 == 0o644
