@@ -32,9 +32,10 @@ Examples
 
 from __future__ import annotations
 
+import importlib
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -52,7 +53,10 @@ __all__ = [
     "TouchPose",
     "check_image",
     "check_sensor",
+    "make_sensor",
+    "register_sensor",
     "sample_pose",
+    "simulated_duration",
 ]
 
 IMAGE_HEIGHT = 240
@@ -173,6 +177,20 @@ def sample_pose(
         depth_mm=float(low + (high - low) * u[3]),
         platform=platform,
     )
+
+
+def simulated_duration(pose: TouchPose, *, dwell_s: float = 1.0,
+                       press_speed_mm_s: float = 2.0) -> float:
+    """Seconds a press at ``pose`` takes when it is simulated or replayed.
+
+    ``dwell_s + 2 * depth_mm / press_speed_mm_s``: press in, dwell, release.
+
+    Examples
+    --------
+    >>> simulated_duration(TouchPose(depth_mm=0.5))
+    1.5
+    """
+    return float(dwell_s + 2.0 * pose.depth_mm / press_speed_mm_s)
 
 
 @dataclass(frozen=True)
@@ -353,3 +371,51 @@ def check_sensor(
         faults.append("touch of an unknown fabric returned a reading, expected SensorError")
     if faults:
         raise SensorCheckError(faults)
+
+
+# --------------------------------------------------------------------------- registry
+
+SENSORS: dict[str, str | Callable[..., Sensor]] = {
+    "synthetic": "robot.synthetic:SyntheticSensor",
+    "replay": "robot.replay:ReplaySensor",
+}
+"""Sensor kinds by name: a factory, or ``"module:attribute"`` imported on first use."""
+
+
+def register_sensor(kind: str, factory: str | Callable[..., Sensor]) -> None:
+    """Make ``make_sensor(kind, ...)`` build sensors with ``factory`` (e.g. a live GelSight)."""
+    SENSORS[kind] = factory
+
+
+def make_sensor(kind: str = "synthetic", **options: Any) -> Sensor:
+    """Build a sensor by kind name, like ``gymnasium.make``.
+
+    Parameters
+    ----------
+    kind
+        A registered kind: ``synthetic`` (options of
+        :class:`robot.synthetic.SyntheticSensor`) or ``replay`` (options of
+        :class:`robot.replay.ReplaySensor`, ``root`` required), or one added
+        with :func:`register_sensor`.
+    **options
+        Passed to the factory.
+
+    Examples
+    --------
+    >>> make_sensor("replay", root="/no/such/folder")
+    Traceback (most recent call last):
+    ...
+    robot.errors.SensorError: /no/such/folder: replay data set folder not found
+    """
+    try:
+        factory = SENSORS[kind]
+    except KeyError:
+        raise SensorError(f"unknown sensor {kind!r} (known: {', '.join(sorted(SENSORS))})") \
+            from None
+    if isinstance(factory, str):
+        module, _, attribute = factory.partition(":")
+        factory = getattr(importlib.import_module(module), attribute)
+    try:
+        return factory(**options)
+    except TypeError as exc:
+        raise SensorError(f"sensor {kind!r}: {exc}") from None
