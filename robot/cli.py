@@ -19,6 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     robot_sub = robot.add_subparsers(dest="robot_command", metavar="COMMAND")
     robot.set_defaults(func=lambda args: (robot.print_help(), 2)[1])
     register_sensor_commands(robot_sub)
+    register_run_commands(robot_sub)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -110,4 +111,37 @@ def run_difficulty(args: argparse.Namespace) -> int:
         path = atomic_write_text(Path(args.out) / "difficulty.json",
                                  json.dumps(result.as_dict(), indent=2) + "\n")
         print(f"written: {path}")
+    return 0
+
+
+# --------------------------------------------------------------------------- runs
+
+
+def register_run_commands(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot run PROTOCOL.yaml [--matched-to DATA_DIR]``."""
+    run = robot_sub.add_parser(
+        "run", help="run robot trials from a robot-run protocol (resumable)",
+        description="Run the strategies of a robot-run protocol and write trials, touches "
+                    "and rounds records under OUT/robot/<run>/. A rerun skips finished trials.")
+    run.add_argument("protocol", metavar="PROTOCOL.yaml",
+                     help="a robot-run protocol file, or the name of a shipped one "
+                          "(e.g. robot-default)")
+    run.add_argument("--out", default="robot-output", metavar="DIR",
+                     help="data folder for the records (default: %(default)s)")
+    run.add_argument("--matched-to", metavar="DATA_DIR",
+                     help="repeat every human trial under DATA_DIR with its touch budget")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=run_robot)
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    from robot.run import run_protocol
+
+    summary = run_protocol(args.protocol, args.out, matched_to=args.matched_to,
+                           progress=not args.no_progress)
+    print(f"robot: {summary.trials_run} trial(s) run, {summary.trials_skipped} already done, "
+          f"{len(summary.runs)} run(s) under {Path(args.out) / 'robot'}")
+    if summary.raised_budgets:
+        print(f"robot: {summary.raised_budgets} human trial(s) had fewer than 5 touches; "
+              "their robot budget was raised to 5")
     return 0

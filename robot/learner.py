@@ -1,0 +1,273 @@
+"""The in-trial learner: model update on the comparison touches, prediction for the reference.
+
+As in the paper (section III-B) and ARCHITECTURE.md ("Robot method"):
+
+- every comparison touch is a training sample labelled with its platform
+  (1-4); with data augmentation it enters the training set as
+  ``rotations`` (10) randomly rotated copies;
+- the model is trained ``epochs_initial`` (10) epochs after the initial five
+  touches and ``epochs_per_round`` (10) more after every new touch; training
+  continues (same weights, same optimiser), it never restarts;
+- the reference touch(es) are seen as ``reference_copies`` (10) rotated
+  copies; the prediction averages the softmax over the copies, and the MC
+  samples (``mc_samples`` dropout masks, :mod:`robot.mc_dropout`) feed the
+  strategies.
+
+Rotations never leave black corners: every copy is the largest 3:4 rectangle
+that fits inside the image at *any* angle (its diagonal is the image height,
+so 144 × 192 px of a 240 × 320 image), cut out at the copy's angle and
+resampled to ``input_size`` (:func:`rotated_crops`).
+
+Two training regimes (``train_layers``):
+
+- ``"all"`` — the paper's algorithm: every layer trained, batch norm in
+  training mode;
+- ``"head"`` — the fast default: the deterministic trunk (everything before
+  the first dropout point) is frozen after its batch-norm statistics are set
+  once per trial from the unlabelled initial touches (data-dependent
+  initialisation, Krähenbühl et al. 2016); only the stochastic head is
+  trained, on trunk features computed once per copy and cached. Random
+  convolutional features are known to be strong texture descriptors
+  (Ustyuzhaninov et al. 2017, "What does it take to generate natural
+  textures?"), and the trunk runs once per touch instead of once per copy per
+  epoch, which is what brings a round under a second on two CPU cores.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F  # noqa: N812
+from torch import Tensor, nn
+
+from robot.inception import InceptionNet, build_model
+from robot.mc_dropout import mc_dropout, stochastic_head
+
+__all__ = ["Learner", "LearnerSettings", "rotated_crops", "to_tensor"]
+
+
+@dataclass(frozen=True)
+class LearnerSettings:
+    """Model and training settings of one robot run (see the module docstring)."""
+
+    model: str = "inception-s"
+    weights: str | None = None
+    dropout: float = 0.25
+    dropout_after: tuple[str, ...] = ("avgpool",)
+    train_layers: str = "head"
+    input_size: tuple[int, int] = (72, 96)
+    augment: bool = True
+    rotations: int = 10
+    reference_copies: int = 10
+    epochs_initial: int = 10
+    epochs_per_round: int = 10
+    batch_size: int = 32
+    lr: float = 1e-3
+    head_lr: float = 1e-2
+    mc_samples: int = 50
+
+
+def to_tensor(image: np.ndarray) -> Tensor:
+    """``uint8 [H, W, 3]`` → ``float32 [3, H, W]`` in ``[-1, 1]``."""
+    t = torch.from_numpy(np.array(image, dtype=np.uint8, copy=True)).permute(2, 0, 1).float()
+    return t / 127.5 - 1.0
+
+
+def rotated_crops(image: Tensor, angles_deg: np.ndarray, size: tuple[int, int]) -> Tensor:
+    """Rotate-then-crop copies of one image: ``[3, H, W]`` → ``[n, 3, size]``.
+
+    Each copy is the centred 3:4 rectangle whose diagonal equals the image's
+    smaller side (so it lies inside the image at every angle: no black
+    corners), rotated by its angle and resampled bilinearly to ``size``
+    (``(rows, cols)``). When ``size`` is at least 2× smaller than the crop, the
+    image is first box-filtered by that factor (no aliasing).
+
+    Examples
+    --------
+    >>> img = torch.ones(3, 240, 320)
+    >>> out = rotated_crops(img, np.array([0.0, 45.0, 123.0]), (72, 96))
+    >>> out.shape, bool(out.min() == 1.0)
+    (torch.Size([3, 3, 72, 96]), True)
+    """
+    _, height, width = image.shape
+    diagonal = min(height, width)
+    crop_h, crop_w = 0.6 * diagonal, 0.8 * diagonal  # 3:4:5 triangle
+    factor = max(1, int(min(crop_h / size[0], crop_w / size[1])))
+    if factor > 1:
+        image = F.avg_pool2d(image.unsqueeze(0), factor).squeeze(0)
+    src = image.unsqueeze(0).expand(len(angles_deg), *image.shape)
+    theta = torch.zeros(len(angles_deg), 2, 3)
+    rad = torch.as_tensor(np.radians(np.asarray(angles_deg, dtype=np.float64)),
+                          dtype=torch.float32)
+    c, s = torch.cos(rad), torch.sin(rad)
+    # output (x, y) in [-1, 1] -> pixel offset R(angle) @ (x * w/2, y * h/2) -> input [-1, 1]
+    theta[:, 0, 0] = c * crop_w / width
+    theta[:, 0, 1] = -s * crop_h / width
+    theta[:, 1, 0] = s * crop_w / height
+    theta[:, 1, 1] = c * crop_h / height
+    grid = F.affine_grid(theta, [len(angles_deg), 3, *size], align_corners=False)
+    return F.grid_sample(src, grid, mode="bilinear", padding_mode="border",
+                         align_corners=False)
+
+
+class Learner:
+    """The model of one trial: observe touches, update, predict for the reference.
+
+    Parameters
+    ----------
+    settings
+        :class:`LearnerSettings`.
+    seed
+        Seeds the weights, the rotation angles, the batches and the dropout
+        masks: the same seed and touches give the same predictions.
+    """
+
+    def __init__(self, settings: LearnerSettings, seed: int) -> None:
+        self.settings = settings
+        if settings.train_layers not in ("all", "head"):
+            raise ValueError(f"train_layers must be 'all' or 'head', not {settings.train_layers!r}")
+        sequence = np.random.SeedSequence([int(seed), 0x7A27])
+        init_seed, rng_seed, torch_seed = sequence.generate_state(3)
+        self.rng = np.random.default_rng(int(rng_seed))
+        self.generator = torch.Generator().manual_seed(int(torch_seed))
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(int(init_seed))
+            self.net: InceptionNet = build_model(
+                settings.model, num_classes=4, dropout=settings.dropout,
+                dropout_after=settings.dropout_after, weights=settings.weights)
+        for module in self.net.modules():
+            if hasattr(module, "generator"):
+                module.generator = self.generator
+        self.train_x: list[Tensor] = []  # per sample: [copies, 3, h, w]
+        self.train_y: list[int] = []
+        self.ref_x: list[Tensor] = []
+        self.train_h: list[Tensor] = []  # cached trunk features (head mode)
+        self.ref_h: list[Tensor] = []
+        self.calibrated = False
+        if settings.train_layers == "head":
+            for p in self.net.parameters():
+                p.requires_grad_(False)
+            head = self._head_parameters()
+            for p in head:
+                p.requires_grad_(True)
+            self.optimizer = torch.optim.Adam(head, lr=settings.head_lr)
+        else:
+            self.optimizer = torch.optim.Adam(self.net.parameters(), lr=settings.lr)
+
+    # ---------------------------------------------------------------- data
+
+    def _head_parameters(self) -> list[nn.Parameter]:
+        names = set(self.net.stages[self.net.split:]) | {"fc"}
+        return [p for n, p in self.net.named_parameters() if n.split(".")[0] in names]
+
+    def _copies(self, image: np.ndarray, n: int) -> Tensor:
+        angles = self.rng.uniform(0.0, 360.0, size=n) if n > 1 or self.settings.augment else (
+            np.zeros(1))
+        return rotated_crops(to_tensor(image), angles, self.settings.input_size)
+
+    def observe(self, platform: int, image: np.ndarray) -> None:
+        """Add one touch: platform 0 = reference, 1-4 = a labelled comparison sample."""
+        if platform == 0:
+            self.ref_x.append(self._copies(image, self.settings.reference_copies))
+        elif platform in (1, 2, 3, 4):
+            n = self.settings.rotations if self.settings.augment else 1
+            self.train_x.append(self._copies(image, n))
+            self.train_y.append(platform - 1)
+        else:
+            raise ValueError(f"platform must be 0-4, got {platform}")
+
+    def _features(self, batch: Tensor) -> Tensor:
+        with torch.no_grad(), mc_dropout(self.net):
+            return self.net.features(batch)
+
+    def _calibrate(self) -> None:
+        """Set the trunk's batch-norm statistics from every image seen so far (head mode).
+
+        One pass in training mode over all copies: each batch-norm layer
+        normalises with the batch's statistics and keeps them (cumulative
+        average of one batch), and the pass's output is those images' features.
+        """
+        images = torch.cat(self.train_x + self.ref_x)
+        for bn in (m for m in self.net.modules() if isinstance(m, nn.BatchNorm2d)):
+            bn.reset_running_stats()
+            bn.momentum = None
+        self.net.train()
+        with torch.no_grad():
+            features = self.net.features(images)
+        self.net.eval()
+        sizes = [len(x) for x in self.train_x + self.ref_x]
+        chunks = list(torch.split(features, sizes))
+        self.train_h = chunks[:len(self.train_x)]
+        self.ref_h = chunks[len(self.train_x):]
+        self.calibrated = True
+
+    def _sync_features(self) -> None:
+        if not self.calibrated:
+            self._calibrate()
+        while len(self.train_h) < len(self.train_x):
+            self.train_h.append(self._features(self.train_x[len(self.train_h)]))
+        while len(self.ref_h) < len(self.ref_x):
+            self.ref_h.append(self._features(self.ref_x[len(self.ref_h)]))
+
+    # ---------------------------------------------------------------- update
+
+    def update(self, epochs: int) -> None:
+        """Train ``epochs`` more epochs on every comparison copy so far (continued training)."""
+        if not self.train_x:
+            return
+        head = self.settings.train_layers == "head"
+        if head:
+            self._sync_features()
+            inputs = torch.cat(self.train_h)
+        else:
+            inputs = torch.cat(self.train_x)
+        labels = torch.cat([torch.full((len(x),), y, dtype=torch.long)
+                            for x, y in zip(self.train_x, self.train_y, strict=True)])
+        n = len(labels)
+        size = self.settings.batch_size
+        self.net.train()
+        if head:
+            self.net.eval()
+            for d in self.net.dropouts.values():
+                d.train()
+        for _ in range(epochs):
+            order = torch.randperm(n, generator=self.generator)
+            for start in range(0, n, size):
+                idx = order[start:start + size]
+                if not head and len(idx) < 2:  # batch norm needs two samples
+                    continue
+                batch = inputs[idx]
+                logits = self.net.stochastic(batch) if head else self.net(batch)
+                loss = F.cross_entropy(logits, labels[idx])
+                self.optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                self.optimizer.step()
+        self.net.eval()
+
+    # ---------------------------------------------------------------- prediction
+
+    def predict(self) -> np.ndarray:
+        """MC-dropout probabilities of the reference copies: ``[mc_samples, n_ref, 4]``."""
+        if not self.ref_x:
+            raise ValueError("no reference touch yet")
+        if self.settings.train_layers == "head":
+            self._sync_features()
+            features = torch.cat(self.ref_h)
+        else:
+            features = self._features(torch.cat(self.ref_x))
+        samples = self.settings.mc_samples if self.settings.dropout > 0 else 1
+        probs = stochastic_head(self.net, features, samples, self.generator)
+        return probs.double().numpy()
+
+    @property
+    def n_train(self) -> int:
+        """Comparison samples seen (touches, not copies)."""
+        return len(self.train_y)
+
+
+def epochs_for(settings: LearnerSettings, round_index: int) -> int:
+    """Epochs to train after a round (round 0: the initial phase)."""
+    return settings.epochs_initial if round_index == 0 else settings.epochs_per_round
+
