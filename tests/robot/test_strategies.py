@@ -1,0 +1,76 @@
+"""Strategy scores on hand-made probability arrays, checked against the formulas by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robot.strategies import YOTO, Entropy, RandomChoice, TopTwo, Variance, mean_entropy
+
+# two dropout masks, one reference copy, four platforms
+TWO_MASKS = np.array([[[0.6, 0.2, 0.1, 0.1]],
+                      [[0.2, 0.15, 0.55, 0.1]]])
+
+
+def test_variance_is_mean_over_copies_of_the_variance_over_masks():
+    # population variance of two values a, b is ((a - b) / 2) ** 2:
+    # platform 1: 0.6, 0.2 -> 0.04; 2: 0.2, 0.15 -> 0.000625; 3: 0.1, 0.55 -> 0.050625
+    np.testing.assert_allclose(Variance().score(TWO_MASKS), [0.04, 0.000625, 0.050625, 0.0])
+    assert Variance().select(TWO_MASKS) == 3
+    # a second copy where platform 1 varies a lot: (0.04 + 0.16) / 2 = 0.1 beats
+    # platform 3's (0.050625 + 0) / 2
+    two_copies = np.concatenate([TWO_MASKS, [[[0.8, 0.1, 0.05, 0.05]], [[0.0, 0.9, 0.05, 0.05]]]],
+                                axis=1)
+    score = Variance().score(two_copies)
+    assert score[0] == pytest.approx(0.1)
+    assert score[2] == pytest.approx(0.050625 / 2)
+    assert Variance().select(two_copies) == 1
+
+
+def test_entropy_is_the_expected_contribution_to_the_entropy():
+    score = Entropy().score(TWO_MASKS)
+    by_hand = [(-0.6 * math.log(0.6) - 0.2 * math.log(0.2)) / 2,      # 0.3142
+               (-0.2 * math.log(0.2) - 0.15 * math.log(0.15)) / 2,    # 0.3032
+               (-0.1 * math.log(0.1) - 0.55 * math.log(0.55)) / 2,    # 0.2795
+               -0.1 * math.log(0.1)]                                  # 0.2303
+    np.testing.assert_allclose(score, by_hand)
+    assert Entropy().select(TWO_MASKS) == 1  # where Variance picks 3
+
+
+def test_entropy_treats_zero_probability_as_zero():
+    probs = np.array([[[1.0, 0.0, 0.0, 0.0]]])
+    np.testing.assert_array_equal(Entropy().score(probs), [0.0, 0.0, 0.0, 0.0])
+    assert mean_entropy(probs) == 0.0
+    assert mean_entropy(np.full((3, 2, 4), 0.25)) == pytest.approx(math.log(4))
+
+
+def test_random_is_uniform_and_seeded():
+    strategy = RandomChoice()
+    strategy.reset(seed=5)
+    picks = [strategy.select(TWO_MASKS) for _ in range(4000)]
+    counts = np.bincount(picks, minlength=5)[1:]
+    assert counts.min() > 900  # expected 1000 each
+    strategy.reset(seed=5)
+    assert [strategy.select(TWO_MASKS) for _ in range(4000)] == picks
+
+
+def test_yoto_never_touches():
+    assert YOTO.touches is False
+
+
+def test_top_two_selection_probabilities_by_hand():
+    # 4 masks, 1 copy: argmaxes 1, 1, 1, 3 -> leader = (0.75, 0, 0.25, 0)
+    probs = np.array([[[0.7, 0.1, 0.1, 0.1]]] * 3 + [[[0.2, 0.1, 0.6, 0.1]]])
+    # P(1) = 0.5 * 0.75 + 0.5 * (0.25 * 0.75 / 0.75) = 0.5
+    # P(3) = 0.5 * 0.25 + 0.5 * (0.75 * 0.25 / 0.25) = 0.5
+    np.testing.assert_allclose(TopTwo(beta=0.5).score(probs), [0.5, 0.0, 0.5, 0.0])
+    # all masks agree on 1: the challenger is the runner-up by mean probability (3)
+    agree = np.array([[[0.6, 0.1, 0.2, 0.1]], [[0.5, 0.1, 0.3, 0.1]]])
+    np.testing.assert_allclose(TopTwo(beta=0.5).score(agree), [0.5, 0.0, 0.5, 0.0])
+
+
+def test_bad_shapes_are_refused():
+    with pytest.raises(ValueError, match=r"\[n_mc, n_ref, n_platforms\]"):
+        Variance().score(np.zeros((3, 4)))

@@ -1,0 +1,139 @@
+"""The trial loop: determinism, budget prefixes, resumability and matched budgets.
+
+A tiny in-memory sensor (gratings whose frequency depends on the fabric) keeps
+these tests fast; the synthetic GelSight sensor is exercised by its own tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from protocols import TRIALS, human_path, read_table, write_table
+from robot.learner import LearnerSettings
+from robot.protocol import RobotRunProtocol
+from robot.run import execute, matched_groups, plan_groups, random_layouts
+from robot.sensor import Sensor, TactileReading, TouchPose
+from robot.strategies import make_strategy
+from robot.trial import Layout, run_trial, trial_seed
+
+TINY = LearnerSettings(input_size=(48, 64), rotations=2, reference_copies=3, mc_samples=5,
+                       epochs_initial=2, epochs_per_round=1)
+FABRICS = ("A1", "B2", "C3", "D4", "E5")
+
+
+class GratingSensor(Sensor):
+    name = "grating"
+
+    def __init__(self, fail_after: int | None = None):
+        self.calls = 0
+        self.fail_after = fail_after
+
+    @property
+    def fabrics(self):
+        return FABRICS
+
+    def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
+        self.calls += 1
+        if self.fail_after is not None and self.calls > self.fail_after:
+            raise KeyboardInterrupt  # a kill in the middle of a trial
+        freq = 0.05 + 0.03 * FABRICS.index(fabric)
+        rows, cols = np.mgrid[0:240, 0:320]
+        angle = np.radians(pose.yaw_deg)
+        wave = np.sin(freq * (np.cos(angle) * cols + np.sin(angle) * rows))
+        noise = self.np_random.normal(0, 0.2, (240, 320))
+        grey = np.clip(127 + 100 * (wave + noise), 0, 255).astype(np.uint8)
+        return TactileReading(np.repeat(grey[:, :, None], 3, axis=2), 1.5,
+                              {"fabric": fabric, "pose": pose.as_dict(), "source": self.name})
+
+
+LAYOUT = Layout(1, "C3", ("A1", "C3", "D4", "E5"), 2, 1)
+
+
+def run(strategy="variance", budgets=(7,), seed=4, agents=None):
+    agents = agents or [f"r{b}" for b in budgets]
+    return run_trial(LAYOUT, strategy=make_strategy(strategy), budgets=list(budgets),
+                     settings=TINY, sensor=GratingSensor(), seed=seed, agents=agents)
+
+
+def test_a_trial_is_determined_by_its_seed():
+    first, second = run(seed=4)[0], run(seed=4)[0]
+    assert first.rounds == second.rounds and first.touches == second.touches
+    assert first.trial == second.trial
+    assert [r.round for r in first.rounds] == [0, 1, 2]
+    assert [t.object for t in first.touches][:5] == [0, 1, 2, 3, 4]
+    assert first.trial.n_touches == 7 and len(first.touches) == 7
+    # onsets follow the simulated durations (1.5 s a touch)
+    assert [t.onset for t in first.touches] == pytest.approx([1.5 * i for i in range(7)])
+
+
+def test_a_smaller_budget_is_the_prefix_of_a_larger_one():
+    small, large = run(budgets=(6, 8), agents=["a", "b"])
+    alone = run(budgets=(6,), agents=["a"])[0]
+    assert small.rounds == alone.rounds and small.trial == alone.trial
+    assert [r.p_1 for r in large.rounds[:2]] == [r.p_1 for r in small.rounds]
+
+
+def test_yoto_stops_after_the_initial_touches():
+    outcome = run("yoto", budgets=(9,))[0]
+    assert outcome.trial.n_touches == 5 and len(outcome.rounds) == 1
+
+
+def groups(tmp_path, trials=3):
+    spec = RobotRunProtocol(kind="robot-run", name="t", layouts={"random": {"trials": trials}},
+                            strategies=["random"], budgets=[6])
+    return plan_groups(spec, random_layouts(FABRICS, trials, 0))
+
+
+def test_a_killed_run_resumes_and_loses_only_the_trial_in_progress(tmp_path):
+    # each trial has 6 touches; the sensor dies in the 2nd touch of trial 3
+    with pytest.raises(KeyboardInterrupt):
+        execute(groups(tmp_path), TINY, GratingSensor(fail_after=14), tmp_path, progress=False)
+    path = tmp_path / "robot" / "random06s0" / "run-random06s0_task-fabric4afc_beh.tsv"
+    assert read_table(path, TRIALS)["trial"].tolist() == [1, 2]
+    summary = execute(groups(tmp_path), TINY, GratingSensor(), tmp_path, progress=False)
+    assert (summary.trials_run, summary.trials_skipped) == (1, 2)
+    resumed = read_table(path, TRIALS)
+    # same result as an uninterrupted run
+    fresh = tmp_path / "fresh"
+    execute(groups(fresh), TINY, GratingSensor(), fresh, progress=False)
+    expected = read_table(fresh / "robot" / "random06s0" / path.name, TRIALS)
+    assert resumed["response"].tolist() == expected["response"].tolist()
+    assert resumed["trial"].tolist() == [1, 2, 3]
+    again = execute(groups(tmp_path), TINY, GratingSensor(), tmp_path, progress=False)
+    assert again.trials_run == 0
+
+
+def human_trials(tmp_path, touches):
+    rows = []
+    for trial, n in enumerate(touches, start=1):
+        rows.append(dict(agent="07", agent_kind="human", strategy=None, matched_to=None,
+                         session="01", trial=trial, design_trial=10 + trial, reference="C3",
+                         comparison_1="A1", comparison_2="C3", comparison_3="D4",
+                         comparison_4="E5", match_position=2, response=2, correct=1,
+                         n_touches=n, response_time=20.0))
+    write_table(human_path(tmp_path, "07", "01", "beh"), rows, TRIALS)
+
+
+def test_matched_budgets_copy_the_human_touches_and_raise_those_under_five(tmp_path):
+    human_trials(tmp_path / "data", [3, 7, 5])
+    spec = RobotRunProtocol(kind="robot-run", name="m", layouts={"random": {"trials": 1}},
+                            strategies=["entropy", "yoto"])
+    found, raised = matched_groups(spec, tmp_path / "data")
+    assert raised == 1
+    summary = execute(found, TINY, GratingSensor(), tmp_path / "out", progress=False)
+    assert sorted(summary.runs) == ["entropym07", "yotom07"]
+    path = tmp_path / "out" / "robot" / "entropym07" / "run-entropym07_task-fabric4afc_beh.tsv"
+    table = read_table(path, TRIALS)
+    assert table["n_touches"].tolist() == [5, 7, 5]
+    assert table["design_trial"].tolist() == [11, 12, 13]
+    assert set(table["matched_to"]) == {"07"}
+    yoto_dir = tmp_path / "out" / "robot" / "yotom07"
+    yoto = read_table(yoto_dir / "run-yotom07_task-fabric4afc_beh.tsv", TRIALS)
+    assert yoto["n_touches"].tolist() == [5, 5, 5]
+
+
+def test_trial_seed_pairs_strategies_on_the_design_trial():
+    a = Layout(3, "C3", ("A1", "C3", "D4", "E5"), 2, design_trial=17)
+    b = Layout(9, "C3", ("A1", "C3", "D4", "E5"), 2, design_trial=17)
+    assert trial_seed(0, a) == trial_seed(0, b) != trial_seed(1, a)
