@@ -1,0 +1,112 @@
+"""Robot round latency, trial wall time and peak memory: default vs the paper's configuration.
+
+Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3]
+
+Default configuration: full trials to budget 25 (20 rounds) on the synthetic
+hard fabrics (touches cached after the first run), timing every round's update
+(training + MC prediction) and acquisition. Paper configuration (Inception-S,
+all layers trained, 240x320, 10 rotations, 10 epochs per round): too slow to
+run whole, so one round's cost is *measured over a few training steps* at the
+training-set sizes of rounds 0, 10 and 20 and extrapolated to 10 epochs
+(labelled "extrapolated").
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+
+import numpy as np
+import torch
+
+from robot.learner import Learner, LearnerSettings
+from robot.run import random_layouts
+from robot.sensor import make_sensor
+from robot.strategies import make_strategy
+from robot.trial import run_trial, trial_seed
+
+HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
+PAPER = LearnerSettings(train_layers="all", input_size=(240, 320))
+
+
+def peak_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def default_rounds(trials: int) -> None:
+    sensor = make_sensor("synthetic")
+    settings = LearnerSettings()
+    rows: dict[int, list[float]] = {0: [], 10: [], 20: []}
+    walls = []
+    for layout in random_layouts(HARD8, trials, 3):
+        timings: list[dict[str, float]] = []
+        start = time.perf_counter()
+        run_trial(layout, strategy=make_strategy("variance"), budgets=[25], settings=settings,
+                  sensor=sensor, seed=trial_seed(0, layout), agents=["bench"], timings=timings)
+        walls.append(time.perf_counter() - start)
+        for t in timings:
+            if t["round"] in rows:
+                rows[t["round"]].append(t["update_s"] + t["acquire_s"])
+    print(f"default configuration ({trials} trials of 25 touches, variance, measured):")
+    print("| round | median latency (s) | max (s) |")
+    print("| --- | --- | --- |")
+    for r, values in rows.items():
+        print(f"| {r} | {np.median(values):.3f} | {max(values):.3f} |")
+    print(f"trial wall time (25 touches, cached renders): median {np.median(walls):.1f} s; "
+          f"peak RSS so far {peak_mib():.0f} MiB")
+    return {r: float(np.median(v)) for r, v in rows.items()}
+
+
+def paper_rounds(steps: int) -> dict[int, float]:
+    rng = np.random.default_rng(0)
+    learner = Learner(PAPER, seed=0)
+    for platform in range(5):
+        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
+    inputs = torch.cat(learner.train_x)
+    labels = torch.cat([torch.full((len(x),), y) for x, y in
+                        zip(learner.train_x, learner.train_y, strict=True)])
+    net, opt = learner.net, learner.optimizer
+    net.train()
+    batch = PAPER.batch_size
+    start = time.perf_counter()
+    for _ in range(steps):
+        idx = torch.randint(0, len(labels), (batch,))
+        loss = torch.nn.functional.cross_entropy(net(inputs[idx]), labels[idx])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    per_image = (time.perf_counter() - start) / (steps * batch)
+    start = time.perf_counter()
+    learner.predict()
+    predict_s = time.perf_counter() - start
+    print(f"paper configuration: {per_image * 1000:.0f} ms per training image-pass "
+          f"(measured over {steps} steps of {batch}), prediction {predict_s:.2f} s; "
+          f"peak RSS {peak_mib():.0f} MiB")
+    out = {}
+    print("| round | training copies | round latency (s, extrapolated) |")
+    print("| --- | --- | --- |")
+    for r in (0, 10, 20):
+        copies = (4 + r) * PAPER.rotations
+        seconds = per_image * copies * PAPER.epochs_per_round + predict_s
+        out[r] = seconds
+        print(f"| {r} | {copies} | {seconds:.0f} |")
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--trials", type=int, default=3)
+    parser.add_argument("--paper-steps", type=int, default=3)
+    args = parser.parse_args()
+    print(f"torch threads: {torch.get_num_threads()}")
+    fast = default_rounds(args.trials)
+    slow = paper_rounds(args.paper_steps)
+    print("| round | default (s) | paper (s, extrapolated) | speed-up |")
+    print("| --- | --- | --- | --- |")
+    for r in (0, 10, 20):
+        print(f"| {r} | {fast[r]:.3f} | {slow[r]:.0f} | {slow[r] / fast[r]:.0f}x |")
+
+
+if __name__ == "__main__":
+    main()

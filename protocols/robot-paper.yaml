@@ -1,0 +1,30 @@
+# The paper's robot experiment (section IV-B/C), exactly as it describes it:
+# Inception-S with dropout 0.25, trained on all layers at the GelSight Mini's
+# full 320x240, 10 rotated copies per sample, 10 epochs after the initial five
+# touches and 10 more per round, 20 rounds (25 touches), prediction over 10
+# rotated reference copies; 8 hard fabrics, 32 trials, four strategies.
+# Slow on a CPU (minutes per round); robot-default.yaml is the fast default.
+kind: robot-run
+name: robot-paper
+description: "the paper's configuration (slow, every layer trained each round)"
+label: paper
+seed: 0
+layouts:
+  random:
+    trials: 32
+    fabrics: [F01, F02, F03, F04, F05, F06, F08, F09]
+strategies: [variance, entropy, random, yoto]
+budgets: [7, 9, 15, 25]
+model:
+  name: inception-s
+  dropout: 0.25
+  dropout_after: [avgpool]
+  train_layers: all
+  input_size: [240, 320]
+  augment: true
+  rotations: 10
+  reference_copies: 10
+  epochs_initial: 10
+  epochs_per_round: 10
+  lr: 0.001
+  mc_samples: 50
