@@ -31,6 +31,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "into the same folder skips finished trials.")
     demo.add_argument("--out", default="demo-output", help="output folder (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=7)
+    demo.add_argument("--trials", type=int, default=32,
+                      help="run only the first N design trials (default: all 32)")
     demo.add_argument("--no-progress", action="store_true", help="no progress bars")
     demo.set_defaults(func=run_demo)
 
@@ -63,7 +65,7 @@ def run_demo(args: argparse.Namespace) -> int:
                                out=out / "design", force=True, title="tart demo")
     canonical = out / "design" / "task-fabric4afc_canonical_design.tsv"
     print(f"[1/3] design: {len(paths)} participant file(s) and {canonical}")
-    layouts = design_layouts(canonical)
+    layouts = design_layouts(canonical)[:max(1, args.trials)]
     spec = RobotRunProtocol(kind="robot-run", name="demo", seed=args.seed,
                             layouts={"design": str(canonical)},
                             strategies=DEMO_STRATEGIES, budgets=DEMO_BUDGETS)
