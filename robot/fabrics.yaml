@@ -41,11 +41,11 @@ fabrics:
     hairiness_mm: 0.006
     seed: 1
   - id: F02
-    like: F01           # lighter denim: 8 % more ends, slightly finer warp
-    name: denim 12 oz, 3/1 right-hand twill
-    ends_per_cm: 28
-    picks_per_cm: 19
-    warp_diameter_mm: 0.39
+    like: F01           # light denim: many more, much finer ends (calibrated: 5x the first draft's difference)
+    name: denim 10 oz, 3/1 right-hand twill
+    ends_per_cm: 36
+    picks_per_cm: 23
+    warp_diameter_mm: 0.27
     seed: 2
   - id: F03
     like: F01           # same cloth, left-hand twill
@@ -56,6 +56,7 @@ fabrics:
     like: F01           # broken twill (no diagonal line)
     name: denim 14 oz, broken twill
     weave: broken-twill
+    hairiness_mm: 0.03  # hairier yarn (calibrated)
     seed: 4
   - id: F05
     name: stretch denim, 2/1 twill
@@ -68,10 +69,10 @@ fabrics:
     slub_amplitude: 0.06
     seed: 5
   - id: F06
-    like: F01           # slubby yarns
+    like: F01           # strongly slubby yarns (calibrated)
     name: slub denim 14 oz, 3/1 twill
-    slub_amplitude: 0.13
-    slub_length_mm: 6.0
+    slub_amplitude: 0.25
+    slub_length_mm: 18.0
     seed: 6
   - id: F07
     name: light denim, 2/1 twill
@@ -82,12 +83,12 @@ fabrics:
     weft_diameter_mm: 0.28
     seed: 7
   - id: F08
-    like: F01           # heavier: fewer, thicker yarns
-    name: denim 16 oz, 3/1 twill
-    ends_per_cm: 24
-    picks_per_cm: 17
-    warp_diameter_mm: 0.45
-    weft_diameter_mm: 0.41
+    like: F01           # much heavier: fewer, thicker yarns (calibrated)
+    name: denim 18 oz, 3/1 twill
+    ends_per_cm: 16
+    picks_per_cm: 13
+    warp_diameter_mm: 0.57
+    weft_diameter_mm: 0.53
     seed: 8
   - id: F09
     name: herringbone denim
