@@ -57,7 +57,10 @@ def run_demo(args: argparse.Namespace) -> int:
     from robot.protocol import RobotRunProtocol
     from robot.run import design_layouts, execute, plan_groups
     from robot.sensor import make_sensor
-    from study.design import write_study_design
+    try:
+        from study.design_files import write_study_design
+    except ImportError:  # pragma: no cover - older layout of the study wing
+        from study.design import write_study_design  # type: ignore[no-redef]
 
     start = time.perf_counter()
     out = Path(args.out)
