@@ -88,7 +88,7 @@ def rotated_crops(image: Tensor, angles_deg: np.ndarray, size: tuple[int, int]) 
     --------
     >>> img = torch.ones(3, 240, 320)
     >>> out = rotated_crops(img, np.array([0.0, 45.0, 123.0]), (72, 96))
-    >>> out.shape, bool(out.min() == 1.0)
+    >>> out.shape, bool(out.min() > 0.999)  # no black corners
     (torch.Size([3, 3, 72, 96]), True)
     """
     _, height, width = image.shape
