@@ -56,7 +56,8 @@ fabrics:
     like: F01           # broken twill (no diagonal line)
     name: denim 14 oz, broken twill
     weave: broken-twill
-    hairiness_mm: 0.03  # hairier yarn (calibrated)
+    hairiness_mm: 0.05  # hairier, smoother yarn (calibrated)
+    slub_amplitude: 0.03
     seed: 4
   - id: F05
     name: stretch denim, 2/1 twill
@@ -93,11 +94,11 @@ fabrics:
   - id: F09
     name: herringbone denim
     weave: herringbone
-    herringbone_period: 8
-    ends_per_cm: 26
-    picks_per_cm: 20
-    warp_diameter_mm: 0.40
-    weft_diameter_mm: 0.36
+    herringbone_period: 16  # wide chevrons (calibrated; was 8)
+    ends_per_cm: 22         # coarser (calibrated; was 26 x 20, 0.40/0.36 mm)
+    picks_per_cm: 17
+    warp_diameter_mm: 0.46
+    weft_diameter_mm: 0.42
     seed: 9
   - id: F10
     name: cotton drill, 2/1 twill
