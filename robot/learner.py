@@ -188,12 +188,16 @@ class Learner:
         One pass in training mode over all copies: each batch-norm layer
         normalises with the batch's statistics and keeps them (cumulative
         average of one batch), and the pass's output is those images' features.
+        Pretrained weights (``inception-pt``) keep their ImageNet statistics.
         """
         images = torch.cat(self.train_x + self.ref_x)
-        for bn in (m for m in self.net.modules() if isinstance(m, nn.BatchNorm2d)):
-            bn.reset_running_stats()
-            bn.momentum = None
-        self.net.train()
+        if self.settings.weights is None:  # pretrained weights keep their own statistics
+            for bn in (m for m in self.net.modules() if isinstance(m, nn.BatchNorm2d)):
+                bn.reset_running_stats()
+                bn.momentum = None
+            self.net.train()
+        else:
+            self.net.eval()
         with torch.no_grad():
             features = self.net.features(images)
         self.net.eval()

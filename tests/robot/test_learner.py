@@ -48,3 +48,21 @@ def test_same_seed_same_predictions():
         learner.update(2)
         out.append(learner.predict())
     np.testing.assert_array_equal(out[0], out[1])
+
+
+def test_pretrained_trunk_keeps_its_batch_norm_statistics(tmp_path):
+    from robot.inception import build_model
+
+    donor = build_model("inception-ri", num_classes=1000)
+    with torch.no_grad():
+        donor.Conv2d_1a_3x3.bn.running_mean.fill_(0.5)
+    path = tmp_path / "v3.pth"
+    torch.save(donor.state_dict(), path)
+    settings = LearnerSettings(model="inception-pt", weights=str(path), input_size=(75, 100),
+                               rotations=2, reference_copies=2, mc_samples=3)
+    learner = Learner(settings, seed=0)
+    rng = np.random.default_rng(0)
+    for platform in range(5):
+        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
+    learner.update(1)
+    assert torch.all(learner.net.Conv2d_1a_3x3.bn.running_mean == 0.5)
