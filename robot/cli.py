@@ -20,6 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     robot.set_defaults(func=lambda args: (robot.print_help(), 2)[1])
     register_sensor_commands(robot_sub)
     register_run_commands(robot_sub)
+    register_hardware(robot_sub)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -145,3 +146,55 @@ def run_robot(args: argparse.Namespace) -> int:
         print(f"robot: {summary.raised_budgets} human trial(s) had fewer than 5 touches; "
               "their robot budget was raised to 5")
     return 0
+
+
+# --------------------------------------------------------------------------- hardware
+
+
+def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot sensor``, ``tart robot calibrate`` and ``tart robot run --dry-run``."""
+    from robot import hardware_cli
+
+    sensor = robot_sub.add_parser(
+        "sensor", help="the live GelSight Mini: snapshot, preview or a frame check",
+        description="Open the GelSight Mini (found by name, or --device) and write a snapshot, "
+                    "show a live preview, or print its frame size and rate.")
+    sensor.add_argument("--device", metavar="INDEX|PATH",
+                        help="camera index, /dev/video* or /dev/v4l/by-id/... path, or a video "
+                             "file (default: the first device named GelSight)")
+    sensor.add_argument("--snapshot", metavar="FILE.png", help="write one processed image")
+    sensor.add_argument("--preview", action="store_true", help="live preview window")
+    sensor.add_argument("--frames", type=int, default=10,
+                        help="frames to read for the check / preview (0: preview until closed)")
+    sensor.add_argument("--crop", type=float, default=0.15,
+                        help="border fraction cropped (default: %(default)s)")
+    sensor.add_argument("--timeout", type=float, default=2.0,
+                        help="seconds to wait for a frame (default: %(default)s)")
+    sensor.set_defaults(func=hardware_cli.run_sensor)
+
+    calibrate = robot_sub.add_parser(
+        "calibrate", help="guide the Franka to each platform and write the calibration",
+        description="Connect to the Franka, ask for the arm to be guided by hand onto each of "
+                    "the five platforms in turn (Enter records the pose) and write the "
+                    "calibration file that `arm: {kind: franka, calibration: FILE}` names.")
+    calibrate.add_argument("--host", required=True, help="the robot's (FCI) address")
+    calibrate.add_argument("--out", required=True, metavar="FILE.yaml", help="calibration file")
+    calibrate.add_argument("--hover", type=float, default=0.03,
+                           help="hover height above each platform, m (default: %(default)s)")
+    calibrate.add_argument("--margin", type=float, default=0.10,
+                           help="workspace margin around the platforms, m (default: %(default)s)")
+    calibrate.add_argument("--force", action="store_true", help="replace an existing file")
+    calibrate.set_defaults(func=hardware_cli.run_calibrate)
+
+    run = robot_sub.choices.get("run")
+    if run is not None:
+        run.add_argument("--dry-run", action="store_true",
+                         help="print the planned arm motions and check the limits; move nothing")
+        real = run.get_default("func")
+
+        def run_or_plan(args: argparse.Namespace) -> int:
+            if args.dry_run:
+                return hardware_cli.dry_run(args.protocol)
+            return real(args)
+
+        run.set_defaults(func=run_or_plan)

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from protocols.errors import TartError
 
-__all__ = ["CatalogueError", "SensorCheckError", "SensorError"]
+__all__ = ["ArmError", "ArmLimitError", "CatalogueError", "SensorCheckError", "SensorError",
+           "TouchAbortedError"]
 
 
 class SensorError(TartError):
@@ -28,3 +29,22 @@ class SensorCheckError(TartError):
     def __init__(self, faults: list[str]):
         self.faults = list(faults)
         super().__init__("\n".join(self.faults))
+
+
+class ArmError(TartError):
+    """The arm cannot be set up or driven: franky missing, no connection, bad settings."""
+
+
+class ArmLimitError(ArmError):
+    """A planned motion breaks a safety limit (workspace box, force, dynamics); nothing moved."""
+
+
+class TouchAbortedError(ArmError):
+    """A touch failed twice (a reflex, or no contact): the arm was lifted and the trial stops.
+
+    ``platform`` is the platform of the failed touch.
+    """
+
+    def __init__(self, message: str, platform: int | None = None):
+        self.platform = platform
+        super().__init__(message)

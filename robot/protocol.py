@@ -29,8 +29,8 @@ from protocols.protocol import ProtocolModel
 from robot.learner import LearnerSettings
 from robot.strategies import STRATEGIES
 
-__all__ = ["LayoutSource", "ModelSettings", "RandomLayouts", "RobotRunProtocol", "SensorSettings",
-           "load_robot_protocol"]
+__all__ = ["ArmSettings", "LayoutSource", "ModelSettings", "RandomLayouts", "RobotRunProtocol",
+           "SensorSettings", "load_robot_protocol"]
 
 
 class RandomLayouts(ProtocolModel):
@@ -59,15 +59,47 @@ class LayoutSource(ProtocolModel):
 class SensorSettings(ProtocolModel):
     """The tactile data source."""
 
-    kind: Literal["synthetic", "replay"] = "synthetic"
+    kind: Literal["synthetic", "replay", "gelsight"] = "synthetic"
     catalogue: str | None = Field(None, description="Synthetic: catalogue YAML (default: packaged)")
     path: str | None = Field(None, description="Replay: the dataset folder")
     cache_dir: str | None = None
+    device: str | int | None = Field(
+        None, description="GelSight: camera index or path (default: found by name)")
+    crop: float = Field(0.15, ge=0, lt=0.5, description="GelSight: border fraction cropped")
+    timeout_s: float = Field(2.0, gt=0, description="GelSight: longest wait for a frame")
 
     @model_validator(mode="after")
     def _replay_needs_path(self) -> SensorSettings:
         if self.kind == "replay" and not self.path:
             raise ValueError("a replay sensor needs 'path'")
+        return self
+
+
+class ArmSettings(ProtocolModel):
+    """What moves the sensor: nothing (simulated and replayed touches) or a Franka.
+
+    The touch fields are those of :class:`robot.franka.TouchSettings`.
+    """
+
+    kind: Literal["none", "franka"] = "none"
+    calibration: str | None = Field(
+        None, description="Franka: the file `tart robot calibrate` wrote (relative to the YAML)")
+    host: str | None = Field(None, description="Franka: robot address (default: the "
+                                               "calibration's)")
+    max_yaw_deg: float = Field(30.0, ge=0, le=180)
+    force_range_n: tuple[float, float] = (3.0, 8.0)
+    max_force_n: float = Field(15.0, gt=0)
+    dynamics_factor: float = Field(0.15, gt=0, le=1)
+    press_dynamics_factor: float = Field(0.05, gt=0, le=1)
+    max_dynamics_factor: float = Field(0.3, gt=0, le=1)
+    dwell_s: float = Field(0.5, ge=0)
+    max_press_mm: float = Field(8.0, gt=0)
+    retries: int = Field(1, ge=0)
+
+    @model_validator(mode="after")
+    def _franka_needs_calibration(self) -> ArmSettings:
+        if self.kind == "franka" and not self.calibration:
+            raise ValueError("a franka arm needs 'calibration' (run `tart robot calibrate`)")
         return self
 
 
@@ -122,6 +154,7 @@ class RobotRunProtocol(ProtocolModel):
         default_factory=lambda: ["variance", "entropy", "random", "yoto"])
     budgets: list[int] = Field(default_factory=lambda: [25])
     sensor: SensorSettings = SensorSettings()
+    arm: ArmSettings = ArmSettings()
     model: ModelSettings = ModelSettings()
 
     @field_validator("strategies")

@@ -28,6 +28,8 @@ import numpy as np
 from tqdm import tqdm
 
 from protocols import DESIGN, TRIALS, TartError, find_records, read_table
+from robot.arm import Arm, make_arm, mark_aborted
+from robot.errors import TouchAbortedError
 from robot.learner import LearnerSettings
 from robot.protocol import RobotRunProtocol
 from robot.sensor import Sensor, make_sensor
@@ -112,8 +114,24 @@ def _sensor(protocol: RobotRunProtocol, base: Path) -> Sensor:
         if catalogue and not Path(catalogue).is_absolute():
             catalogue = str(base / catalogue)
         return make_sensor("synthetic", catalogue=catalogue, cache_dir=settings.cache_dir)
+    if settings.kind == "gelsight":
+        return make_sensor("gelsight", device=settings.device, crop=settings.crop,
+                           timeout_s=settings.timeout_s)
     root = Path(settings.path or "")
     return make_sensor("replay", root=root if root.is_absolute() else base / root)
+
+
+def _arm(protocol: RobotRunProtocol, base: Path, dry_run: bool = False) -> Arm:
+    settings = protocol.arm
+    if settings.kind == "none":
+        return make_arm("none")
+    from robot.franka import TouchSettings
+
+    calibration = Path(settings.calibration or "")
+    touch = TouchSettings(**settings.model_dump(exclude={"kind", "calibration", "host"}))
+    return make_arm("franka", calibration=calibration if calibration.is_absolute()
+                    else base / calibration, host=settings.host, settings=touch,
+                    dry_run=dry_run)
 
 
 def protocol_layouts(protocol: RobotRunProtocol, base: Path, sensor: Sensor) -> list[Layout]:
@@ -189,8 +207,13 @@ def matched_groups(protocol: RobotRunProtocol, data_dir: str | Path) -> tuple[li
 
 def execute(groups: list[RunGroup], settings: LearnerSettings, sensor: Sensor, out: str | Path,
             provenance: dict[str, Any] | None = None, progress: bool = True,
-            description: str = "robot") -> RunSummary:
-    """Run every group's trials not yet on disk under ``out``; write records after each trial."""
+            description: str = "robot", arm: Arm | None = None) -> RunSummary:
+    """Run every group's trials not yet on disk under ``out``; write records after each trial.
+
+    If the arm aborts a touch (:class:`~robot.errors.TouchAbortedError`), the trial
+    is marked aborted (:func:`robot.arm.mark_aborted`), its records are not
+    written and the error is raised: the run stops there.
+    """
     out = Path(out)
     summary = RunSummary(out=out)
     work = []
@@ -213,10 +236,16 @@ def execute(groups: list[RunGroup], settings: LearnerSettings, sensor: Sensor, o
         budgets = group.budgets(layout)
         labels = ([group.labels[b] for b in budgets] if group.budgets_of is None
                   else [group.labels[0]])
-        outcomes = run_trial(layout, strategy=make_strategy(group.strategy), budgets=budgets,
-                             settings=settings, sensor=sensor,
-                             seed=trial_seed(group.seed, layout), agents=labels,
-                             matched_to=group.matched_to)
+        try:
+            outcomes = run_trial(layout, strategy=make_strategy(group.strategy),
+                                 budgets=budgets, settings=settings, sensor=sensor,
+                                 seed=trial_seed(group.seed, layout), agents=labels,
+                                 matched_to=group.matched_to, arm=arm)
+        except TouchAbortedError as exc:
+            for label in labels:
+                mark_aborted(out, label, layout.trial, str(exc), layout.design_trial)
+            raise TouchAbortedError(f"trial {layout.trial} of {', '.join(labels)} aborted and "
+                               f"marked so; the run stopped: {exc}", exc.platform) from None
         for label, outcome in zip(labels, outcomes, strict=True):
             records[label].commit(outcome)
         summary.trials_run += 1
@@ -262,8 +291,14 @@ def run_protocol(protocol: str | Path, out: str | Path, *, matched_to: str | Pat
     provenance = {"protocol": str(path), "protocol_name": spec.name,
                   "model": spec.model.model_dump(mode="json"),
                   "sensor": spec.sensor.model_dump(mode="json"),
+                  "arm": spec.arm.model_dump(mode="json"),
                   "matched_to": str(matched_to) if matched_to else None}
-    summary = execute(groups, spec.model.learner_settings(base), sensor, out, provenance,
-                      progress, description=spec.name)
+    arm = _arm(spec, base)
+    try:
+        summary = execute(groups, spec.model.learner_settings(base), sensor, out, provenance,
+                          progress, description=spec.name, arm=arm)
+    finally:
+        arm.close()
+        sensor.close()
     summary.raised_budgets = raised
     return summary

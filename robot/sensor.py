@@ -378,6 +378,7 @@ def check_sensor(
 SENSORS: dict[str, str | Callable[..., Sensor]] = {
     "synthetic": "robot.synthetic:SyntheticSensor",
     "replay": "robot.replay:ReplaySensor",
+    "gelsight": "robot.gelsight:GelSightSensor",
 }
 """Sensor kinds by name: a factory, or ``"module:attribute"`` imported on first use."""
 

@@ -1,0 +1,424 @@
+"""The Franka Panda (or FR3) behind the :class:`~robot.arm.Arm` interface, through franky.
+
+One touch of platform ``p`` at a :class:`~robot.sensor.TouchPose` is planned
+(:func:`plan_touch`) as five Cartesian motions in the robot's base frame:
+
+1. ``travel`` — to the platform's x, y (plus the pose's offset) at the *safe
+   height* (the highest hover height of all platforms);
+2. ``hover`` — down to ``hover_height`` above the platform's calibrated contact;
+3. ``rotate`` — turn the sensor about the vertical axis by the pose's yaw,
+   scaled into ±θ (``max_yaw_deg``): ``yaw = pose.yaw_deg / 180 * θ``;
+4. ``descend`` — slowly towards ``max_press_mm`` below the contact, stopped by
+   a franky ``Reaction`` on ``Measure.FORCE_Z > threshold`` (the force
+   threshold is sampled: ``pose.depth_mm`` in [0.2, 0.8] maps linearly onto
+   ``force_range_n``); then dwell ``dwell_s`` and capture;
+5. ``lift`` — straight up to the safe height.
+
+Every motion is checked before anything moves (:func:`check_motions`): its
+target inside the calibration's workspace box, its force threshold positive and
+at most ``max_force_n``, its dynamics factor in (0, ``max_dynamics_factor``],
+its yaw within ±θ. A violation is an :class:`~robot.errors.ArmLimitError` and
+the arm does not move. The robot's own collision reflex is set to
+``max_force_n`` as well, so the hardware stops a press the planner got wrong.
+
+A reflex error during a touch (franky ``ControlException``) or a descent that
+ends without reaching its force threshold is recovered
+(``recover_from_errors``), the arm is lifted, and the touch is tried once more;
+a second failure raises :class:`~robot.errors.TouchAbortedError` and the run stops
+with the trial marked aborted (see :func:`robot.run.execute`).
+
+The reported duration is measured on the wall clock, from the start of the
+travel to the end of the lift.
+
+Examples
+--------
+>>> from robot.calibration import calibrate_from_poses
+>>> cal = calibrate_from_poses([((0.4, -0.2 + 0.1 * i, 0.1), (1.0, 0, 0, 0)) for i in range(5)])
+>>> plan = plan_touch(cal, 2, TouchPose(yaw_deg=90.0, depth_mm=0.8))
+>>> [(m.name, m.position[2], m.yaw_deg) for m in plan]  # doctest: +NORMALIZE_WHITESPACE
+[('travel', 0.13, 0.0), ('hover', 0.13, 0.0), ('rotate', 0.13, 15.0),
+ ('descend', 0.092, 15.0), ('lift', 0.13, 15.0)]
+>>> plan[3].force_n
+8.0
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from robot.arm import Arm
+from robot.calibration import Calibration, load_calibration
+from robot.errors import ArmError, ArmLimitError, SensorError, TouchAbortedError
+from robot.sensor import TactileReading, TouchPose
+
+__all__ = ["FrankaArm", "PlannedMotion", "TouchSettings", "check_motions", "force_threshold",
+           "plan_touch", "yaw_quaternion"]
+
+DEPTH_RANGE_MM = (0.2, 0.8)
+"""The press depths of :class:`robot.sensor.PoseLimits`, mapped onto the force range."""
+
+
+@dataclass(frozen=True)
+class TouchSettings:
+    """How the arm touches, and the limits it checks.
+
+    Parameters
+    ----------
+    max_yaw_deg
+        θ: the sensor turns by at most ±θ about the vertical axis.
+    force_range_n
+        Contact force thresholds (N) the press depths are mapped onto.
+    max_force_n
+        Hard force limit (N): no threshold above it; the robot's collision
+        reflex is set to it.
+    dynamics_factor
+        Relative dynamics (velocity, acceleration, jerk) of the travel motions.
+    press_dynamics_factor
+        Relative dynamics of the descent (slow, so the stop is gentle).
+    max_dynamics_factor
+        No motion faster than this; also the robot's global factor.
+    dwell_s
+        Seconds the gel stays pressed before the capture.
+    max_press_mm
+        How far below the calibrated contact the descent aims (it stops at the
+        threshold well before; reaching the target is a missed contact).
+    retries
+        Tries after a failed touch before the trial is aborted.
+    """
+
+    max_yaw_deg: float = 30.0
+    force_range_n: tuple[float, float] = (3.0, 8.0)
+    max_force_n: float = 15.0
+    dynamics_factor: float = 0.15
+    press_dynamics_factor: float = 0.05
+    max_dynamics_factor: float = 0.3
+    dwell_s: float = 0.5
+    max_press_mm: float = 8.0
+    retries: int = 1
+
+    def __post_init__(self) -> None:
+        low, high = self.force_range_n
+        if not 0 < low <= high:
+            raise ArmError(f"touch settings: force_range_n must be 0 < low <= high, "
+                           f"got {self.force_range_n}")
+        if high > self.max_force_n:
+            raise ArmError(f"touch settings: force_range_n {self.force_range_n} exceeds "
+                           f"max_force_n {self.max_force_n}")
+        if not 0 < self.max_dynamics_factor <= 1:
+            raise ArmError(f"touch settings: max_dynamics_factor must be in (0, 1], "
+                           f"got {self.max_dynamics_factor}")
+        if not 0 <= self.max_yaw_deg <= 180:
+            raise ArmError(f"touch settings: max_yaw_deg must be in [0, 180], "
+                           f"got {self.max_yaw_deg}")
+        if self.dwell_s < 0 or self.max_press_mm <= 0 or self.retries < 0:
+            raise ArmError("touch settings: dwell_s >= 0, max_press_mm > 0 and retries >= 0")
+
+
+@dataclass(frozen=True)
+class PlannedMotion:
+    """One Cartesian motion of a touch (base frame, metres, degrees)."""
+
+    name: str
+    platform: int
+    position: tuple[float, float, float]
+    yaw_deg: float
+    dynamics_factor: float
+    force_n: float | None = None
+
+    def describe(self) -> str:
+        x, y, z = self.position
+        text = (f"platform {self.platform} {self.name:<8} to x={x:+.4f} y={y:+.4f} z={z:+.4f} m "
+                f"yaw={self.yaw_deg:+6.1f} deg dynamics={self.dynamics_factor:.3f}")
+        if self.force_n is not None:
+            text += f" until Fz > {self.force_n:.2f} N"
+        return text
+
+
+def force_threshold(pose: TouchPose, settings: TouchSettings) -> float:
+    """The contact force (N) that ends the descent: ``pose.depth_mm`` mapped onto the range.
+
+    Examples
+    --------
+    >>> force_threshold(TouchPose(depth_mm=0.5), TouchSettings(force_range_n=(2.0, 6.0)))
+    4.0
+    """
+    low, high = DEPTH_RANGE_MM
+    fraction = min(1.0, max(0.0, (pose.depth_mm - low) / (high - low)))
+    f_low, f_high = settings.force_range_n
+    return round(f_low + fraction * (f_high - f_low), 9)
+
+
+def plan_touch(calibration: Calibration, platform: int, pose: TouchPose,
+               settings: TouchSettings | None = None) -> list[PlannedMotion]:
+    """The five motions of one touch (see the module docstring); nothing is checked here."""
+    settings = settings or TouchSettings()
+    if platform not in range(5):
+        raise ArmLimitError(f"platform must be 0-4, got {platform!r}")
+    x, y, z = calibration.surface(platform)
+    x, y = round(x + pose.x_mm / 1000.0, 9), round(y + pose.y_mm / 1000.0, 9)
+    hover_z = round(z + calibration.hover_height, 9)
+    safe_z = calibration.safe_height
+    yaw = round(pose.yaw_deg / 180.0 * settings.max_yaw_deg, 9)
+    press_z = round(z - settings.max_press_mm / 1000.0, 9)
+    travel, press = settings.dynamics_factor, settings.press_dynamics_factor
+    return [
+        PlannedMotion("travel", platform, (x, y, safe_z), 0.0, travel),
+        PlannedMotion("hover", platform, (x, y, hover_z), 0.0, travel),
+        PlannedMotion("rotate", platform, (x, y, hover_z), yaw, travel),
+        PlannedMotion("descend", platform, (x, y, press_z), yaw, press,
+                      force_threshold(pose, settings)),
+        PlannedMotion("lift", platform, (x, y, safe_z), yaw, travel),
+    ]
+
+
+def check_motions(motions: list[PlannedMotion], calibration: Calibration,
+                  settings: TouchSettings) -> None:
+    """Refuse (before any motion) a plan that breaks a limit.
+
+    Raises
+    ------
+    ArmLimitError
+        Naming the platform, the motion and the limit.
+    """
+    for m in motions:
+        where = f"platform {m.platform}, motion {m.name!r}"
+        problem = calibration.workspace.violation(m.position)
+        if problem:
+            raise ArmLimitError(f"{where}: refused, target {problem} (nothing moved)")
+        if not 0 < m.dynamics_factor <= settings.max_dynamics_factor:
+            raise ArmLimitError(f"{where}: refused, dynamics factor {m.dynamics_factor} is not "
+                                f"in (0, {settings.max_dynamics_factor}] (nothing moved)")
+        if abs(m.yaw_deg) > settings.max_yaw_deg + 1e-9:
+            raise ArmLimitError(f"{where}: refused, yaw {m.yaw_deg:.1f} deg beyond "
+                                f"±{settings.max_yaw_deg} deg (nothing moved)")
+        if m.force_n is not None and not 0 < m.force_n <= settings.max_force_n:
+            raise ArmLimitError(f"{where}: refused, force threshold {m.force_n} N is not in "
+                                f"(0, {settings.max_force_n}] N (nothing moved)")
+
+
+def yaw_quaternion(quaternion: tuple[float, float, float, float],
+                   yaw_deg: float) -> tuple[float, float, float, float]:
+    """``quaternion`` (x, y, z, w) turned by ``yaw_deg`` about the base frame's z axis.
+
+    Examples
+    --------
+    >>> tuple(round(v, 6) for v in yaw_quaternion((0.0, 0.0, 0.0, 1.0), 90.0))
+    (0.0, 0.0, 0.707107, 0.707107)
+    """
+    half = math.radians(yaw_deg) / 2.0
+    # r = (0, 0, sin, cos) applied on the left: r * q
+    rz, rw = math.sin(half), math.cos(half)
+    x, y, z, w = quaternion
+    return (rw * x - rz * y, rw * y + rz * x, rw * z + rz * w, rw * w - rz * z)
+
+
+def _franky():
+    try:
+        import franky
+    except ImportError:
+        raise ArmError("the Franka arm needs franky: pip install 'tart-suite[robot]'") from None
+    return franky
+
+
+class _MissedContactError(Exception):
+    pass
+
+
+@dataclass
+class _Attempt:
+    log: list[dict[str, Any]] = field(default_factory=list)
+    force_at_stop: float | None = None
+
+
+class FrankaArm(Arm):
+    """A Franka arm driven through franky (see the module docstring).
+
+    Parameters
+    ----------
+    calibration
+        A :class:`~robot.calibration.Calibration` or the path of its file.
+    host
+        The robot's (or franky-sim's) address; default: the calibration's ``robot``.
+    settings
+        Touch settings and limits.
+    dry_run
+        Plan, check and print the motions, never connect or move.
+    robot
+        An already connected ``franky.Robot`` to use instead of connecting.
+    echo
+        Where a dry run prints (default ``print``).
+    realtime
+        Ask for a real-time kernel (``RealtimeConfig.Enforce``); off by default.
+    """
+
+    def __init__(self, calibration: Calibration | str | Path, *, host: str | None = None,
+                 settings: TouchSettings | None = None, dry_run: bool = False,
+                 robot: Any = None, echo: Callable[[str], None] = print,
+                 realtime: bool = False):
+        self.calibration = (calibration if isinstance(calibration, Calibration)
+                            else load_calibration(calibration))
+        self.settings = settings or TouchSettings()
+        self.host = host or self.calibration.robot
+        self.dry_run = dry_run
+        self.echo = echo
+        self.realtime = realtime
+        self.log: list[dict[str, Any]] = []
+        self._robot = robot
+        self._quaternion = {p: tuple(self.calibration.platforms[p].quaternion) for p in range(5)}
+        if robot is not None:
+            self._configure(robot)
+
+    # ------------------------------------------------------------------ connection
+
+    @property
+    def robot(self) -> Any:
+        """The connected ``franky.Robot`` (connects on first use)."""
+        if self.dry_run:
+            raise ArmError("a dry run does not connect to the robot")
+        if self._robot is None:
+            franky = _franky()
+            if not self.host:
+                raise ArmError("no robot host: pass --host or calibrate with one")
+            config = franky.RealtimeConfig.Enforce if self.realtime else \
+                franky.RealtimeConfig.Ignore
+            try:
+                robot = franky.Robot(self.host, realtime_config=config)
+            except Exception as exc:
+                raise ArmError(f"cannot connect to the robot at {self.host}: {exc}") from None
+            self._configure(robot)
+            self._robot = robot
+        return self._robot
+
+    def _configure(self, robot: Any) -> None:
+        robot.recover_from_errors()
+        robot.relative_dynamics_factor = self.settings.max_dynamics_factor
+        force = self.settings.max_force_n
+        robot.set_collision_behavior([40.0] * 7, [force, force, force, 25.0, 25.0, 25.0])
+
+    def position(self) -> tuple[float, float, float]:
+        """The end effector's current position (base frame, m)."""
+        t = self.robot.current_cartesian_state.pose.end_effector_pose.translation
+        return (float(t[0]), float(t[1]), float(t[2]))
+
+    # ------------------------------------------------------------------ motions
+
+    def _move(self, motion: PlannedMotion, attempt: _Attempt) -> None:
+        franky = _franky()
+        quaternion = yaw_quaternion(self._quaternion[motion.platform], motion.yaw_deg)
+        target = franky.Affine(list(motion.position), list(quaternion))
+        factor = motion.dynamics_factor / self.settings.max_dynamics_factor
+        cartesian = franky.CartesianMotion(target, franky.ReferenceType.Absolute,
+                                           relative_dynamics_factor=factor)
+        fired = threading.Event()
+        if motion.force_n is not None:
+            reaction = franky.Reaction(motion.force_n < franky.Measure.FORCE_Z,
+                                       franky.CartesianStopMotion())
+
+            def on_contact(state: Any, rel: Any, abs_: Any) -> None:
+                attempt.force_at_stop = float(state.O_F_ext_hat_K[2])
+                fired.set()
+
+            reaction.register_callback(on_contact)
+            cartesian.add_reaction(reaction)
+        started = time.perf_counter()
+        self.robot.move(cartesian)
+        reached = self.position()
+        entry = {"platform": motion.platform, "motion": motion.name,
+                 "target": motion.position, "reached": reached, "yaw_deg": motion.yaw_deg,
+                 "seconds": time.perf_counter() - started}
+        if motion.force_n is not None:
+            # callbacks run off the control thread: give a fired one a moment to land
+            contact = fired.wait(0.5)
+            force = float(self.robot.state.O_F_ext_hat_K[2])
+            entry.update(force_threshold_n=motion.force_n, force_n=force, contact=contact)
+            if not contact and force < motion.force_n:
+                attempt.log.append(entry)
+                raise _MissedContactError(f"no contact: the descent reached z = {reached[2]:.4f} m "
+                                     f"with Fz = {force:.2f} N < {motion.force_n:.2f} N")
+        attempt.log.append(entry)
+
+    def _lift_to_safety(self) -> None:
+        """After an error: recover, then go straight up to the safe height if that is allowed."""
+        try:
+            self.robot.recover_from_errors()
+            x, y, z = self.position()
+            target = (x, y, max(z, self.calibration.safe_height))
+            problem = self.calibration.workspace.violation(target)
+            if problem:
+                raise TouchAbortedError(f"cannot lift to safety: {problem}; move the arm by hand")
+            franky = _franky()
+            quaternion = self.robot.current_cartesian_state.pose.end_effector_pose.quaternion
+            self.robot.move(franky.CartesianMotion(
+                franky.Affine(list(target), list(quaternion)), franky.ReferenceType.Absolute,
+                relative_dynamics_factor=(self.settings.press_dynamics_factor
+                                          / self.settings.max_dynamics_factor)))
+        except TouchAbortedError:
+            raise
+        except Exception as exc:
+            raise TouchAbortedError(f"recovery failed ({exc}); the arm needs attention") from None
+
+    def touch(self, platform: int, pose: TouchPose,
+              capture: Callable[[], TactileReading]) -> tuple[TactileReading, float]:
+        """Travel, hover, rotate, press to the sampled force, dwell, capture, lift."""
+        motions = plan_touch(self.calibration, platform, pose, self.settings)
+        check_motions(motions, self.calibration, self.settings)
+        if self.dry_run:
+            for motion in motions:
+                self.echo(motion.describe())
+            reading = capture()
+            return reading, float(reading.duration)
+        franky = _franky()
+        errors = (franky.ControlException, franky.CommandException, _MissedContactError)
+        started = time.perf_counter()
+        failures: list[str] = []
+        while True:
+            attempt = _Attempt()
+            try:
+                for motion in motions:
+                    self._move(motion, attempt)
+                    if motion.name == "descend":
+                        time.sleep(self.settings.dwell_s)
+                        try:
+                            reading = capture()
+                        except SensorError:
+                            self._lift_to_safety()
+                            raise
+                break
+            except errors as exc:
+                failures.append(str(exc).strip().splitlines()[0] if str(exc).strip()
+                                else type(exc).__name__)
+                self.log.extend(attempt.log)
+                self._lift_to_safety()
+                if len(failures) > self.settings.retries:
+                    raise TouchAbortedError(
+                        f"touch of platform {platform} failed {len(failures)} times "
+                        f"({'; '.join(failures)}); the arm was recovered and lifted",
+                        platform) from None
+        self.log.extend(attempt.log)
+        duration = time.perf_counter() - started
+        descent = next(e for e in attempt.log if e["motion"] == "descend")
+        metadata = {**reading.metadata, "pose_applied": True, "arm": "franka",
+                    "yaw_applied_deg": motions[3].yaw_deg,
+                    "force_threshold_n": motions[3].force_n,
+                    "force_at_stop_n": attempt.force_at_stop,
+                    "contact_z_m": descent["reached"][2], "attempts": len(failures) + 1}
+        return replace(reading, duration=duration, metadata=metadata), duration
+
+    def park(self) -> None:
+        """Lift straight up to the safe height (if not a dry run and connected)."""
+        if self.dry_run or self._robot is None:
+            return
+        self._lift_to_safety()
+
+    def close(self) -> None:
+        """Park the arm at the safe height and drop the connection."""
+        try:
+            self.park()
+        finally:
+            self._robot = None

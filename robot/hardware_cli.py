@@ -1,0 +1,150 @@
+"""The hardware commands: ``tart robot sensor``, ``calibrate`` and ``run --dry-run``.
+
+Registered by :func:`robot.cli.register_hardware`; this module holds what they do.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from robot.errors import ArmError, SensorError
+
+__all__ = ["dry_run", "run_calibrate", "run_sensor"]
+
+
+def _open_sensor(args: argparse.Namespace):
+    from robot.gelsight import GelSightSensor
+
+    device = args.device
+    if device is not None and device.isdigit():
+        device = int(device)
+    return GelSightSensor(device, crop=args.crop, timeout_s=args.timeout)
+
+
+def run_sensor(args: argparse.Namespace) -> int:
+    """Snapshot, live preview, or a frame-rate check of the GelSight Mini."""
+    from PIL import Image
+
+    from protocols.atomic import atomic_write_bytes
+
+    with _open_sensor(args) as sensor:
+        if args.snapshot:
+            image = sensor.capture()
+            import io
+
+            buffer = io.BytesIO()
+            Image.fromarray(image).save(buffer, format="PNG")
+            path = atomic_write_bytes(args.snapshot, buffer.getvalue())
+            print(f"gelsight {sensor.device}: snapshot {image.shape[1]}x{image.shape[0]} "
+                  f"-> {path}")
+            return 0
+        if args.preview:
+            return _preview(sensor, args.frames)
+        started = time.perf_counter()
+        frame = sensor.read_frame()
+        for _ in range(args.frames - 1):
+            sensor.read_frame()
+        elapsed = time.perf_counter() - started
+        image = sensor.capture()
+        print(f"gelsight {sensor.device}: raw {frame.shape[1]}x{frame.shape[0]}, "
+              f"{args.frames} frames in {elapsed:.2f} s "
+              f"({args.frames * (sensor.flush + 1) / max(elapsed, 1e-9):.1f} fps incl. flushed), "
+              f"output {image.shape[1]}x{image.shape[0]} RGB, mean {float(image.mean()):.1f}")
+    return 0
+
+
+def _preview(sensor, frames: int) -> int:
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    if matplotlib.get_backend().lower() in ("agg", "pdf", "svg", "ps", "cairo", "template"):
+        raise SensorError(f"--preview needs a display (matplotlib backend is "
+                          f"{matplotlib.get_backend()!r}); use --snapshot FILE instead")
+    figure, axis = plt.subplots(num="GelSight Mini preview (close the window to stop)")
+    shown = axis.imshow(sensor.capture())
+    axis.set_axis_off()
+    count = 0
+    while plt.fignum_exists(figure.number) and (frames <= 0 or count < frames):
+        shown.set_data(sensor.capture())
+        plt.pause(0.001)
+        count += 1
+    return 0
+
+
+def run_calibrate(args: argparse.Namespace) -> int:
+    """Guide the arm to each platform, press Enter; write the calibration file."""
+    from robot.calibration import calibrate_interactive, write_calibration
+    from robot.franka import _franky
+
+    franky = _franky()
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise ArmError(f"{out}: exists; pass --force to replace it")
+    try:
+        robot = franky.Robot(args.host, realtime_config=franky.RealtimeConfig.Ignore)
+    except Exception as exc:
+        raise ArmError(f"cannot connect to the robot at {args.host}: {exc}") from None
+
+    def read_pose():
+        pose = robot.current_cartesian_state.pose.end_effector_pose
+        return list(pose.translation), list(pose.quaternion)
+
+    print("Unlock the joints and enable hand guiding (the pilot's guiding button on the "
+          "arm); keep the gel facing down.")
+    calibration = calibrate_interactive(read_pose, hover_height=args.hover, margin=args.margin,
+                                        robot=args.host)
+    path = write_calibration(out, calibration)
+    low, high = calibration.workspace.min, calibration.workspace.max
+    print(f"calibration -> {path} (hover {calibration.hover_height * 1000:.0f} mm; workspace "
+          f"x {low[0]:+.3f}..{high[0]:+.3f}, y {low[1]:+.3f}..{high[1]:+.3f}, "
+          f"z {low[2]:+.3f}..{high[2]:+.3f} m)")
+    return 0
+
+
+class _NoSensor:
+    fabrics = None
+
+
+def dry_run(protocol: str | Path, echo=print) -> int:
+    """Plan and check the initial touches of every trial of a protocol; print the first trial's.
+
+    The poses are those the run will use (same seeds); the later rounds depend on
+    the images, so only their limits are checked when they happen.
+    """
+    from robot.franka import FrankaArm, check_motions, plan_touch
+    from robot.protocol import load_robot_protocol
+    from robot.run import _arm, _protocol_path, plan_groups, protocol_layouts
+    from robot.sensor import sample_pose
+    from robot.trial import trial_seed
+
+    path = _protocol_path(protocol)
+    spec = load_robot_protocol(path)
+    base = path.resolve().parent
+    arm = _arm(spec, base, dry_run=True)
+    if not isinstance(arm, FrankaArm):
+        echo(f"{path}: arm is {spec.arm.kind!r}: nothing moves, nothing to plan")
+        return 0
+    groups = plan_groups(spec, protocol_layouts(spec, base, _NoSensor()))  # type: ignore[arg-type]
+    checked = trials = 0
+    for g, group in enumerate(groups):
+        for t, layout in enumerate(group.layouts):
+            seed = trial_seed(group.seed, layout)
+            pose_seed = np.random.SeedSequence(int(seed)).generate_state(4)[0]
+            rng = np.random.default_rng(int(pose_seed))
+            for platform in range(5):
+                motions = plan_touch(arm.calibration, platform,
+                                     sample_pose(rng, platform=platform), arm.settings)
+                check_motions(motions, arm.calibration, arm.settings)
+                checked += 1
+                if g == 0 and t == 0:
+                    for motion in motions:
+                        echo(motion.describe())
+            trials += 1
+    echo(f"dry run: {checked} initial touches of {trials} trial(s) planned and within the "
+         f"limits (workspace, force <= {arm.settings.max_force_n} N, dynamics <= "
+         f"{arm.settings.max_dynamics_factor}); nothing moved")
+    return 0
