@@ -1,0 +1,144 @@
+"""Touch planning, limits and calibration files of the Franka arm (no robot needed).
+
+Expected values are worked out by hand from the calibration poses written here;
+the yaw composition is checked against scipy's ``Rotation``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from protocols.errors import ProtocolError
+from robot.calibration import (
+    CalibrationError,
+    calibrate_from_poses,
+    calibrate_interactive,
+    load_calibration,
+    write_calibration,
+)
+from robot.errors import ArmError, ArmLimitError
+from robot.franka import FrankaArm, TouchSettings, check_motions, plan_touch, yaw_quaternion
+from robot.sensor import TactileReading, TouchPose
+
+DOWN = (1.0, 0.0, 0.0, 0.0)  # x, y, z, w: the gel facing down (180 deg about x)
+POSES = [((0.5, -0.16 + 0.08 * i, 0.1), DOWN) for i in range(5)]
+
+
+def test_plan_by_hand():
+    cal = calibrate_from_poses(POSES, hover_height=0.02)
+    settings = TouchSettings(max_yaw_deg=30.0, force_range_n=(3.0, 8.0), max_press_mm=8.0)
+    plan = plan_touch(cal, 1, TouchPose(yaw_deg=-90.0, x_mm=2.0, y_mm=-1.0, depth_mm=0.5),
+                      settings)
+    assert [m.name for m in plan] == ["travel", "hover", "rotate", "descend", "lift"]
+    # platform 1 at (0.5, -0.08); offset +2 mm, -1 mm
+    assert plan[1].position == pytest.approx((0.502, -0.081, 0.12))   # 0.1 + 0.02 hover
+    assert plan[0].position[2] == pytest.approx(0.12)                 # safe height (all equal)
+    assert plan[2].yaw_deg == pytest.approx(-15.0)                    # -90 / 180 * 30
+    assert plan[3].position[2] == pytest.approx(0.092)                # 8 mm below the contact
+    assert plan[3].force_n == pytest.approx(5.5)                      # 3 + 0.5 * (8 - 3)
+    assert plan[4].position[2] == pytest.approx(0.12)
+    check_motions(plan, cal, settings)
+
+
+def test_force_threshold_ends_of_the_range():
+    cal = calibrate_from_poses(POSES)
+    settings = TouchSettings(force_range_n=(2.0, 6.0), max_force_n=6.0)
+    low = plan_touch(cal, 0, TouchPose(depth_mm=0.2), settings)[3].force_n
+    high = plan_touch(cal, 0, TouchPose(depth_mm=0.8), settings)[3].force_n
+    assert (low, high) == (2.0, 6.0)
+
+
+def test_limits_refuse_before_moving():
+    cal = calibrate_from_poses(POSES, margin=0.05)
+    settings = TouchSettings()
+    far = plan_touch(cal, 4, TouchPose(y_mm=60.0), settings)   # 0.16 + 0.06 > 0.16 + 0.05
+    with pytest.raises(ArmLimitError, match=r"platform 4, motion 'travel'.*y = 0.2200 m is above"):
+        check_motions(far, cal, settings)
+    fast = TouchSettings(dynamics_factor=0.5, max_dynamics_factor=0.3)
+    with pytest.raises(ArmLimitError, match="dynamics factor 0.5"):
+        check_motions(plan_touch(cal, 0, TouchPose(), fast), cal, fast)
+    with pytest.raises(ArmError, match="exceeds max_force_n"):
+        TouchSettings(force_range_n=(3.0, 20.0), max_force_n=15.0)
+    deep = TouchSettings(max_press_mm=50.0)                      # 0.1 - 0.05 < 0.1 - 0.02
+    with pytest.raises(ArmLimitError, match="motion 'descend'.*below the workspace minimum"):
+        check_motions(plan_touch(cal, 2, TouchPose(), deep), cal, deep)
+
+
+def test_dry_run_arm_prints_and_never_connects(capsys):
+    cal = calibrate_from_poses(POSES)
+    lines: list[str] = []
+    arm = FrankaArm(cal, dry_run=True, echo=lines.append)
+    image = np.zeros((240, 320, 3), np.uint8)
+    reading, duration = arm.touch(
+        3, TouchPose(), lambda: TactileReading(image, 1.25, {"fabric": "F1", "pose": {},
+                                                            "source": "test"}))
+    assert duration == 1.25 and len(lines) == 5 and "descend" in lines[3]
+    with pytest.raises(ArmError, match="dry run does not connect"):
+        _ = arm.robot
+
+
+@pytest.mark.parametrize("yaw", [-30.0, 12.5, 90.0])
+def test_yaw_quaternion_matches_scipy(yaw):
+    # reference: scipy.spatial.transform.Rotation, a base-frame z rotation applied on the left
+    q = Rotation.from_euler("xyz", [170, 5, 20], degrees=True).as_quat()
+    ours = np.array(yaw_quaternion(tuple(q), yaw))
+    expected = (Rotation.from_euler("z", yaw, degrees=True) * Rotation.from_quat(q)).as_quat()
+    assert min(np.abs(ours - expected).max(), np.abs(ours + expected).max()) < 1e-12
+
+
+def test_calibration_file_round_trip_and_located_errors(tmp_path):
+    cal = calibrate_from_poses(POSES, hover_height=0.025, robot="172.16.0.2")
+    path = write_calibration(tmp_path / "cal.yaml", cal)
+    back = load_calibration(path)
+    assert back.robot == "172.16.0.2" and back.hover_height == 0.025
+    assert back.surface(4) == pytest.approx((0.5, 0.16, 0.1))
+    # workspace: +-0.10 m around the platforms, 0.02 below, 0.025 + 0.15 above
+    assert back.workspace.min == pytest.approx((0.4, -0.26, 0.08))
+    assert back.workspace.max == pytest.approx((0.6, 0.26, 0.275))
+    text = path.read_text()
+    broken = tmp_path / "broken.yaml"
+    broken.write_text(text.replace("hover_height: 0.025", "hover_height: -1"))
+    with pytest.raises(ProtocolError, match=r"broken.yaml: line \d+: hover_height"):
+        load_calibration(broken)
+    outside = tmp_path / "outside.yaml"
+    outside.write_text(text.replace("- 0.6\n", "- 0.45\n", 1))  # workspace max x below 0.5
+    with pytest.raises(ProtocolError, match="platform 0: contact position x = 0.5000 m is above"):
+        load_calibration(outside)
+
+
+def test_interactive_calibration_reads_a_pose_per_enter():
+    poses = iter(POSES)
+    prompts: list[str] = []
+
+    def ask(prompt: str) -> str:
+        prompts.append(prompt)
+        return ""
+
+    cal = calibrate_interactive(lambda: next(poses), ask=ask, echo=lambda _l: None)
+    assert len(prompts) == 5 and "platform 0" in prompts[0]
+    assert cal.surface(2) == pytest.approx((0.5, 0.0, 0.1))
+    with pytest.raises(CalibrationError, match="cancelled"):
+        calibrate_interactive(lambda: POSES[0], ask=lambda _p: "q", echo=lambda _l: None)
+
+
+def test_protocol_franka_needs_calibration_and_dry_run_cli(tmp_path, capsys):
+    from tart.cli import main
+
+    write_calibration(tmp_path / "cal.yaml", calibrate_from_poses(POSES, hover_height=0.02))
+    base = ("kind: robot-run\nname: hw\nseed: 0\n"
+            "layouts: {random: {trials: 3, fabrics: [F01, F02, F03, F04]}}\n"
+            "strategies: [random]\nbudgets: [6]\nsensor: {kind: gelsight}\n")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(base + "arm: {kind: franka}\n")
+    assert main(["robot", "run", str(bad), "--dry-run"]) == 2
+    assert "needs 'calibration'" in capsys.readouterr().err
+    good = tmp_path / "good.yaml"
+    good.write_text(base + "arm: {kind: franka, calibration: cal.yaml, max_yaw_deg: 20}\n")
+    assert main(["robot", "run", str(good), "--dry-run"]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 5 * 5 + 1  # first trial's five touches of five motions, then a summary
+    assert "platform 0 hover    to x=+0.5" in out[1] and "z=+0.1200" in out[1]
+    assert "15 initial touches of 3 trial(s)" in out[-1]
+    assert not (tmp_path / "robot-output").exists()
