@@ -18,7 +18,7 @@ line and field of every fault) holds:
 
 Examples
 --------
->>> poses = [((0.4 + 0.1 * i, 0.0, 0.1), (1.0, 0.0, 0.0, 0.0)) for i in range(5)]
+>>> poses = [((x, 0.0, 0.1), (1.0, 0.0, 0.0, 0.0)) for x in (0.4, 0.5, 0.6, 0.7, 0.8)]
 >>> cal = calibrate_from_poses(poses, hover_height=0.03)
 >>> cal.hover_position(2)
 (0.6, 0.0, 0.13)

@@ -57,12 +57,12 @@ def test_limits_refuse_before_moving():
     with pytest.raises(ArmLimitError, match=r"platform 4, motion 'travel'.*y = 0.2200 m is above"):
         check_motions(far, cal, settings)
     fast = TouchSettings(dynamics_factor=0.5, max_dynamics_factor=0.3)
-    with pytest.raises(ArmLimitError, match="dynamics factor 0.5"):
+    with pytest.raises(ArmLimitError, match=r"dynamics factor 0\.5"):
         check_motions(plan_touch(cal, 0, TouchPose(), fast), cal, fast)
     with pytest.raises(ArmError, match="exceeds max_force_n"):
         TouchSettings(force_range_n=(3.0, 20.0), max_force_n=15.0)
     deep = TouchSettings(max_press_mm=50.0)                      # 0.1 - 0.05 < 0.1 - 0.02
-    with pytest.raises(ArmLimitError, match="motion 'descend'.*below the workspace minimum"):
+    with pytest.raises(ArmLimitError, match=r"motion .descend..*below the workspace minimum"):
         check_motions(plan_touch(cal, 2, TouchPose(), deep), cal, deep)
 
 
@@ -71,7 +71,7 @@ def test_dry_run_arm_prints_and_never_connects(capsys):
     lines: list[str] = []
     arm = FrankaArm(cal, dry_run=True, echo=lines.append)
     image = np.zeros((240, 320, 3), np.uint8)
-    reading, duration = arm.touch(
+    _reading, duration = arm.touch(
         3, TouchPose(), lambda: TactileReading(image, 1.25, {"fabric": "F1", "pose": {},
                                                             "source": "test"}))
     assert duration == 1.25 and len(lines) == 5 and "descend" in lines[3]
@@ -104,7 +104,7 @@ def test_calibration_file_round_trip_and_located_errors(tmp_path):
         load_calibration(broken)
     outside = tmp_path / "outside.yaml"
     outside.write_text(text.replace("- 0.6\n", "- 0.45\n", 1))  # workspace max x below 0.5
-    with pytest.raises(ProtocolError, match="platform 0: contact position x = 0.5000 m is above"):
+    with pytest.raises(ProtocolError, match=r"platform 0: contact position x = 0\.5000 m is above"):
         load_calibration(outside)
 
 

@@ -1,0 +1,211 @@
+"""The Franka arm through the real franky client against franky-sim's MuJoCo Franka.
+
+The simulator runs in this process on loopback only (127.0.0.x), with five
+platform boxes in the scene and the contact-force estimate described in
+:mod:`tests.robot.simfranka` (franky-sim itself reports no external force, so
+without it a ``Measure.FORCE_Z`` reaction could never fire). The descent is
+therefore stopped by the physical contact with a platform, through franky's
+own ``Reaction``.
+
+Calibration is done the way an operator does it: the arm is brought onto each
+platform (here by a "hand" that drives it down until it feels contact) and the
+pose read on Enter. The trial is run with ``tart robot run PROTOCOL.yaml``,
+the command a lab uses on the real robot.
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+
+import numpy as np
+import pytest
+
+franky = pytest.importorskip("franky")
+pytest.importorskip("franky_sim")
+
+from protocols import TOUCHES, TRIALS, read_table, robot_path  # noqa: E402
+from robot.calibration import (  # noqa: E402
+    calibrate_from_poses,
+    calibrate_interactive,
+    load_calibration,
+    write_calibration,
+)
+from robot.errors import ArmLimitError  # noqa: E402
+from robot.franka import FrankaArm  # noqa: E402
+from robot.sensor import TouchPose  # noqa: E402
+from tests.robot.simfranka import (  # noqa: E402
+    PLATFORM_TOP,
+    PLATFORM_X,
+    PLATFORM_YS,
+    simulated_franka,
+)
+
+pytestmark = pytest.mark.franka
+
+FABRICS = ["F01", "F02", "F03", "F04"]
+ARM = ("arm: {kind: franka, calibration: cal.yaml, dwell_s: 0.1, dynamics_factor: 0.3, "
+       "press_dynamics_factor: 0.05, max_dynamics_factor: 0.3}\n")
+
+
+def connect(hostname: str):
+    robot = franky.Robot(hostname, realtime_config=franky.RealtimeConfig.Ignore)
+    robot.relative_dynamics_factor = 0.3
+    return robot
+
+
+def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02, lie_mm: float = 0.0):
+    """Bring the arm onto each platform until it feels contact; read the pose on 'Enter'.
+
+    ``lie_mm`` raises every recorded contact (a calibration that is wrong by that much).
+    """
+    down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
+    platform = iter(range(5))
+
+    def hand(_prompt: str) -> str:
+        y = PLATFORM_YS[next(platform)]
+        robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP + 0.03],
+                                                        down)))
+        press = franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP - 0.01], down),
+                                       relative_dynamics_factor=0.15)
+        press.add_reaction(franky.Reaction(franky.Measure.FORCE_Z > 1.0,
+                                           franky.CartesianStopMotion()))
+        robot.move(press)
+        return ""
+
+    def read_pose():
+        pose = robot.current_cartesian_state.pose.end_effector_pose
+        x, y, z = pose.translation
+        return [x, y, z + lie_mm / 1000.0], list(pose.quaternion)
+
+    cal = calibrate_interactive(read_pose, ask=hand, echo=lambda _l: None,
+                                hover_height=hover_height, robot=hostname)
+    pose = robot.current_cartesian_state.pose.end_effector_pose
+    robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, PLATFORM_YS[4],
+                                                     cal.safe_height], pose.quaternion)))
+    return cal
+
+
+def replay_data(root, per_fabric: int = 6):
+    """A tiny replay data set: one stripe frequency per fabric."""
+    from PIL import Image
+
+    rng = np.random.default_rng(7)
+    yy, xx = np.mgrid[0:240, 0:320]
+    for f, fabric in enumerate(FABRICS):
+        (root / fabric).mkdir(parents=True)
+        for s in range(per_fabric):
+            angle = rng.uniform(0, np.pi)
+            wave = np.sin((xx * np.cos(angle) + yy * np.sin(angle)) * (0.1 + 0.15 * f))
+            img = (127 + 100 * wave[..., None] + rng.normal(0, 8, (240, 320, 3))).clip(0, 255)
+            Image.fromarray(img.astype(np.uint8)).save(root / fabric / f"{s:03d}.png")
+
+
+def protocol(tmp_path, budget: int = 7) -> str:
+    replay_data(tmp_path / "data")
+    path = tmp_path / "franka-sim.yaml"
+    path.write_text(
+        "kind: robot-run\nname: franka-sim\nseed: 0\n"
+        f"layouts: {{random: {{trials: 1, fabrics: [{', '.join(FABRICS)}]}}}}\n"
+        f"strategies: [variance]\nbudgets: [{budget}]\n"
+        "sensor: {kind: replay, path: data}\n" + ARM +
+        "model: {input_size: [48, 64], rotations: 2, reference_copies: 3, mc_samples: 5, "
+        "epochs_initial: 2, epochs_per_round: 1}\n")
+    return str(path)
+
+
+def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path):
+    from tart.cli import main
+
+    with simulated_franka() as sim:
+        robot = connect(sim.hostname)
+        cal = guide_and_calibrate(robot, sim.hostname)
+        write_calibration(tmp_path / "cal.yaml", cal)
+        del robot
+        gc.collect()  # hang up; the run connects by itself, as in the lab
+        cal = load_calibration(tmp_path / "cal.yaml")
+        # the guided contacts are on the platform tops (the TCP sits a little above them)
+        for p in range(5):
+            x, y, z = cal.surface(p)
+            assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=2e-3)
+            assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
+        start = len(sim.trajectory)
+        status = main(["robot", "run", protocol(tmp_path), "--out", str(tmp_path / "out"),
+                       "--no-progress"])
+        assert status == 0
+        path = sim.positions()[start:]
+
+    trials = read_table(robot_path(tmp_path / "out", "variance07s0", TRIALS.suffix), TRIALS)
+    touches = read_table(robot_path(tmp_path / "out", "variance07s0", TOUCHES.suffix), TOUCHES)
+    assert len(trials) == 1 and int(trials["n_touches"].iloc[0]) == 7
+    assert list(touches["object"][:5]) == [0, 1, 2, 3, 4]
+    # durations are measured: at least the dwell (0.1 s), and not the replay's model
+    # (1.0 + 2 * depth / 2.0 s, i.e. 1.2-1.8 s for every touch)
+    durations = touches["duration"].to_numpy(float)
+    assert (durations > 0.1).all() and len(set(np.round(durations, 3))) == 7
+    assert touches["onset"].iloc[-1] == pytest.approx(durations[:-1].sum())
+
+    xy, z = path[:, :2], path[:, 2]
+    for p in sorted(set(touches["object"])):
+        cx, cy, contact = cal.surface(p)
+        near = np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) < 0.006  # pose offsets are <= 5 mm
+        # the arm hovered over the platform at the hover height
+        assert (near & (np.abs(z - cal.hover_position(p)[2]) < 0.002)).any(), p
+        # and pressed it: down to the contact, stopped by the force reaction well above the
+        # descent's target 8 mm under the contact
+        assert z[near].min() < contact + 0.003, p
+        assert z[near].min() > contact - 0.004, p
+    # the run ended with the arm lifted to the safe height
+    assert z[-1] > cal.safe_height - 0.002
+
+
+def test_pose_outside_the_workspace_is_refused_before_any_motion():
+    with simulated_franka() as sim:
+        robot = connect(sim.hostname)
+        cal = calibrate_from_poses([((PLATFORM_X, y, PLATFORM_TOP), (1.0, 0.0, 0.0, 0.0))
+                                    for y in PLATFORM_YS], margin=0.05)
+        arm = FrankaArm(cal, robot=robot)
+        before = arm.position()
+        start = len(sim.trajectory)
+        captured = []
+        with pytest.raises(ArmLimitError, match=r"platform 4, motion 'travel'.*y = .* is above"):
+            arm.touch(4, TouchPose(y_mm=80.0), lambda: captured.append(1))
+        time.sleep(0.3)  # watch the arm for a while: it must not start moving
+        after = arm.position()
+        moved = sim.positions()[start:]
+    assert not captured
+    assert np.allclose(before, after, atol=5e-4)
+    assert len(moved) >= 10 and np.ptp(moved, axis=0).max() < 1e-3
+
+
+def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_path, capsys):
+    import json
+
+    from tart.cli import main
+
+    with simulated_franka() as sim:
+        robot = connect(sim.hostname)
+        # a calibration 3 cm too high: the descent (to 8 mm under the recorded contact) ends
+        # 2 cm above the real platform without ever reaching its force threshold
+        cal = guide_and_calibrate(robot, sim.hostname, lie_mm=30.0)
+        write_calibration(tmp_path / "cal.yaml", cal)
+        del robot
+        gc.collect()
+        start = len(sim.trajectory)
+        status = main(["robot", "run", protocol(tmp_path, budget=6), "--out",
+                       str(tmp_path / "out"), "--no-progress"])
+        path = sim.positions()[start:]
+    assert status == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "aborted" in err[0] and "failed 2 times" in err[0]
+    aborted = json.loads(robot_path(tmp_path / "out", "variance06s0", "aborted",
+                                    ext=".json").read_text())
+    assert [a["trial"] for a in aborted] == [1] and "no contact" in aborted[0]["reason"]
+    assert not robot_path(tmp_path / "out", "variance06s0", TRIALS.suffix).exists()
+    # two descents over platform 0 (the first touch), each lifted back to the safe height
+    near0 = np.hypot(path[:, 0] - PLATFORM_X, path[:, 1] - PLATFORM_YS[0]) < 0.006
+    low = near0 & (path[:, 2] < cal.surface(0)[2] - 0.006)
+    dips = int(np.sum(np.diff(low.astype(int)) == 1))
+    assert dips == 2
+    assert path[-1, 2] > cal.safe_height - 0.002
+    assert path[:, 2].min() > PLATFORM_TOP  # never touched: 3 cm of lie, 8 mm of press
