@@ -188,7 +188,8 @@ def write_calibration(path: str | Path, calibration: Calibration) -> Path:
     data["workspace"] = {k: [round(v, 6) for v in data["workspace"][k]] for k in ("min", "max")}
     header = ("# Platform calibration written by `tart robot calibrate` "
               "(positions in m, base frame; quaternions x, y, z, w).\n")
-    return atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False))
+    return atomic_write_text(path, header + yaml.safe_dump(data, sort_keys=False,
+                                                           default_flow_style=None))
 
 
 def load_calibration(path: str | Path) -> Calibration:

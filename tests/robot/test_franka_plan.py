@@ -103,7 +103,7 @@ def test_calibration_file_round_trip_and_located_errors(tmp_path):
     with pytest.raises(ProtocolError, match=r"broken.yaml: line \d+: hover_height"):
         load_calibration(broken)
     outside = tmp_path / "outside.yaml"
-    outside.write_text(text.replace("- 0.6\n", "- 0.45\n", 1))  # workspace max x below 0.5
+    outside.write_text(text.replace("max: [0.6,", "max: [0.45,", 1))  # max x below 0.5
     with pytest.raises(ProtocolError, match=r"platform 0: contact position x = 0\.5000 m is above"):
         load_calibration(outside)
 
