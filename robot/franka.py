@@ -25,7 +25,8 @@ A reflex error during a touch (franky ``ControlException``) or a descent that
 ends without reaching its force threshold is recovered
 (``recover_from_errors``), the arm is lifted, and the touch is tried once more;
 a second failure raises :class:`~robot.errors.TouchAbortedError` and the run stops
-with the trial marked aborted (see :func:`robot.run.execute`).
+with the trial marked aborted (see :func:`robot.run.execute`). A sensor failure
+while pressed lifts the arm and aborts the same way, without a retry.
 
 The reported duration is measured on the wall clock, from the start of the
 travel to the end of the lift.
@@ -269,6 +270,7 @@ class FrankaArm(Arm):
         self.echo = echo
         self.realtime = realtime
         self.log: list[dict[str, Any]] = []
+        self._moved = False
         self._robot = robot
         self._quaternion = {p: tuple(self.calibration.platforms[p].quaternion) for p in range(5)}
         if robot is not None:
@@ -299,7 +301,9 @@ class FrankaArm(Arm):
         robot.recover_from_errors()
         robot.relative_dynamics_factor = self.settings.max_dynamics_factor
         force = self.settings.max_force_n
-        robot.set_collision_behavior([40.0] * 7, [force, force, force, 25.0, 25.0, 25.0])
+        # torques: libfranka's example thresholds; forces: the hard limit on x, y, z
+        robot.set_collision_behavior([20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0],
+                                     [force, force, force, 25.0, 25.0, 25.0])
 
     def position(self) -> tuple[float, float, float]:
         """The end effector's current position (base frame, m)."""
@@ -327,6 +331,7 @@ class FrankaArm(Arm):
             reaction.register_callback(on_contact)
             cartesian.add_reaction(reaction)
         started = time.perf_counter()
+        self._moved = True
         self.robot.move(cartesian)
         reached = self.position()
         entry = {"platform": motion.platform, "motion": motion.name,
@@ -348,7 +353,9 @@ class FrankaArm(Arm):
         try:
             self.robot.recover_from_errors()
             x, y, z = self.position()
-            target = (x, y, max(z, self.calibration.safe_height))
+            if z >= self.calibration.safe_height - 1e-4:
+                return  # already at or above the safe height
+            target = (x, y, self.calibration.safe_height)
             problem = self.calibration.workspace.violation(target)
             if problem:
                 raise TouchAbortedError(f"cannot lift to safety: {problem}; move the arm by hand")
@@ -386,9 +393,12 @@ class FrankaArm(Arm):
                         time.sleep(self.settings.dwell_s)
                         try:
                             reading = capture()
-                        except SensorError:
+                        except SensorError as exc:
+                            self.log.extend(attempt.log)
                             self._lift_to_safety()
-                            raise
+                            raise TouchAbortedError(
+                                f"touch of platform {platform}: the sensor failed ({exc}); "
+                                "the arm was lifted", platform) from None
                 break
             except errors as exc:
                 failures.append(str(exc).strip().splitlines()[0] if str(exc).strip()
@@ -411,8 +421,8 @@ class FrankaArm(Arm):
         return replace(reading, duration=duration, metadata=metadata), duration
 
     def park(self) -> None:
-        """Lift straight up to the safe height (if not a dry run and connected)."""
-        if self.dry_run or self._robot is None:
+        """Lift straight up to the safe height (if this arm has moved the robot)."""
+        if self.dry_run or self._robot is None or not self._moved:
             return
         self._lift_to_safety()
 

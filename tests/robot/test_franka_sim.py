@@ -178,6 +178,26 @@ def test_pose_outside_the_workspace_is_refused_before_any_motion():
     assert len(moved) >= 10 and np.ptp(moved, axis=0).max() < 1e-3
 
 
+def test_sensor_failure_while_pressed_lifts_the_arm_and_aborts():
+    from robot.errors import SensorError, TouchAbortedError
+    from robot.franka import TouchSettings
+
+    with simulated_franka() as sim:
+        robot = connect(sim.hostname)
+        cal = guide_and_calibrate(robot, sim.hostname)
+        arm = FrankaArm(cal, robot=robot, settings=TouchSettings(dwell_s=0.05,
+                                                                 dynamics_factor=0.3))
+
+        def broken_capture():
+            raise SensorError("gelsight /dev/video2: stopped delivering frames")
+
+        with pytest.raises(TouchAbortedError, match=r"sensor failed.*stopped delivering"):
+            arm.touch(2, TouchPose(), broken_capture)
+        pressed = [e for e in arm.log if e["motion"] == "descend"]
+        assert len(pressed) == 1 and pressed[0]["contact"]  # it had pressed, then lifted
+        assert arm.position()[2] > cal.safe_height - 0.002
+
+
 def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_path, capsys):
     import json
 
