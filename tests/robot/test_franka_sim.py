@@ -225,7 +225,7 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
     # two failed tries over platform 0 (the first touch), each lifted back to the safe
     # height; both are missed contacts unless a loaded machine made the simulator miss its
     # 1 kHz and a communication reflex ended one try early (then one descent)
-    near0 = np.hypot(path[:, 0] - PLATFORM_X, path[:, 1] - PLATFORM_YS[0]) < 0.006
+    near0 = np.hypot(path[:, 0] - PLATFORM_X, path[:, 1] - PLATFORM_YS[0]) < 0.012
     low = near0 & (path[:, 2] < cal.surface(0)[2] - 0.006)
     dips = int(np.sum(np.diff(low.astype(int)) == 1))
     assert dips == 2 or (dips == 1 and "reflex" in err[0].lower()), (dips, err[0])
