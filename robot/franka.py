@@ -298,12 +298,15 @@ class FrankaArm(Arm):
         return self._robot
 
     def _configure(self, robot: Any) -> None:
-        robot.recover_from_errors()
-        robot.relative_dynamics_factor = self.settings.max_dynamics_factor
         force = self.settings.max_force_n
-        # torques: libfranka's example thresholds; forces: the hard limit on x, y, z
-        robot.set_collision_behavior([20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0],
-                                     [force, force, force, 25.0, 25.0, 25.0])
+        try:
+            robot.recover_from_errors()
+            robot.relative_dynamics_factor = self.settings.max_dynamics_factor
+            # torques: libfranka's example thresholds; forces: the hard limit on x, y, z
+            robot.set_collision_behavior([20.0, 20.0, 18.0, 18.0, 16.0, 14.0, 12.0],
+                                         [force, force, force, 25.0, 25.0, 25.0])
+        except Exception as exc:
+            raise ArmError(f"cannot configure the robot at {self.host}: {exc}") from None
 
     def position(self) -> tuple[float, float, float]:
         """The end effector's current position (base frame, m)."""
@@ -410,6 +413,10 @@ class FrankaArm(Arm):
                         f"touch of platform {platform} failed {len(failures)} times "
                         f"({'; '.join(failures)}); the arm was recovered and lifted",
                         platform) from None
+            except franky.Exception as exc:  # network, real-time, ...: not retried
+                self.log.extend(attempt.log)
+                raise TouchAbortedError(f"touch of platform {platform}: franky "
+                                        f"{type(exc).__name__}: {exc}", platform) from None
         self.log.extend(attempt.log)
         duration = time.perf_counter() - started
         descent = next(e for e in attempt.log if e["motion"] == "descend")
