@@ -142,3 +142,18 @@ def test_protocol_franka_needs_calibration_and_dry_run_cli(tmp_path, capsys):
     assert "platform 0 hover    to x=+0.5" in out[1] and "z=+0.1200" in out[1]
     assert "15 initial touches of 3 trial(s)" in out[-1]
     assert not (tmp_path / "robot-output").exists()
+
+
+def test_calibrate_cli_errors(tmp_path, capsys):
+    pytest.importorskip("franky")
+    from tart.cli import main
+
+    out = tmp_path / "cal.yaml"
+    # nothing listens on this loopback address: a one-line connection error, no file
+    assert main(["robot", "calibrate", "--host", "127.0.0.77", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot connect to the robot at 127.0.0.77" in err[0]
+    assert not out.exists()
+    out.write_text("keep me")
+    assert main(["robot", "calibrate", "--host", "127.0.0.77", "--out", str(out)]) == 2
+    assert "pass --force" in capsys.readouterr().err and out.read_text() == "keep me"
