@@ -36,6 +36,8 @@ PLATFORM_HALF = (0.03, 0.03, 0.05)
 class SimFranka:
     hostname: str
     platform_geoms: set[int]
+    sim: object = None
+    model: object = None
     trajectory: list[tuple[float, float, float]] = field(default_factory=list)
     lock: threading.Lock = field(default_factory=threading.Lock)
 
@@ -98,7 +100,7 @@ def simulated_franka() -> Iterator[SimFranka]:
             geoms = {mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_GEOM, f"platform{i}_geom")
                      for i in range(5)}
             type(robot).platform_geoms = frozenset(geoms)
-            handle = SimFranka(robot.hostname, geoms)
+            handle = SimFranka(robot.hostname, geoms, sim, sim.model)
             steps = [0]
 
             def record(_sim) -> None:

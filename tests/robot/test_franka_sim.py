@@ -33,8 +33,9 @@ from robot.calibration import (  # noqa: E402
 )
 from robot.errors import ArmLimitError  # noqa: E402
 from robot.franka import FrankaArm  # noqa: E402
-from robot.sensor import TouchPose  # noqa: E402
+from robot.sensor import TactileReading, TouchPose  # noqa: E402
 from tests.robot.simfranka import (  # noqa: E402
+    PLATFORM_HALF,
     PLATFORM_TOP,
     PLATFORM_X,
     PLATFORM_YS,
@@ -54,11 +55,8 @@ def connect(hostname: str):
     return robot
 
 
-def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02, lie_mm: float = 0.0):
-    """Bring the arm onto each platform until it feels contact; read the pose on 'Enter'.
-
-    ``lie_mm`` raises every recorded contact (a calibration that is wrong by that much).
-    """
+def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02):
+    """Bring the arm onto each platform until it feels contact; read the pose on 'Enter'."""
     down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
     platform = iter(range(5))
 
@@ -76,7 +74,7 @@ def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02, lie_mm
     def read_pose():
         pose = robot.current_cartesian_state.pose.end_effector_pose
         x, y, z = pose.translation
-        return [x, y, z + lie_mm / 1000.0], list(pose.quaternion)
+        return [x, y, z], list(pose.quaternion)
 
     cal = calibrate_interactive(read_pose, ask=hand, echo=lambda _l: None,
                                 hover_height=hover_height, robot=hostname)
@@ -178,15 +176,22 @@ def test_pose_outside_the_workspace_is_refused_before_any_motion():
     assert len(moved) >= 10 and np.ptp(moved, axis=0).max() < 1e-3
 
 
+def nominal_calibration(hostname: str):
+    """Contacts at the box tops, without guiding (the reaction finds the real surface)."""
+    return calibrate_from_poses([((PLATFORM_X, y, PLATFORM_TOP), (1.0, 0.0, 0.0, 0.0))
+                                 for y in PLATFORM_YS], hover_height=0.02, robot=hostname)
+
+
+FAST = dict(dwell_s=0.05, dynamics_factor=0.3)
+
+
 def test_sensor_failure_while_pressed_lifts_the_arm_and_aborts():
     from robot.errors import SensorError, TouchAbortedError
     from robot.franka import TouchSettings
 
     with simulated_franka() as sim:
-        robot = connect(sim.hostname)
-        cal = guide_and_calibrate(robot, sim.hostname)
-        arm = FrankaArm(cal, robot=robot, settings=TouchSettings(dwell_s=0.05,
-                                                                 dynamics_factor=0.3))
+        cal = nominal_calibration(sim.hostname)
+        arm = FrankaArm(cal, settings=TouchSettings(**FAST))
 
         def broken_capture():
             raise SensorError("gelsight /dev/video2: stopped delivering frames")
@@ -198,19 +203,45 @@ def test_sensor_failure_while_pressed_lifts_the_arm_and_aborts():
         assert arm.position()[2] > cal.safe_height - 0.002
 
 
+def test_a_missed_contact_is_retried_and_the_retry_can_succeed():
+    import mujoco
+
+    from robot.franka import TouchSettings
+
+    with simulated_franka() as sim:
+        cal = nominal_calibration(sim.hostname)
+        arm = FrankaArm(cal, settings=TouchSettings(**FAST))
+        model = sim.model
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "platform2")
+        model.body_pos[body][2] -= 0.03  # someone took the platform away: the press misses
+        image = np.full((240, 320, 3), 9, np.uint8)
+
+        def capture():
+            return TactileReading(image, 0.0, {"fabric": "F01", "pose": {}, "source": "t"})
+
+        def put_back(_sim) -> None:  # ... and put it back while the arm lifted after the miss
+            if any(e["motion"] == "descend" for e in arm.log):
+                model.body_pos[body][2] = PLATFORM_TOP - PLATFORM_HALF[2]
+
+        sim.sim.register_pre_step_callback(put_back)
+        reading, duration = arm.touch(2, TouchPose(), capture)
+    descents = [e for e in arm.log if e["motion"] == "descend"]
+    assert [e["contact"] for e in descents] == [False, True]
+    assert reading.metadata["attempts"] == 2 and reading.image is image
+    assert duration > sum(e["seconds"] for e in arm.log)  # both tries, dwell and capture
+
+
 def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_path, capsys):
     import json
 
     from tart.cli import main
 
     with simulated_franka() as sim:
-        robot = connect(sim.hostname)
         # a calibration 3 cm too high: the descent (to 8 mm under the recorded contact) ends
         # 2 cm above the real platform without ever reaching its force threshold
-        cal = guide_and_calibrate(robot, sim.hostname, lie_mm=30.0)
+        cal = calibrate_from_poses([((PLATFORM_X, y, PLATFORM_TOP + 0.03), (1.0, 0.0, 0.0, 0.0))
+                                    for y in PLATFORM_YS], hover_height=0.02, robot=sim.hostname)
         write_calibration(tmp_path / "cal.yaml", cal)
-        del robot
-        gc.collect()
         start = len(sim.trajectory)
         status = main(["robot", "run", protocol(tmp_path, budget=6), "--out",
                        str(tmp_path / "out"), "--no-progress"])
