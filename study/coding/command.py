@@ -9,6 +9,7 @@ __all__ = ["add_coding_parser", "run_coding_import"]
 
 
 def add_coding_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``tart coding import`` (video-coded touches) to the ``tart`` parser."""
     coding = subparsers.add_parser(
         "coding", help="video-coded touches (BORIS, ELAN, CSV)",
         description="Touches coded after the session from its video.")
@@ -40,6 +41,7 @@ def add_coding_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_coding_import(args: argparse.Namespace) -> int:
+    """Import one coding file into a session's records; return the exit status."""
     from study.coding.importer import import_video_coding
     from study.coding.mapping import load_mapping
 

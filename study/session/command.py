@@ -14,6 +14,7 @@ __all__ = ["add_session_parser", "run_session"]
 
 
 def add_session_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``tart session`` (the experimenter window) to the ``tart`` parser."""
     p = subparsers.add_parser(
         "session", help="run a participant's session in the experimenter window (PsychoPy)",
         description="Open the experimenter window for one participant's session: screening, "
@@ -46,6 +47,7 @@ def add_session_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_session(args: argparse.Namespace) -> int:
+    """Run (or ``--resume``) one participant's session; return the exit status."""
     from protocols import load_protocol, packaged_protocol
     from study.session.runner import SessionRunner
 

@@ -1,0 +1,69 @@
+"""Paired accuracy: the fast default against the paper's algorithm at the default input size.
+
+Run:  PYTHONPATH=. python benchmarks/bench_paired_paper.py [--trials 24] [--strategy variance]
+
+Both sides meet the same random layouts with the same trial seeds (so the same
+touches and poses); the only difference is the training regime: the default
+trains the head on a batch-norm-calibrated frozen trunk (``train_layers=head``),
+the paper's algorithm trains all layers (``train_layers=all``) with the same
+epochs, rotations and reference copies. Prints accuracy per budget and the
+paired difference (default - paper) with its standard error over trials.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from robot.learner import LearnerSettings
+from robot.run import random_layouts
+from robot.sensor import make_sensor
+from robot.strategies import make_strategy
+from robot.trial import run_trial, trial_seed
+
+HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--trials", type=int, default=24)
+    parser.add_argument("--budgets", default="5,9")
+    parser.add_argument("--strategy", default="variance")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    budgets = [int(b) for b in args.budgets.split(",")]
+    sensor = make_sensor("synthetic")
+    layouts = random_layouts(HARD8, args.trials, args.seed)
+    fast = LearnerSettings()
+    paper = dataclasses.replace(fast, train_layers="all")
+    correct = {name: np.zeros((len(layouts), len(budgets))) for name in ("default", "paper")}
+    seconds = {"default": 0.0, "paper": 0.0}
+    for i, layout in enumerate(layouts):
+        for name, settings in (("default", fast), ("paper", paper)):
+            start = time.perf_counter()
+            outcomes = run_trial(layout, strategy=make_strategy(args.strategy), budgets=budgets,
+                                 settings=settings, sensor=sensor,
+                                 seed=trial_seed(args.seed, layout),
+                                 agents=[f"b{b}" for b in budgets])
+            seconds[name] += time.perf_counter() - start
+            correct[name][i] = [o.trial.correct for o in outcomes]
+        print(f"trial {i + 1}/{len(layouts)}: default {seconds['default']:.0f} s, "
+              f"paper {seconds['paper']:.0f} s", flush=True)
+    n = len(layouts)
+    print(f"\n{n} paired trials, strategy {args.strategy}, input {fast.input_size}")
+    print("| budget | default | paper (all layers) | default - paper (SE) |")
+    print("| --- | --- | --- | --- |")
+    for j, b in enumerate(budgets):
+        d, p = correct["default"][:, j], correct["paper"][:, j]
+        diff = d - p
+        se = diff.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
+        print(f"| {b} | {d.mean():.3f} | {p.mean():.3f} | {diff.mean():+.3f} ({se:.3f}) |")
+    print(f"compute per trial: default {seconds['default'] / n:.1f} s, "
+          f"paper {seconds['paper'] / n:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
