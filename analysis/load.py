@@ -60,6 +60,7 @@ __all__ = [
     "group_title",
     "load_records",
     "prepare_trials",
+    "split_budgets",
     "sweep_set",
 ]
 
@@ -73,12 +74,16 @@ DEFAULT_CONFIGURATION = "default"
 def group_title(group: str) -> str:
     """Display name of a group: ``Humans``, ``Variance``, ... or the strategy as written.
 
+    A budget suffix (see :func:`split_budgets`) is shown as a touch count.
+
     Examples
     --------
-    >>> group_title("yoto"), group_title("eig")
-    ('YOTO', 'eig')
+    >>> group_title("yoto"), group_title("eig"), group_title("variance@9")
+    ('YOTO', 'eig', 'Variance (9 touches)')
     """
-    return _TITLES.get(str(group).lower(), str(group))
+    name, _, budget = str(group).partition("@")
+    title = _TITLES.get(name.lower(), name)
+    return f"{title} ({budget} touches)" if budget else title
 
 
 def group_order(groups: list[str] | pd.Index | np.ndarray) -> list[str]:
@@ -92,9 +97,10 @@ def group_order(groups: list[str] | pd.Index | np.ndarray) -> list[str]:
     known = [HUMANS, *STRATEGY_ORDER]
     unique = list(dict.fromkeys(str(g) for g in groups))
 
-    def key(g: str) -> tuple[int, str]:
-        low = g.lower()
-        return (known.index(low), "") if low in known else (len(known), g)
+    def key(g: str) -> tuple[int, str, int]:
+        name, _, budget = g.lower().partition("@")
+        touches = int(budget) if budget.isdigit() else 0
+        return (known.index(name), "", touches) if name in known else (len(known), name, touches)
 
     return sorted(unique, key=key)
 
@@ -127,6 +133,47 @@ def _configuration(path: Path) -> str:
         raise RecordError([f"{path.with_suffix('.json')}: 'configuration' must be a short "
                            f"text label, not {value!r}"])
     return str(value)
+
+
+def _budget(path: Path) -> int | None:
+    provenance = read_sidecar(path).get("Provenance")
+    value = provenance.get("budget") if isinstance(provenance, dict) else None
+    if value is None:
+        return None
+    if not isinstance(value, int) or isinstance(value, bool) or value < 5:
+        raise RecordError([f"{path.with_suffix('.json')}: 'budget' must be a whole number of "
+                           f"touches >= 5, not {value!r}"])
+    return value
+
+
+def split_budgets(trials: pd.DataFrame) -> pd.DataFrame:
+    """Name a robot strategy's runs by budget when one configuration holds several budgets.
+
+    A protocol with ``budgets: [7, 9]`` writes one run per strategy and budget;
+    pooling them would report a mix of budgets as one strategy. Such runs get
+    the strategy ``<strategy>@<budget>`` (e.g. ``variance@9``) so every table
+    keeps them apart. Runs without a budget (matched runs) are left as they are.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"agent_kind": ["robot"] * 3,
+    ...                   "strategy": pd.array(["variance", "variance", "yoto"], dtype="string"),
+    ...                   "configuration": pd.array(["c"] * 3, dtype="string"),
+    ...                   "budget": pd.array([7, 9, 5], dtype="Int64")})
+    >>> split_budgets(t)["strategy"].tolist()
+    ['variance@7', 'variance@9', 'yoto']
+    """
+    if "budget" not in trials or trials["budget"].isna().all():
+        return trials
+    out = trials.copy()
+    robot = (out["agent_kind"] == "robot") & out["budget"].notna()
+    keys = out.loc[robot, ["configuration", "strategy"]].astype(str).agg("|".join, axis=1)
+    several = out.loc[robot, "budget"].groupby(keys).transform("nunique") > 1
+    rows = several[several].index
+    out.loc[rows, "strategy"] = (out.loc[rows, "strategy"].astype(str) + "@"
+                                 + out.loc[rows, "budget"].astype(int).astype(str))
+    return out
 
 
 def prepare_trials(trials: pd.DataFrame, configuration: str | None = None) -> pd.DataFrame:
@@ -194,8 +241,11 @@ def load_records(root: str | Path) -> Records:
         frame["configuration"] = pd.array(
             np.where(robot, _configuration(path) if robot.any() else None, None),
             dtype="string")
+        budget = _budget(path) if robot.any() else None
+        frame["budget"] = pd.array(np.where(robot, budget, None), dtype="Int64")
         frames.append(frame)
     trials = pd.concat(frames, ignore_index=True)
+    trials = split_budgets(trials)
     key = ["agent", "session", "trial"]
     dup = trials.duplicated(key, keep="first")
     if dup.any():

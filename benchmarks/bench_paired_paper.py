@@ -52,17 +52,23 @@ def main() -> None:
             correct[name][i] = [o.trial.correct for o in outcomes]
         print(f"trial {i + 1}/{len(layouts)}: default {seconds['default']:.0f} s, "
               f"paper {seconds['paper']:.0f} s", flush=True)
-    n = len(layouts)
-    print(f"\n{n} paired trials, strategy {args.strategy}, input {fast.input_size}")
+        report(correct, seconds, i + 1, budgets, args.strategy, fast.input_size)
+
+
+def report(correct: dict, seconds: dict, n: int, budgets: list[int], strategy: str,
+           input_size: tuple[int, int]) -> None:
+    """Print the paired table over the first ``n`` trials (printed after every trial, so a
+    run stopped early still reports what it measured)."""
+    print(f"{n} paired trials, strategy {strategy}, input {input_size}")
     print("| budget | default | paper (all layers) | default - paper (SE) |")
     print("| --- | --- | --- | --- |")
     for j, b in enumerate(budgets):
-        d, p = correct["default"][:, j], correct["paper"][:, j]
+        d, p = correct["default"][:n, j], correct["paper"][:n, j]
         diff = d - p
         se = diff.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
         print(f"| {b} | {d.mean():.3f} | {p.mean():.3f} | {diff.mean():+.3f} ({se:.3f}) |")
     print(f"compute per trial: default {seconds['default'] / n:.1f} s, "
-          f"paper {seconds['paper'] / n:.1f} s")
+          f"paper {seconds['paper'] / n:.1f} s", flush=True)
 
 
 if __name__ == "__main__":

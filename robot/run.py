@@ -218,9 +218,12 @@ def execute(groups: list[RunGroup], settings: LearnerSettings, sensor: Sensor, o
     summary = RunSummary(out=out)
     work = []
     for group in groups:
-        records = {label: RunRecords(out, label, {**(provenance or {}), "strategy": group.strategy,
-                                                  "seed": group.seed})
-                   for label in group.labels.values()}
+        # A fixed-budget run says its budget, so the analysis can tell the runs of one
+        # strategy at several budgets apart (matched runs vary per trial: no budget).
+        records = {label: RunRecords(out, label, {
+            **(provenance or {}), "strategy": group.strategy, "seed": group.seed,
+            **({"budget": budget} if group.budgets_of is None else {})})
+                   for budget, label in group.labels.items()}
         done = set.intersection(*(r.finished for r in records.values()))
         for r in records.values():
             r.keep_only(done)
@@ -289,6 +292,7 @@ def run_protocol(protocol: str | Path, out: str | Path, *, matched_to: str | Pat
     else:
         groups = plan_groups(spec, protocol_layouts(spec, base, sensor))
     provenance = {"protocol": str(path), "protocol_name": spec.name,
+                  "configuration": spec.name,
                   "model": spec.model.model_dump(mode="json"),
                   "sensor": spec.sensor.model_dump(mode="json"),
                   "arm": spec.arm.model_dump(mode="json"),
