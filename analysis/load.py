@@ -67,7 +67,7 @@ __all__ = [
 HUMANS = "humans"
 STRATEGY_ORDER = ("variance", "entropy", "random", "yoto")
 _TITLES = {HUMANS: "Humans", "variance": "Variance", "entropy": "Entropy",
-           "random": "Random", "yoto": "YOTO"}
+           "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo"}
 DEFAULT_CONFIGURATION = "default"
 
 

@@ -57,10 +57,7 @@ def run_demo(args: argparse.Namespace) -> int:
     from robot.protocol import RobotRunProtocol
     from robot.run import design_layouts, execute, plan_groups
     from robot.sensor import make_sensor
-    try:
-        from study.design_files import write_study_design
-    except ImportError:  # pragma: no cover - older layout of the study wing
-        from study.design import write_study_design  # type: ignore[no-redef]
+    from study.design_files import write_study_design
 
     start = time.perf_counter()
     out = Path(args.out)
@@ -77,7 +74,8 @@ def run_demo(args: argparse.Namespace) -> int:
           f"({', '.join(DEMO_STRATEGIES)}) at budgets 5 (yoto), "
           f"{', '.join(map(str, DEMO_BUDGETS))} on the synthetic GelSight fabrics")
     summary = execute(groups, spec.model.learner_settings(), make_sensor("synthetic"),
-                      out / "data", {"protocol": "tart demo", "seed": args.seed},
+                      out / "data",
+                      {"protocol": "tart demo", "configuration": "demo", "seed": args.seed},
                       progress=not args.no_progress, description="robot trials")
     print(f"      {summary.trials_run} trial(s) run, {summary.trials_skipped} already done; "
           f"{len(summary.runs)} runs under {out / 'data' / 'robot'}")
