@@ -12,7 +12,10 @@ One touch of platform ``p`` at a :class:`~robot.sensor.TouchPose` is planned
    a franky ``Reaction`` on ``Measure.FORCE_Z > threshold`` (the force
    threshold is sampled: ``pose.depth_mm`` in [0.2, 0.8] maps linearly onto
    ``force_range_n``); then dwell ``dwell_s`` and capture;
-5. ``lift`` — straight up to the safe height.
+5. ``lift`` — straight up to the safe height. Every lift is checked: one that
+   returns more than 1 mm short of the safe height (a motion the controller
+   ended early) is recovered and tried again from where the arm stopped, and a
+   second short lift aborts the touch.
 
 Every motion is checked before anything moves (:func:`check_motions`): its
 target inside the calibration's workspace box, its force threshold positive and
@@ -227,6 +230,10 @@ def _franky():
     return franky
 
 
+SAFE_HEIGHT_TOLERANCE_M = 0.001
+"""How far under the safe height a finished lift may stop (m)."""
+
+
 class _MissedContactError(Exception):
     pass
 
@@ -362,16 +369,39 @@ class FrankaArm(Arm):
             problem = self.calibration.workspace.violation(target)
             if problem:
                 raise TouchAbortedError(f"cannot lift to safety: {problem}; move the arm by hand")
-            franky = _franky()
-            quaternion = self.robot.current_cartesian_state.pose.end_effector_pose.quaternion
-            self.robot.move(franky.CartesianMotion(
-                franky.Affine(list(target), list(quaternion)), franky.ReferenceType.Absolute,
-                relative_dynamics_factor=(self.settings.press_dynamics_factor
-                                          / self.settings.max_dynamics_factor)))
+            self._rise_to_safe_height(self.settings.press_dynamics_factor)
         except TouchAbortedError:
             raise
         except Exception as exc:
             raise TouchAbortedError(f"recovery failed ({exc}); the arm needs attention") from None
+
+    def _rise_to_safe_height(self, dynamics_factor: float) -> None:
+        """Go straight up to the safe height and check that the arm got there.
+
+        A lift that returns short of it (a motion ended early by the controller
+        without an error) is recovered and tried once more from where the arm
+        stopped; still short is an error, because the next travel would sweep
+        across the platforms below the height the calibration promised.
+        """
+        franky = _franky()
+        safe_z = self.calibration.safe_height
+        for attempt in range(2):
+            x, y, _ = self.position()
+            quaternion = self.robot.current_cartesian_state.pose.end_effector_pose.quaternion
+            started = time.perf_counter()
+            self.robot.move(franky.CartesianMotion(
+                franky.Affine([x, y, safe_z], list(quaternion)), franky.ReferenceType.Absolute,
+                relative_dynamics_factor=dynamics_factor / self.settings.max_dynamics_factor))
+            reached = self.position()
+            self.log.append({"platform": None, "motion": "lift-to-safety",
+                             "target": (x, y, safe_z), "reached": reached, "yaw_deg": None,
+                             "seconds": time.perf_counter() - started})
+            if reached[2] >= safe_z - SAFE_HEIGHT_TOLERANCE_M:
+                return
+            if attempt == 0:
+                self.robot.recover_from_errors()
+        raise TouchAbortedError(f"the lift stopped at z = {reached[2]:.4f} m, short of the safe "
+                                f"height {safe_z:.4f} m, twice; the arm needs attention")
 
     def touch(self, platform: int, pose: TouchPose,
               capture: Callable[[], TactileReading]) -> tuple[TactileReading, float]:
@@ -402,6 +432,8 @@ class FrankaArm(Arm):
                             raise TouchAbortedError(
                                 f"touch of platform {platform}: the sensor failed ({exc}); "
                                 "the arm was lifted", platform) from None
+                if self.position()[2] < self.calibration.safe_height - SAFE_HEIGHT_TOLERANCE_M:
+                    self._rise_to_safe_height(self.settings.dynamics_factor)
                 break
             except errors as exc:
                 failures.append(str(exc).strip().splitlines()[0] if str(exc).strip()

@@ -157,3 +157,60 @@ def test_calibrate_cli_errors(tmp_path, capsys):
     out.write_text("keep me")
     assert main(["robot", "calibrate", "--host", "127.0.0.77", "--out", str(out)]) == 2
     assert "pass --force" in capsys.readouterr().err and out.read_text() == "keep me"
+
+
+class _StallingRobot:
+    """A stand-in for ``franky.Robot`` whose upward moves stop ``short`` metres early.
+
+    Only what :class:`FrankaArm` touches on a lift: the pose, ``move`` and
+    ``recover_from_errors``. ``stalls`` is how many moves stop short before one
+    arrives.
+    """
+
+    def __init__(self, z: float, safe_z: float, stalls: int, short: float = 0.003):
+        self.z, self.safe_z, self.stalls, self.short = z, safe_z, stalls, short
+        self.moves = self.recoveries = 0
+        self.relative_dynamics_factor = 1.0
+
+    @property
+    def current_cartesian_state(self):
+        from types import SimpleNamespace
+        pose = SimpleNamespace(translation=[0.5, -0.16, self.z], quaternion=list(DOWN))
+        return SimpleNamespace(pose=SimpleNamespace(end_effector_pose=pose))
+
+    def move(self, _motion) -> None:
+        self.moves += 1
+        self.z = self.safe_z - self.short if self.moves <= self.stalls else self.safe_z
+
+    def recover_from_errors(self) -> None:
+        self.recoveries += 1
+
+    def set_collision_behavior(self, *_args) -> None:
+        pass
+
+
+def test_a_lift_that_stops_short_is_tried_again_then_refused():
+    pytest.importorskip("franky")
+    from robot.errors import TouchAbortedError
+
+    cal = calibrate_from_poses(POSES, hover_height=0.02)  # safe height 0.12 m
+    # one early stop: recovered and lifted again from where it stopped
+    robot = _StallingRobot(z=0.1, safe_z=0.12, stalls=1)
+    arm = FrankaArm(cal, robot=robot)
+    arm._moved = True
+    arm.park()
+    assert robot.moves == 2 and robot.z == pytest.approx(0.12)
+    assert [e["reached"][2] for e in arm.log] == pytest.approx([0.117, 0.12])
+    # two early stops: the arm is not trusted to travel over the platforms
+    robot = _StallingRobot(z=0.1, safe_z=0.12, stalls=2)
+    arm = FrankaArm(cal, robot=robot)
+    arm._moved = True
+    with pytest.raises(TouchAbortedError, match=r"z = 0\.1170 m, short of the safe height "
+                                                r"0\.1200 m, twice"):
+        arm.park()
+    # a stop within the 1 mm tolerance is a finished lift
+    robot = _StallingRobot(z=0.1, safe_z=0.12, stalls=5, short=0.0005)
+    arm = FrankaArm(cal, robot=robot)
+    arm._moved = True
+    arm.park()
+    assert robot.moves == 1

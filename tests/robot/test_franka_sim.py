@@ -260,5 +260,6 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
     low = near0 & (path[:, 2] < cal.surface(0)[2] - 0.006)
     dips = int(np.sum(np.diff(low.astype(int)) == 1))
     assert dips == 2 or (dips == 1 and "reflex" in err[0].lower()), (dips, err[0])
-    assert path[-1, 2] > cal.safe_height - 0.002
+    # the arm checks its own lifts (a short one is tried again), so it ends at the safe height
+    assert path[-1, 2] > cal.safe_height - 0.002, (path[-1], err[0])
     assert path[:, 2].min() > PLATFORM_TOP  # never touched: 3 cm of lie, 8 mm of press
