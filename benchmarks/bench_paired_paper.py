@@ -1,6 +1,11 @@
 """Paired accuracy: the fast default against the paper's algorithm at the default input size.
 
 Run:  PYTHONPATH=. python benchmarks/bench_paired_paper.py [--trials 24] [--strategy variance]
+          [--out paired.tsv]
+
+With ``--out`` every finished trial's outcomes are appended (and fsynced) to a
+TSV, and a rerun with the same arguments skips the trials already there, so the
+slow side can run in the background and be stopped and resumed at will.
 
 Both sides meet the same random layouts with the same trial seeds (so the same
 touches and poses); the only difference is the training regime: the default
@@ -13,8 +18,11 @@ paired difference (default - paper) with its standard error over trials.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -33,6 +41,7 @@ def main() -> None:
     parser.add_argument("--budgets", default="5,9")
     parser.add_argument("--strategy", default="variance")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="append per-trial outcomes here; resume from it")
     args = parser.parse_args()
     budgets = [int(b) for b in args.budgets.split(",")]
     sensor = make_sensor("synthetic")
@@ -41,18 +50,66 @@ def main() -> None:
     paper = dataclasses.replace(fast, train_layers="all")
     correct = {name: np.zeros((len(layouts), len(budgets))) for name in ("default", "paper")}
     seconds = {"default": 0.0, "paper": 0.0}
+    done = read_done(args.out, args.strategy, args.seed, budgets) if args.out else {}
     for i, layout in enumerate(layouts):
+        if i in done:
+            for name in correct:
+                correct[name][i] = done[i][name]["correct"]
+                seconds[name] += done[i][name]["seconds"]
+            continue
         for name, settings in (("default", fast), ("paper", paper)):
             start = time.perf_counter()
             outcomes = run_trial(layout, strategy=make_strategy(args.strategy), budgets=budgets,
                                  settings=settings, sensor=sensor,
                                  seed=trial_seed(args.seed, layout),
                                  agents=[f"b{b}" for b in budgets])
-            seconds[name] += time.perf_counter() - start
+            elapsed = time.perf_counter() - start
+            seconds[name] += elapsed
             correct[name][i] = [o.trial.correct for o in outcomes]
+            if args.out:
+                append_rows(args.out, [{"strategy": args.strategy, "seed": args.seed,
+                                        "trial": i, "side": name, "budget": b,
+                                        "correct": int(c), "seconds": round(elapsed, 3)}
+                                       for b, c in zip(budgets, correct[name][i], strict=True)])
         print(f"trial {i + 1}/{len(layouts)}: default {seconds['default']:.0f} s, "
               f"paper {seconds['paper']:.0f} s", flush=True)
         report(correct, seconds, i + 1, budgets, args.strategy, fast.input_size)
+    if done and len(done) >= len(layouts):
+        report(correct, seconds, len(layouts), budgets, args.strategy, fast.input_size)
+
+
+FIELDS = ["strategy", "seed", "trial", "side", "budget", "correct", "seconds"]
+
+
+def append_rows(path: Path, rows: list[dict]) -> None:
+    """Append rows to the outcome TSV (header first if new) and fsync before going on."""
+    new = not path.exists()
+    with open(path, "a", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, FIELDS, delimiter="\t")
+        if new:
+            writer.writeheader()
+        writer.writerows(rows)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def read_done(path: Path, strategy: str, seed: int, budgets: list[int]) -> dict:
+    """Trials of this strategy and seed with both sides complete: {trial: {side: ...}}."""
+    if not path.exists():
+        return {}
+    found: dict = {}
+    with open(path, newline="", encoding="utf-8") as handle:
+        for row in csv.DictReader(handle, delimiter="\t"):
+            if row["strategy"] != strategy or int(row["seed"]) != seed:
+                continue
+            side = found.setdefault(int(row["trial"]), {}).setdefault(row["side"], {})
+            side[int(row["budget"])] = (int(row["correct"]), float(row["seconds"]))
+    done = {}
+    for trial, sides in found.items():
+        if all(set(sides.get(n, {})) >= set(budgets) for n in ("default", "paper")):
+            done[trial] = {n: {"correct": [sides[n][b][0] for b in budgets],
+                               "seconds": sides[n][budgets[0]][1]} for n in ("default", "paper")}
+    return done
 
 
 def report(correct: dict, seconds: dict, n: int, budgets: list[int], strategy: str,
