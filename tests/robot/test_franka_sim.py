@@ -9,7 +9,8 @@ own ``Reaction``.
 
 Calibration is done the way an operator does it: the arm is brought onto each
 platform (here by a "hand" that drives it down until it feels contact) and the
-pose read on Enter. The trial is run with ``tart robot run PROTOCOL.yaml``,
+pose read on Enter, both through :func:`robot.calibration.calibrate_interactive`
+and through the ``tart robot calibrate`` command itself (Enter typed on stdin). The trial is run with ``tart robot run PROTOCOL.yaml``,
 the command a lab uses on the real robot.
 """
 
@@ -263,3 +264,73 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
     # the arm checks its own lifts (a short one is tried again), so it ends at the safe height
     assert path[-1, 2] > cal.safe_height - 0.002, (path[-1], err[0])
     assert path[:, 2].min() > PLATFORM_TOP  # never touched: 3 cm of lie, 8 mm of press
+
+
+def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeypatch, capsys):
+    """``tart robot calibrate`` as an operator runs it: the command connects to the robot and
+    reads its pose on each Enter typed on stdin; before each Enter a "hand" (here the
+    command's own connection, standing in for hand guiding) brings the arm onto the platform."""
+    import io
+    import sys
+
+    from tart.cli import main
+
+    connected = []
+
+    class RecordingRobot(franky.Robot):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.relative_dynamics_factor = 0.3
+            connected.append(self)
+
+    monkeypatch.setattr(franky, "Robot", RecordingRobot)
+    platform = iter(range(5))
+    prompts = []
+
+    def hand() -> str:
+        robot = connected[0]
+        down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
+        y = PLATFORM_YS[next(platform)]
+        robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP + 0.03],
+                                                        down)))
+        press = franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP - 0.01], down),
+                                       relative_dynamics_factor=0.15)
+        press.add_reaction(franky.Reaction(franky.Measure.FORCE_Z > 1.0,
+                                           franky.CartesianStopMotion()))
+        robot.move(press)
+        prompts.append(capsys.readouterr().out)
+        return "\n"
+
+    class Operator:  # stdin: guides the arm, then presses Enter
+        def readline(self) -> str:
+            return hand()
+
+    out = tmp_path / "cal.yaml"
+    with simulated_franka() as sim:
+        monkeypatch.setattr(sys, "stdin", Operator())
+        status = main(["robot", "calibrate", "--host", sim.hostname, "--out", str(out),
+                       "--hover", "0.02"])
+        printed = capsys.readouterr().out
+        connected.clear()
+        gc.collect()
+        # typing q at a prompt cancels: one error line, nothing written
+        monkeypatch.setattr(sys, "stdin", io.StringIO("\nq\n"))
+        cancelled = main(["robot", "calibrate", "--host", sim.hostname, "--out",
+                          str(tmp_path / "cancelled.yaml")])
+        connected.clear()
+        gc.collect()
+    assert cancelled == 2 and not (tmp_path / "cancelled.yaml").exists()
+    assert "calibration cancelled; nothing written" in capsys.readouterr().err
+    assert status == 0 and len(prompts) == 5
+    assert "hand guiding" in prompts[0] and "platform 0, reference" in prompts[0]
+    assert "platform 4, comparison 4" in prompts[4] and "platform 3: x=+0.5" in prompts[4]
+    cal = load_calibration(out)
+    assert cal.robot == sim.hostname and cal.hover_height == pytest.approx(0.02)
+    for p in range(5):
+        x, y, z = cal.surface(p)
+        assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=2e-3)
+        assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
+    assert f"calibration -> {out}" in printed
+    # a second run refuses to overwrite it
+    assert main(["robot", "calibrate", "--host", "127.0.0.1", "--out", str(out)]) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
