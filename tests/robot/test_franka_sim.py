@@ -10,8 +10,9 @@ own ``Reaction``.
 Calibration is done the way an operator does it: the arm is brought onto each
 platform (here by a "hand" that drives it down until it feels contact) and the
 pose read on Enter, both through :func:`robot.calibration.calibrate_interactive`
-and through the ``tart robot calibrate`` command itself (Enter typed on stdin). The trial is run with ``tart robot run PROTOCOL.yaml``,
-the command a lab uses on the real robot.
+and through the ``tart robot calibrate`` command itself (Enter typed on stdin).
+The trial is run with ``tart robot run PROTOCOL.yaml``, the command a lab uses
+on the real robot.
 """
 
 from __future__ import annotations
