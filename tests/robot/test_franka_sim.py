@@ -57,20 +57,24 @@ def connect(hostname: str):
     return robot
 
 
+def guide_onto(robot, platform: int, down) -> None:
+    """The operator's hand: bring the sensor down onto a platform until it feels contact."""
+    y = PLATFORM_YS[platform]
+    robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP + 0.03], down)))
+    press = franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP - 0.01], down),
+                                   relative_dynamics_factor=0.15)
+    press.add_reaction(franky.Reaction(franky.Measure.FORCE_Z > 1.0,
+                                       franky.CartesianStopMotion()))
+    robot.move(press)
+
+
 def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02):
     """Bring the arm onto each platform until it feels contact; read the pose on 'Enter'."""
     down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
     platform = iter(range(5))
 
     def hand(_prompt: str) -> str:
-        y = PLATFORM_YS[next(platform)]
-        robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP + 0.03],
-                                                        down)))
-        press = franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP - 0.01], down),
-                                       relative_dynamics_factor=0.15)
-        press.add_reaction(franky.Reaction(franky.Measure.FORCE_Z > 1.0,
-                                           franky.CartesianStopMotion()))
-        robot.move(press)
+        guide_onto(robot, next(platform), down)
         return ""
 
     def read_pose():
@@ -290,15 +294,8 @@ def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeyp
 
     def hand() -> str:
         robot = connected[0]
-        down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
-        y = PLATFORM_YS[next(platform)]
-        robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP + 0.03],
-                                                        down)))
-        press = franky.CartesianMotion(franky.Affine([PLATFORM_X, y, PLATFORM_TOP - 0.01], down),
-                                       relative_dynamics_factor=0.15)
-        press.add_reaction(franky.Reaction(franky.Measure.FORCE_Z > 1.0,
-                                           franky.CartesianStopMotion()))
-        robot.move(press)
+        guide_onto(robot, next(platform),
+                   robot.current_cartesian_state.pose.end_effector_pose.quaternion)
         prompts.append(capsys.readouterr().out)
         return "\n"
 
