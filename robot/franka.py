@@ -375,16 +375,19 @@ class FrankaArm(Arm):
         except Exception as exc:
             raise TouchAbortedError(f"recovery failed ({exc}); the arm needs attention") from None
 
-    def _rise_to_safe_height(self, dynamics_factor: float) -> None:
+    def _rise_to_safe_height(self, dynamics_factor: float,
+                             log: list[dict[str, Any]] | None = None) -> None:
         """Go straight up to the safe height and check that the arm got there.
 
         A lift that returns short of it (a motion ended early by the controller
         without an error) is recovered and tried once more from where the arm
         stopped; still short is an error, because the next travel would sweep
-        across the platforms below the height the calibration promised.
+        across the platforms below the height the calibration promised. Each
+        lift is logged to ``log`` (default: the arm's log).
         """
         franky = _franky()
         safe_z = self.calibration.safe_height
+        entries = self.log if log is None else log
         for attempt in range(2):
             x, y, _ = self.position()
             quaternion = self.robot.current_cartesian_state.pose.end_effector_pose.quaternion
@@ -393,9 +396,9 @@ class FrankaArm(Arm):
                 franky.Affine([x, y, safe_z], list(quaternion)), franky.ReferenceType.Absolute,
                 relative_dynamics_factor=dynamics_factor / self.settings.max_dynamics_factor))
             reached = self.position()
-            self.log.append({"platform": None, "motion": "lift-to-safety",
-                             "target": (x, y, safe_z), "reached": reached, "yaw_deg": None,
-                             "seconds": time.perf_counter() - started})
+            entries.append({"platform": None, "motion": "lift-to-safety",
+                            "target": (x, y, safe_z), "reached": reached, "yaw_deg": None,
+                            "seconds": time.perf_counter() - started})
             if reached[2] >= safe_z - SAFE_HEIGHT_TOLERANCE_M:
                 return
             if attempt == 0:
@@ -433,7 +436,7 @@ class FrankaArm(Arm):
                                 f"touch of platform {platform}: the sensor failed ({exc}); "
                                 "the arm was lifted", platform) from None
                 if self.position()[2] < self.calibration.safe_height - SAFE_HEIGHT_TOLERANCE_M:
-                    self._rise_to_safe_height(self.settings.dynamics_factor)
+                    self._rise_to_safe_height(self.settings.dynamics_factor, attempt.log)
                 break
             except errors as exc:
                 failures.append(str(exc).strip().splitlines()[0] if str(exc).strip()
