@@ -30,6 +30,7 @@ PLATFORM_X = 0.5
 PLATFORM_YS = (-0.16, -0.08, 0.0, 0.08, 0.16)
 PLATFORM_TOP = 0.10
 PLATFORM_HALF = (0.03, 0.03, 0.05)
+SAMPLE_S = 0.010  # simulated seconds between two trajectory samples (10 steps of 1 ms)
 
 
 @dataclass
@@ -105,7 +106,7 @@ def simulated_franka() -> Iterator[SimFranka]:
 
             def record(_sim) -> None:
                 steps[0] += 1
-                if steps[0] % 10 == 0:
+                if steps[0] % round(SAMPLE_S * 1000) == 0:
                     pose = robot.state.O_T_EE
                     with handle.lock:
                         handle.trajectory.append((pose[12], pose[13], pose[14]))

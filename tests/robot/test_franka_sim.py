@@ -41,6 +41,7 @@ from tests.robot.simfranka import (  # noqa: E402
     PLATFORM_TOP,
     PLATFORM_X,
     PLATFORM_YS,
+    SAMPLE_S,
     simulated_franka,
 )
 
@@ -118,10 +119,24 @@ def protocol(tmp_path, budget: int = 7) -> str:
     return str(path)
 
 
-def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path):
+def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
     from tart.cli import main
 
     with simulated_franka() as sim:
+        # time each touch two ways, outside the code under test: the simulator's own clock
+        # (franky-sim steps at 1 kHz at most, so its time never runs ahead of the wall clock)
+        # and the wall time of the whole touch call
+        timings = []  # (simulated seconds, wall seconds) per touch
+        original_touch = FrankaArm.touch
+
+        def timed_touch(self, platform, pose, capture):
+            steps_before, wall_before = len(sim.positions()), time.perf_counter()
+            result = original_touch(self, platform, pose, capture)
+            wall = time.perf_counter() - wall_before
+            timings.append(((len(sim.positions()) - steps_before) * SAMPLE_S, wall))
+            return result
+
+        monkeypatch.setattr(FrankaArm, "touch", timed_touch)
         robot = connect(sim.hostname)
         cal = guide_and_calibrate(robot, sim.hostname)
         write_calibration(tmp_path / "cal.yaml", cal)
@@ -143,10 +158,14 @@ def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path):
     touches = read_table(robot_path(tmp_path / "out", "variance07s0", TOUCHES.suffix), TOUCHES)
     assert len(trials) == 1 and int(trials["n_touches"].iloc[0]) == 7
     assert list(touches["object"][:5]) == [0, 1, 2, 3, 4]
-    # durations are measured: at least the dwell (0.1 s), and not the replay's model
-    # (1.0 + 2 * depth / 2.0 s, i.e. 1.2-1.8 s for every touch)
+    # durations are the arm's measured times, not the replay sensor's model
+    # (1.0 + 2 * depth / 2.0 s): each lies between the simulated time of that touch's
+    # motions (less one trajectory sample) and the wall time of the touch call
     durations = touches["duration"].to_numpy(float)
-    assert (durations > 0.1).all() and len(set(np.round(durations, 3))) == 7
+    assert len(timings) == 7
+    for duration, (simulated, wall) in zip(durations, timings, strict=True):
+        assert simulated > 0.1  # the dwell alone is 0.1 s
+        assert simulated - 2 * SAMPLE_S <= duration <= wall, (duration, simulated, wall)
     assert touches["onset"].iloc[-1] == pytest.approx(durations[:-1].sum())
 
     xy, z = path[:, :2], path[:, 2]
@@ -174,7 +193,11 @@ def test_pose_outside_the_workspace_is_refused_before_any_motion():
         captured = []
         with pytest.raises(ArmLimitError, match=r"platform 4, motion 'travel'.*y = .* is above"):
             arm.touch(4, TouchPose(y_mm=80.0), lambda: captured.append(1))
-        time.sleep(0.3)  # watch the arm for a while: it must not start moving
+        # watch the arm for 0.3 s of simulated time (however slowly a loaded machine runs
+        # the simulator): it must not start moving
+        deadline = time.monotonic() + 30.0
+        while len(sim.positions()) < start + round(0.3 / SAMPLE_S) and time.monotonic() < deadline:
+            time.sleep(0.05)
         after = arm.position()
         moved = sim.positions()[start:]
     assert not captured
