@@ -46,6 +46,11 @@ class SimFranka:
         with self.lock:
             return np.array(self.trajectory, dtype=float)
 
+    def sample_count(self) -> int:
+        """Trajectory samples so far: simulated time in units of :data:`SAMPLE_S`."""
+        with self.lock:
+            return len(self.trajectory)
+
 
 def _contact_sensing_class():
     import mujoco

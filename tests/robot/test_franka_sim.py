@@ -130,10 +130,10 @@ def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
         original_touch = FrankaArm.touch
 
         def timed_touch(self, platform, pose, capture):
-            steps_before, wall_before = len(sim.positions()), time.perf_counter()
+            steps_before, wall_before = sim.sample_count(), time.perf_counter()
             result = original_touch(self, platform, pose, capture)
             wall = time.perf_counter() - wall_before
-            timings.append(((len(sim.positions()) - steps_before) * SAMPLE_S, wall))
+            timings.append(((sim.sample_count() - steps_before) * SAMPLE_S, wall))
             return result
 
         monkeypatch.setattr(FrankaArm, "touch", timed_touch)
@@ -196,7 +196,7 @@ def test_pose_outside_the_workspace_is_refused_before_any_motion():
         # watch the arm for 0.3 s of simulated time (however slowly a loaded machine runs
         # the simulator): it must not start moving
         deadline = time.monotonic() + 30.0
-        while len(sim.positions()) < start + round(0.3 / SAMPLE_S) and time.monotonic() < deadline:
+        while sim.sample_count() < start + round(0.3 / SAMPLE_S) and time.monotonic() < deadline:
             time.sleep(0.05)
         after = arm.position()
         moved = sim.positions()[start:]
