@@ -1,11 +1,15 @@
 """Paired accuracy: the fast default against the paper's algorithm at the default input size.
 
 Run:  PYTHONPATH=. python benchmarks/bench_paired_paper.py [--trials 200] [--strategy variance]
-          [--out benchmarks/results/paired-paper-variance-seed0.tsv]
+          [--out benchmarks/results/paired-paper-variance-seed0.tsv] [--workers 2]
 
 With ``--out`` every finished trial's outcomes are appended (and fsynced) to a
 TSV, and a rerun with the same arguments skips the trials already there, so the
 slow side can run in the background and be stopped and resumed at will.
+``--workers N`` runs N trials at once in separate processes, each on one torch
+thread (as every robot trial runs, see :data:`robot.run.TRIAL_THREADS`); only
+the main process writes the file, and a trial's outcomes do not depend on
+which worker ran it or in what order trials finish.
 
 Both sides meet the same random layouts with the same trial seeds (so the same
 touches and poses); the only difference is the training regime: the default
@@ -22,20 +26,27 @@ from __future__ import annotations
 
 import argparse
 import csv
+import multiprocessing
 import os
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from robot.learner import LearnerSettings
 from robot.plan import random_layouts
+from robot.run import TRIAL_THREADS
 from robot.seeds import trial_seeds
 from robot.sensor import make_sensor
 from robot.strategies import make_strategy
-from robot.trial import run_trial
+from robot.trial import Layout, run_trial
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
+
+
+SIDES = ("default", "paper")
 
 
 def main() -> None:
@@ -44,50 +55,64 @@ def main() -> None:
     parser.add_argument("--budgets", default="5,9")
     parser.add_argument("--strategy", default="variance")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=1, help="trials run at once")
     parser.add_argument("--out", type=Path, help="append per-trial outcomes here; resume from it")
     args = parser.parse_args()
     budgets = [int(b) for b in args.budgets.split(",")]
-    sensor = make_sensor("synthetic")
     layouts = random_layouts(HARD8, args.trials, args.seed)
+    done = read_done(args.out, args.strategy, args.seed, budgets) if args.out else {}
+    results = {i: done[i] for i in range(len(layouts)) if i in done}
+    todo = [i for i in range(len(layouts)) if i not in results]
+    input_size = LearnerSettings().input_size
+
+    def record(i: int, result: dict) -> None:
+        results[i] = result
+        if args.out:
+            append_rows(args.out, [{"strategy": args.strategy, "seed": args.seed, "trial": i,
+                                    "side": name, "budget": b, "correct": int(c),
+                                    "seconds": round(side["seconds"], 3),
+                                    "round0_s": round(side["round0_s"], 3),
+                                    "round_s": round(side["round_s"], 3)}
+                                   for name, side in result.items()
+                                   for b, c in zip(budgets, side["correct"], strict=True)])
+        print(f"trial {i + 1}/{len(layouts)} ({len(results)} done): "
+              + ", ".join(f"{n} {result[n]['seconds']:.0f} s" for n in SIDES), flush=True)
+        report(results, budgets, args.strategy, input_size)
+
+    if args.workers <= 1:
+        for i in todo:
+            record(i, paired_trial(layouts[i], args.strategy, budgets, args.seed))
+    else:
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(args.workers, mp_context=context) as pool:
+            futures = {pool.submit(paired_trial, layouts[i], args.strategy, budgets,
+                                   args.seed): i for i in todo}
+            for future in as_completed(futures):
+                record(futures[future], future.result())
+    if not todo and results:
+        report(results, budgets, args.strategy, input_size)
+
+
+def paired_trial(layout: Layout, strategy: str, budgets: list[int], seed: int) -> dict:
+    """Both sides of one paired trial: ``{side: {correct, seconds, round0_s, round_s}}``."""
+    torch.set_num_threads(TRIAL_THREADS)
+    sensor = make_sensor("synthetic")
     fast = LearnerSettings()
     paper = fast.model_copy(update={"train_layers": "all"})
-    correct = {name: np.zeros((len(layouts), len(budgets))) for name in ("default", "paper")}
-    seconds = {"default": 0.0, "paper": 0.0}
-    latency = {name: {"round0": [], "rounds": []} for name in ("default", "paper")}
-    done = read_done(args.out, args.strategy, args.seed, budgets) if args.out else {}
-    for i, layout in enumerate(layouts):
-        if i in done:
-            for name in correct:
-                correct[name][i] = done[i][name]["correct"]
-                seconds[name] += done[i][name]["seconds"]
-                latency[name]["round0"].append(done[i][name]["round0_s"])
-                latency[name]["rounds"].append(done[i][name]["round_s"])
-            continue
-        for name, settings in (("default", fast), ("paper", paper)):
-            start = time.perf_counter()
-            outcomes = run_trial(layout, strategy=make_strategy(args.strategy), budgets=budgets,
-                                 settings=settings, sensor=sensor,
-                                 seeds=trial_seeds(args.seed, 0, None, layout.trial),
-                                 agents=[f"b{b}" for b in budgets])
-            elapsed = time.perf_counter() - start
-            seconds[name] += elapsed
-            correct[name][i] = [o.trial.correct for o in outcomes]
-            rounds = outcomes[-1].rounds
-            round0 = rounds[0].compute_s
-            later = float(np.mean([r.compute_s for r in rounds[1:]])) if len(rounds) > 1 else 0.0
-            latency[name]["round0"].append(round0)
-            latency[name]["rounds"].append(later)
-            if args.out:
-                append_rows(args.out, [{"strategy": args.strategy, "seed": args.seed,
-                                        "trial": i, "side": name, "budget": b,
-                                        "correct": int(c), "seconds": round(elapsed, 3),
-                                        "round0_s": round(round0, 3), "round_s": round(later, 3)}
-                                       for b, c in zip(budgets, correct[name][i], strict=True)])
-        print(f"trial {i + 1}/{len(layouts)}: default {seconds['default']:.0f} s, "
-              f"paper {seconds['paper']:.0f} s", flush=True)
-        report(correct, seconds, latency, i + 1, budgets, args.strategy, fast.input_size)
-    if done and len(done) >= len(layouts):
-        report(correct, seconds, latency, len(layouts), budgets, args.strategy, fast.input_size)
+    result = {}
+    for name, settings in zip(SIDES, (fast, paper), strict=True):
+        start = time.perf_counter()
+        outcomes = run_trial(layout, strategy=make_strategy(strategy), budgets=budgets,
+                             settings=settings, sensor=sensor,
+                             seeds=trial_seeds(seed, 0, None, layout.trial),
+                             agents=[f"b{b}" for b in budgets])
+        rounds = outcomes[-1].rounds
+        later = [r.compute_s for r in rounds[1:]]
+        result[name] = {"correct": [int(o.trial.correct) for o in outcomes],
+                        "seconds": time.perf_counter() - start,
+                        "round0_s": rounds[0].compute_s,
+                        "round_s": float(np.mean(later)) if later else 0.0}
+    return result
 
 
 FIELDS = ["strategy", "seed", "trial", "side", "budget", "correct", "seconds", "round0_s",
@@ -120,35 +145,40 @@ def read_done(path: Path, strategy: str, seed: int, budgets: list[int]) -> dict:
                                         float(row["round0_s"]), float(row["round_s"]))
     done = {}
     for trial, sides in found.items():
-        if all(set(sides.get(n, {})) >= set(budgets) for n in ("default", "paper")):
+        if all(set(sides.get(n, {})) >= set(budgets) for n in SIDES):
             done[trial] = {n: {"correct": [sides[n][b][0] for b in budgets],
                                "seconds": sides[n][budgets[0]][1],
                                "round0_s": sides[n][budgets[0]][2],
                                "round_s": sides[n][budgets[0]][3]}
-                           for n in ("default", "paper")}
+                           for n in SIDES}
     return done
 
 
-def report(correct: dict, seconds: dict, latency: dict, n: int, budgets: list[int],
-           strategy: str, input_size: tuple[int, int]) -> None:
-    """Print the paired table over the first ``n`` trials (printed after every trial, so a
+def report(results: dict, budgets: list[int], strategy: str,
+           input_size: tuple[int, int]) -> None:
+    """Print the paired table over the finished trials (printed after every trial, so a
     run stopped early still reports what it measured)."""
+    trials = sorted(results)
+    n = len(trials)
+    correct = {name: np.array([results[i][name]["correct"] for i in trials], dtype=float)
+               for name in SIDES}
     print(f"{n} paired trials, strategy {strategy}, input {input_size}")
     print("| budget | default (SE) | paper, all layers (SE) | default - paper (SE) |")
     print("| --- | --- | --- | --- |")
     for j, b in enumerate(budgets):
-        d, p = correct["default"][:n, j], correct["paper"][:n, j]
+        d, p = correct["default"][:, j], correct["paper"][:, j]
         diff = d - p
         se = diff.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan")
         sd, sp = (x.std(ddof=1) / np.sqrt(n) if n > 1 else float("nan") for x in (d, p))
         print(f"| {b} | {d.mean():.3f} ({sd:.3f}) | {p.mean():.3f} ({sp:.3f}) | "
               f"{diff.mean():+.3f} ({se:.3f}) |")
-    print(f"compute per trial: default {seconds['default'] / n:.1f} s, "
-          f"paper {seconds['paper'] / n:.1f} s")
-    for name in ("default", "paper"):
-        r0, rr = np.asarray(latency[name]["round0"]), np.asarray(latency[name]["rounds"])
-        print(f"decision latency ({name}): round 0 median {np.median(r0):.2f} s, later rounds "
-              f"median {np.median(rr):.2f} s (max {rr.max():.2f} s)", flush=True)
+    for name in SIDES:
+        seconds = np.array([results[i][name]["seconds"] for i in trials])
+        r0 = np.array([results[i][name]["round0_s"] for i in trials])
+        rr = np.array([results[i][name]["round_s"] for i in trials])
+        print(f"{name}: {seconds.mean():.1f} s per trial; decision latency round 0 median "
+              f"{np.median(r0):.2f} s, later rounds median {np.median(rr):.2f} s "
+              f"(max {rr.max():.2f} s)", flush=True)
 
 
 if __name__ == "__main__":
