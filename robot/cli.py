@@ -22,6 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     register_run_commands(robot_sub)
     register_hardware(robot_sub)
     register_sweep(robot_sub)
+    register_pretrain(robot_sub)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -290,4 +291,109 @@ def run_sweep_command(args: argparse.Namespace) -> int:
           f"run {where}, {done} already done, {wall:.1f} s; records under {Path(args.out)}")
     print("per-trial compute (sum of the rounds' compute_s) per cell:")
     print(result.table())
+    return 0
+
+
+# --------------------------------------------------------------------------- pretraining
+
+
+def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot pretrain --out FILE [--objective simclr|supervised] ...``."""
+    from robot.fabrics import FAMILIES
+    from robot.pretrain import PretrainSettings
+
+    d = PretrainSettings()
+    pre = robot_sub.add_parser(
+        "pretrain", help="pretrain a tactile trunk on synthetic touches (and a lab's recordings)",
+        description="Render touches of many random fabrics of every family (minus any "
+                    "--exclude-family), optionally add a lab's recordings (--replay), train "
+                    "Inception-S's trunk on them and write the weights with a model card "
+                    "(FILE and FILE.json). Same seed and thread count, same weights.")
+    pre.add_argument("--out", required=True, metavar="FILE", help="weights file to write (.pt)")
+    pre.add_argument("--objective", choices=("simclr", "supervised"), default=d.objective,
+                     help="contrastive (two touches of one fabric are positives) or fabric "
+                          "identity (default: %(default)s)")
+    pre.add_argument("--no-background", dest="background", action="store_false",
+                     help="train on raw touches (default: subtract the no-contact frame)")
+    pre.add_argument("--exclude-family", action="append", default=[], choices=tuple(FAMILIES),
+                     metavar="FAMILY", help="leave a family out (repeatable): "
+                     + ", ".join(FAMILIES))
+    pre.add_argument("--fabrics-per-structure", type=int, default=24, metavar="N",
+                     help="random fabrics drawn per structure; 0 with --replay trains on the "
+                          "recordings alone (default: %(default)s)")
+    pre.add_argument("--touches", type=int, default=8, metavar="N",
+                     help="touches per fabric (default: %(default)s)")
+    pre.add_argument("--replay", metavar="DIR",
+                     help="also train on a lab's recordings (a replay data set folder)")
+    pre.add_argument("--steps", type=int, default=d.steps, help="optimiser steps "
+                     "(default: %(default)s)")
+    pre.add_argument("--batch-fabrics", type=int, default=d.batch_fabrics, metavar="N",
+                     help="fabrics per batch, two touches each (default: %(default)s)")
+    pre.add_argument("--seed", type=int, default=0, help="seed (default: %(default)s)")
+    pre.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    pre.add_argument("--cache-dir", metavar="DIR",
+                     help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
+    pre.add_argument("--force", action="store_true", help="overwrite an existing FILE")
+    pre.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pre.set_defaults(func=run_pretrain)
+
+
+def run_pretrain(args: argparse.Namespace) -> int:
+    import shlex
+
+    import numpy as np
+    import torch
+    from tqdm import tqdm
+
+    from robot.fabric_sampler import random_catalogue
+    from robot.fabrics import FAMILIES
+    from robot.inception import ModelError
+    from robot.pretrain import PretrainSettings, pretrain, save_trunk
+    from robot.touchset import TouchSet, replay_touchset, synthetic_touchset
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise ModelError(f"{out}: exists; pass --force to overwrite it")
+    for name, value, least in (("--fabrics-per-structure", args.fabrics_per_structure,
+                                 0 if args.replay else 1),
+                                ("--touches", args.touches, 2), ("--steps", args.steps, 1),
+                                ("--batch-fabrics", args.batch_fabrics, 2),
+                                ("--threads", args.threads, 1)):
+        if value < least:
+            raise ModelError(f"{name} must be at least {least}")
+    structures = [s for family, members in FAMILIES.items()
+                  if family not in args.exclude_family for s in members]
+    torch.set_num_threads(args.threads)
+    parts = []
+    if args.fabrics_per_structure:
+        if not structures:
+            raise ModelError("--exclude-family left no family to pretrain on")
+        catalogue = random_catalogue(structures, args.fabrics_per_structure, args.seed)
+        print(f"pretrain: rendering {len(catalogue)} fabrics x {args.touches} touches "
+              f"({', '.join(structures)})", flush=True)
+        parts.append(synthetic_touchset(catalogue, args.touches, args.seed,
+                                        cache_dir=args.cache_dir))
+    if args.replay:
+        parts.append(replay_touchset(args.replay))
+    touches = parts[0] if len(parts) == 1 else TouchSet(
+        np.concatenate([p.images for p in parts]), parts[0].fabrics + parts[1].fabrics,
+        parts[0].families + parts[1].families, parts[0].background)
+    settings = PretrainSettings(objective=args.objective, background=args.background,
+                                steps=args.steps, batch_fabrics=args.batch_fabrics,
+                                seed=args.seed)
+    bar = tqdm(total=args.steps, desc="pretrain", disable=args.no_progress, unit="step")
+
+    def progress(step: int, loss: float) -> None:
+        bar.update(1)
+        bar.set_postfix(loss=f"{loss:.3f}")
+
+    model = pretrain(touches, settings, progress=progress)
+    bar.close()
+    model.card.update(excluded_families=sorted(args.exclude_family), threads=args.threads,
+                      fabrics_per_structure=args.fabrics_per_structure,
+                      touches_per_fabric=args.touches, replay=args.replay)
+    card = save_trunk(model, out, command=shlex.join(["tart", *getattr(args, "argv", [])]))
+    print(f"pretrain: {settings.objective}, {len(touches)} touches of {card['fabrics']} fabrics, "
+          f"{settings.steps} steps, final loss {card['final_loss']:.3f} -> {out} "
+          f"({card['bytes'] / 1e6:.1f} MB, sha256 {card['sha256'][:12]})")
     return 0

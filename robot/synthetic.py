@@ -59,6 +59,7 @@ __all__ = [
     "MAX_OFFSET_MM",
     "RENDERER_VERSION",
     "SyntheticSensor",
+    "no_contact_image",
     "render_touch",
     "render_touches",
 ]
@@ -187,6 +188,18 @@ def render_touch(params: AnyFabric, pose: TouchPose, *, noise_sd: float = 1.5,
     """
     return render_touches([(params, pose, noise_seed)], noise_sd=noise_sd,
                           gain_jitter=gain_jitter, shadow=shadow)[0]
+
+
+def no_contact_image(settings: Any = None) -> np.ndarray:
+    """The Mini's frame with nothing pressed into the gel (uint8, 240x320x3, no noise):
+    the background a touch is compared with when it is background-subtracted.
+
+    ``settings`` is the catalogue's render settings (only ``shadow`` matters here).
+    """
+    shadow = bool(getattr(settings, "shadow", False))
+    flat = np.full((IMAGE_HEIGHT, IMAGE_WIDTH), 1.0, dtype=np.float32)  # 1 mm clear of the gel
+    rendered = np.asarray(_taxim().render(flat, with_shadow=shadow))
+    return np.clip(np.rint(rendered * 255.0), 0, 255).astype(np.uint8)
 
 
 class SyntheticSensor(Sensor):

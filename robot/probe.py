@@ -1,0 +1,113 @@
+"""A few-shot probe of a representation: the study's task without the active part.
+
+A trunk is only as good as what a handful of touches per comparison lets a
+simple rule tell apart. :func:`probe_accuracy` plays the study's task on touch
+features: four comparison fabrics, ``shots`` touches of each, one touch of the
+reference (one of the four, never a touch used as a comparison touch), and the
+nearest centroid (cosine similarity) names the match. Features are first z-scored
+over all the touches given (as batch norm calibrated on a lab's touches would
+standardise them); z-scoring within a trial's five touches would instead blow up
+the dimensions that carry nothing in that trial to unit variance. ``shots=1`` corresponds to
+YOTO's five touches, ``shots=2`` to nine touches spread evenly.
+
+The same layouts and touches (drawn from ``seed``) are used for every
+representation given the same features' rows, so two representations are
+compared on the same trials (paired).
+
+The trials reuse a finite pool of touches of a finite set of fabrics, so they are
+not independent evidence: the standard error is a jackknife over fabrics (each
+fabric left out in turn with every trial it takes part in), not the binomial SE of
+independent trials, which would understate the uncertainty.
+
+Examples
+--------
+>>> import numpy as np
+>>> rng = np.random.default_rng(0)
+>>> fabrics = np.repeat(np.arange(6), 5)
+>>> features = np.eye(6)[fabrics] + 0.1 * rng.standard_normal((30, 6))
+>>> probe_accuracy(features, fabrics, shots=1, trials=50, seed=0)["accuracy"].item()
+1.0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["probe_accuracy", "probe_trials"]
+
+
+def probe_trials(fabrics: Sequence, shots: int, trials: int, seed: int
+                 ) -> list[tuple[np.ndarray, np.ndarray, int]]:
+    """Random probe trials: ``(comparison rows [4, shots], reference row, match index)``.
+
+    Fabrics need ``shots + 1`` touches to be a match and ``shots`` to be a comparison;
+    a layout draws four distinct fabrics that have them.
+    """
+    fabrics = np.asarray(fabrics)
+    names = np.unique(fabrics)
+    rows = {name: np.flatnonzero(fabrics == name) for name in names}
+    can_match = [n for n in names if len(rows[n]) >= shots + 1]
+    if len(names) < 4 or not can_match:
+        raise ValueError(f"a probe with {shots} shot(s) needs 4 fabrics with {shots} touches "
+                         f"and one with {shots + 1}")
+    rng = np.random.default_rng([int(seed), int(shots), 0x9B0E])
+    out = []
+    for _ in range(trials):
+        match = can_match[rng.integers(len(can_match))]
+        others = [n for n in names if n != match and len(rows[n]) >= shots]
+        chosen = [*rng.choice(others, size=3, replace=False), match]
+        order = rng.permutation(4)
+        layout = [chosen[i] for i in order]
+        comparison = np.array([rng.choice(rows[n], size=shots, replace=False) for n in layout])
+        position = layout.index(match)
+        spare = np.setdiff1d(rows[match], comparison[position])
+        out.append((comparison, int(rng.choice(spare)), position))
+    return out
+
+
+def probe_accuracy(features: np.ndarray, fabrics: Sequence, *, shots: int = 1,
+                   trials: int = 200, seed: int = 0) -> pd.DataFrame:
+    """Accuracy of the nearest-centroid rule on random 4-way trials.
+
+    Parameters
+    ----------
+    features
+        ``[n, d]``, one row per touch.
+    fabrics
+        The fabric of each row.
+    shots
+        Touches per comparison fabric.
+    trials
+        Random layouts.
+    seed
+        Seeds the layouts and the touches drawn.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row: ``shots``, ``trials``, ``fabrics`` (distinct fabrics in the trials),
+        ``correct``, ``accuracy``, ``se`` (jackknife over fabrics).
+    """
+    features = np.asarray(features, dtype=np.float64)
+    fabrics = np.asarray(fabrics)
+    z = (features - features.mean(axis=0)) / (features.std(axis=0) + 1e-9)
+    plan = probe_trials(fabrics, shots, trials, seed)
+    hits = np.zeros(len(plan))
+    involved = []
+    for t, (comparison, reference, match) in enumerate(plan):
+        centroids = z[comparison].mean(axis=1)
+        centroids /= np.linalg.norm(centroids, axis=1, keepdims=True) + 1e-12
+        ref = z[reference] / (np.linalg.norm(z[reference]) + 1e-12)
+        hits[t] = float(np.argmax(centroids @ ref) == match)
+        involved.append(set(fabrics[comparison[:, 0]].tolist()))
+    names = sorted({name for trial in involved for name in trial})
+    leave_out = np.array([hits[[name not in trial for trial in involved]].mean()
+                          for name in names])
+    k = len(names)
+    se = float(np.sqrt((k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)))
+    return pd.DataFrame([{"shots": shots, "trials": len(plan), "fabrics": k,
+                          "correct": int(hits.sum()), "accuracy": float(hits.mean()),
+                          "se": se}])

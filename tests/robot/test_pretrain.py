@@ -1,0 +1,209 @@
+"""Pretraining a trunk: the objectives, the probe, the filter bank, the command."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from robot.filterbank import FilterBankNet, gabor_bank
+from robot.pretrain import PretrainSettings, load_trunk, nt_xent, pretrain, save_trunk
+from robot.probe import probe_accuracy, probe_trials
+from robot.representations import embed, make_trunk
+from robot.touchset import TouchSet, pooled
+
+
+def grating_touchset(frequencies=(0.06, 0.09, 0.13, 0.19, 0.27, 0.38), per_fabric=6, seed=0):
+    """'Fabrics' that differ in stripe frequency, touched at random orientation and phase
+    (pooled 120 x 160 images, as a TouchSet stores them)."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:240, 0:320]
+    images, fabrics = [], []
+    for f, freq in enumerate(frequencies):
+        for _ in range(per_fabric):
+            angle, phase = rng.uniform(0, np.pi), rng.uniform(0, 2 * np.pi)
+            wave = np.sin(2 * np.pi * freq * (xx * np.cos(angle) + yy * np.sin(angle)) + phase)
+            img = (128 + 90 * wave[..., None] + rng.normal(0, 6, (240, 320, 3))).clip(0, 255)
+            images.append(pooled(img.astype(np.uint8)))
+            fabrics.append(f"G{f}")
+    return TouchSet(np.stack(images), tuple(fabrics), ("grating",) * len(fabrics),
+                    np.full((120, 160, 3), 128.0, np.float32))
+
+
+def test_nt_xent_matches_its_formula_for_orthogonal_pairs():
+    # three pairs, each pair one unit vector, the pairs orthogonal: every row's positive
+    # has cosine 1, its four negatives cosine 0, so the loss is log(e^(1/t) + 4) - 1/t
+    z = torch.eye(3)[[0, 1, 2, 0, 1, 2]]
+    t = 0.5
+    assert float(nt_xent(z, t)) == pytest.approx(math.log(math.exp(2.0) + 4.0) - 2.0, abs=1e-6)
+    with pytest.raises(ValueError):
+        nt_xent(torch.eye(3), t)
+
+
+def test_probe_is_at_chance_without_signal_and_perfect_with_it():
+    rng = np.random.default_rng(1)
+    fabrics = np.repeat(np.arange(8), 4)
+    # the trials of one probe share its 32 touches, so chance is checked over 60
+    # independent pools of noise: mean accuracy 0.25, SE about 0.43 / sqrt(60 * 20) + the
+    # pools' spread; 0.25 +- 0.06 is more than 4 SE
+    accuracy = [probe_accuracy(rng.standard_normal((32, 10)), fabrics, shots=2, trials=20,
+                               seed=s)["accuracy"].item() for s in range(60)]
+    assert abs(np.mean(accuracy) - 0.25) < 0.06
+    signal = np.eye(8)[fabrics] * 3 + 0.3 * rng.standard_normal((32, 8))
+    result = probe_accuracy(signal, fabrics, shots=1, trials=200, seed=0)
+    assert result["accuracy"].item() == 1.0 and result["se"].item() == 0.0
+    assert result["fabrics"].item() == 8
+
+
+def test_probe_standard_error_is_the_jackknife_over_fabrics():
+    # a planted outcome: fabric 0's touches are noise, the other four fabrics are perfectly
+    # separable, so the trials' success depends on which fabrics they draw; the jackknife
+    # (worked out here from its definition) then exceeds the binomial SE of 300 trials
+    rng = np.random.default_rng(5)
+    fabrics = np.repeat(np.arange(5), 3)
+    features = np.eye(5)[fabrics] * 5.0
+    features[fabrics == 0] = rng.standard_normal((3, 5)) * 5.0
+    plan = probe_trials(fabrics, shots=1, trials=300, seed=2)
+    result = probe_accuracy(features, fabrics, shots=1, trials=300, seed=2).iloc[0]
+    hits = []
+    for comparison, reference, match in plan:
+        z = (features - features.mean(0)) / (features.std(0) + 1e-9)
+        c = z[comparison[:, 0]] / np.linalg.norm(z[comparison[:, 0]], axis=1, keepdims=True)
+        hits.append(np.argmax(c @ (z[reference] / np.linalg.norm(z[reference]))) == match)
+    hits = np.array(hits, dtype=float)
+    members = [set(fabrics[c[:, 0]]) for c, _, _ in plan]
+    out = np.array([hits[[f not in m for m in members]].mean() for f in range(5)])
+    assert result.accuracy == pytest.approx(hits.mean())
+    assert result.se == pytest.approx(np.sqrt(4 / 5 * np.sum((out - out.mean()) ** 2)))
+    assert result.se > np.sqrt(result.accuracy * (1 - result.accuracy) / 300)
+
+
+def test_probe_reference_touch_is_never_a_comparison_touch():
+    fabrics = np.repeat(np.arange(5), 3)
+    for comparison, reference, match in probe_trials(fabrics, shots=2, trials=100, seed=3):
+        assert reference not in comparison.ravel()
+        assert fabrics[reference] == fabrics[comparison[match, 0]]
+        assert len({fabrics[r[0]] for r in comparison}) == 4
+
+
+def test_gabor_filters_ignore_a_uniform_image_and_a_rotation_keeps_the_statistics():
+    for part in gabor_bank():
+        assert float(part.sum(dim=(1, 2, 3)).abs().max()) < 1e-5  # zero mean: no DC response
+    net = FilterBankNet(dropout=0.0)
+    flat = torch.zeros(1, 3, 72, 96)
+    assert float(net.statistics(flat).abs().max()) < 1e-4
+    yy, xx = torch.meshgrid(torch.arange(72.0), torch.arange(96.0), indexing="ij")
+
+    def grating(freq, angle_deg):
+        a = math.radians(angle_deg)
+        return torch.sin(2 * math.pi * freq * (xx * math.cos(a) + yy * math.sin(a))).expand(
+            1, 3, 72, 96)
+
+    base = net.statistics(grating(0.2, 10.0))
+    turned = net.statistics(grating(0.2, 10.0 + 45.0))  # a multiple of 180 / 8 degrees
+    other = net.statistics(grating(0.08, 10.0))
+    assert float((base - turned).norm()) < 0.25 * float((base - other).norm())
+
+
+def test_pretraining_learns_and_is_reproducible():
+    touches = grating_touchset()
+    settings = PretrainSettings(objective="simclr", background=True, steps=25, batch_fabrics=6,
+                                lr=2e-3, input_size=(48, 64), seed=4)
+    torch.set_num_threads(1)
+    model = pretrain(touches, settings)
+    chance = math.log(2 * 6 - 1)  # NT-Xent of embeddings that say nothing: log(2n - 1)
+    assert np.mean(model.losses[-5:]) < 0.7 * chance, model.losses
+    again = pretrain(touches, dataclasses.replace(settings, steps=3))
+    same = pretrain(touches, dataclasses.replace(settings, steps=3))
+    for (name, a), b in zip(again.net.state_dict().items(), same.net.state_dict().values(),
+                            strict=True):
+        assert torch.equal(a, b), name
+
+
+def test_supervised_pretraining_learns_the_fabrics():
+    touches = grating_touchset()
+    settings = PretrainSettings(objective="supervised", background=False, steps=25,
+                                batch_fabrics=6, lr=2e-3, input_size=(48, 64), seed=2)
+    torch.set_num_threads(1)
+    model = pretrain(touches, settings)
+    assert np.mean(model.losses[-5:]) < 0.7 * math.log(6), model.losses
+
+
+def test_a_saved_trunk_loads_with_its_card_and_hash(tmp_path):
+    touches = grating_touchset(per_fabric=2)
+    model = pretrain(touches, PretrainSettings(steps=1, batch_fabrics=3, input_size=(48, 64)))
+    card = save_trunk(model, tmp_path / "trunk.pt", command="tart robot pretrain --steps 1")
+    data = (tmp_path / "trunk.pt").read_bytes()
+    assert card["sha256"] == hashlib.sha256(data).hexdigest()
+    assert json.loads((tmp_path / "trunk.json").read_text())["sha256"] == card["sha256"]
+    assert card["objective"] == "simclr" and card["settings"]["seed"] == 0
+    net = make_trunk(tmp_path / "trunk.pt")
+    # float16 storage: the loaded weights equal the trained ones to half precision
+    trained = model.net.state_dict()["Mixed_6e.branch1x1.conv.weight"]
+    loaded = net.state_dict()["Mixed_6e.branch1x1.conv.weight"]
+    assert torch.allclose(trained, loaded, atol=1e-3, rtol=1e-3)
+    features = embed(net, touches, background=True, input_size=(48, 64), rotations=2)
+    assert features.shape == (len(touches), 768) and np.isfinite(features).all()
+    (tmp_path / "bad.pt").write_bytes(b"not torch")
+    from robot.inception import ModelError
+
+    with pytest.raises(ModelError, match=r"bad\.pt: not a tart trunk file"):
+        load_trunk(make_trunk("random"), tmp_path / "bad.pt")
+
+
+def test_synthetic_touchset_renders_every_fabric_with_its_family(tmp_path):
+    from robot.fabric_sampler import random_catalogue
+    from robot.touchset import synthetic_touchset
+
+    catalogue = random_catalogue(["leno", "woven"], per_structure=1, seed=3)
+    touches = synthetic_touchset(catalogue, touches_per_fabric=2, seed=0,
+                                 cache_dir=tmp_path / "cache")
+    assert touches.images.shape == (4, 120, 160, 3)
+    assert touches.fabrics == ("leno0000", "leno0000", "woven0000", "woven0000")
+    assert touches.families == ("mesh", "mesh", "woven", "woven")
+    assert not np.array_equal(touches.images[0], touches.images[1])  # two poses
+    # the no-contact frame has the gel's shading but no texture: its pixel-to-pixel change
+    # is far below any touch's
+    def roughness(image):
+        return np.abs(np.diff(image, axis=1)).mean()
+
+    assert roughness(touches.background) < 0.25 * min(roughness(i) for i in touches.images)
+    touches.save(tmp_path / "set.npz")
+    again = TouchSet.load(tmp_path / "set.npz")
+    assert again.fabrics == touches.fabrics
+    assert np.allclose(again.images, touches.images, atol=0.25)  # stored as float16
+
+
+def test_tart_robot_pretrain_on_a_labs_recordings(tmp_path, capsys):
+    from PIL import Image
+
+    from tart.cli import main
+
+    yy, xx = np.mgrid[0:240, 0:320]
+    for f, freq in enumerate((0.06, 0.13, 0.27)):
+        (tmp_path / "lab" / f"L{f}").mkdir(parents=True)
+        for s in range(3):
+            wave = np.sin(2 * np.pi * freq * (xx * np.cos(s) + yy * np.sin(s)))
+            Image.fromarray((128 + 90 * wave[..., None].repeat(3, -1)).astype(np.uint8)).save(
+                tmp_path / "lab" / f"L{f}" / f"{s:03d}.png")
+    out = tmp_path / "trunk.pt"
+    args = ["robot", "pretrain", "--out", str(out), "--replay", str(tmp_path / "lab"),
+            "--fabrics-per-structure", "0", "--steps", "2", "--batch-fabrics", "2",
+            "--threads", "1", "--no-progress"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    card = json.loads(out.with_suffix(".json").read_text())
+    assert card["families"] == ["lab"] and card["fabrics"] == 3 and card["touches"] == 9
+    assert card["replay"] == str(tmp_path / "lab") and card["objective"] == "simclr"
+    assert card["command"].startswith("tart robot pretrain --out")
+    assert f"sha256 {card['sha256'][:12]}" in printed
+    # a second run refuses to overwrite; a bad count is one line, exit 2
+    assert main(args) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert main([*args, "--force", "--steps", "0"]) == 2
+    assert "--steps must be at least 1" in capsys.readouterr().err
