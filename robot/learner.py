@@ -37,6 +37,7 @@ Two training regimes (``train_layers``):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -65,8 +66,11 @@ class LearnerSettings(ProtocolModel):
         ``inception-s`` (default), ``inception-ri`` or ``inception-pt``.
     weights
         ``inception-pt``: the local file of torchvision ``inception_v3``
-        ImageNet weights (relative paths are resolved against the protocol's
-        folder when a protocol is loaded).
+        ImageNet weights; ``inception-s``: a trunk written by ``tart robot
+        pretrain`` (frozen in head mode, its batch-norm statistics kept; if it was
+        trained on background-subtracted touches, the sensor's no-contact frame is
+        subtracted from every touch). Relative paths are resolved against the
+        protocol's folder when a protocol is loaded.
     dropout
         Rate of every MC-dropout layer, in [0, 1).
     train_layers
@@ -196,18 +200,33 @@ class Learner:
         masks: the same seed and touches give the same predictions.
     """
 
-    def __init__(self, settings: LearnerSettings, seed: int) -> None:
+    def __init__(self, settings: LearnerSettings, seed: int, *,
+                 background: Callable[[], np.ndarray | None] | None = None) -> None:
         self.settings = settings
         self.device = resolve_device(settings.device)
         sequence = np.random.SeedSequence([int(seed), 0x7A27])
         init_seed, rng_seed, torch_seed = sequence.generate_state(3)
         self.rng = np.random.default_rng(int(rng_seed))
         self.generator = torch.Generator(device=self.device).manual_seed(int(torch_seed))
+        trunk_file = settings.weights if settings.name == "inception-s" else None
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(init_seed))
             self.net: InceptionNet = build_model(
                 settings.name, num_classes=4, dropout=settings.dropout,
-                dropout_after=settings.dropout_after, weights=settings.weights)
+                dropout_after=settings.dropout_after,
+                weights=None if trunk_file else settings.weights)
+        self.background: Tensor | None = None
+        if trunk_file:
+            from robot.pretrain import load_trunk
+
+            self.trunk_card = load_trunk(self.net, trunk_file)
+            if self.trunk_card.get("settings", {}).get("background"):
+                frame = background() if background is not None else None
+                if frame is None:
+                    raise ModelError(f"{trunk_file}: this trunk was trained on background-"
+                                     "subtracted touches, and the sensor has no no-contact "
+                                     "frame (replay: put background.png in the data set)")
+                self.background = to_tensor(frame).to(self.device)
         self.net.to(self.device)
         if settings.train_layers == "all" and settings.batch_norm != "running":
             for bn in self._batch_norms():
@@ -243,7 +262,10 @@ class Learner:
     def _copies(self, image: np.ndarray, n: int) -> Tensor:
         angles = self.rng.uniform(0.0, 360.0, size=n) if n > 1 or self.settings.augment else (
             np.zeros(1))
-        return rotated_crops(to_tensor(image), angles, self.settings.input_size).to(self.device)
+        x = to_tensor(image)
+        if self.background is not None:
+            x = x - self.background.cpu()  # (image - frame) / 127.5, as the trunk was trained
+        return rotated_crops(x, angles, self.settings.input_size).to(self.device)
 
     def observe(self, platform: int, image: np.ndarray) -> None:
         """Add one touch: platform 0 = reference, 1-4 = a labelled comparison sample."""

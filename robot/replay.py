@@ -179,6 +179,12 @@ class ReplaySensor(Sensor):
         if faults:
             raise SensorError("\n".join(faults))
 
+    def no_contact_frame(self) -> np.ndarray | None:
+        """``background.png`` in the data set's folder (a frame taken with nothing
+        pressed), if the lab recorded one."""
+        path = self.root / "background.png"
+        return self.load(path) if path.is_file() else None
+
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
         paths = self._paths(fabric)
         used = self._used.setdefault(fabric, set())

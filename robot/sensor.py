@@ -251,6 +251,11 @@ class Sensor(ABC):
             If the fabric is unknown to this sensor or its data cannot be read.
         """
 
+    def no_contact_frame(self) -> np.ndarray | None:
+        """The sensor's image with nothing pressed (uint8 240x320x3), for trunks trained on
+        background-subtracted touches; ``None`` if this sensor does not know it."""
+        return None
+
     def touch_many(self, requests: Sequence[tuple[str, TouchPose]]) -> list[TactileReading]:
         """Touch several ``(fabric, pose)`` pairs in order; same result as calling
         :meth:`touch` for each. Backends that can batch (synthetic) override it."""

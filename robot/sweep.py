@@ -166,10 +166,13 @@ def _base_source(sweep: Sweep, raw: dict[str, Any]) -> tuple[dict[str, Any], Pat
 
 def _check_weights(cell: SweepCell, sweep_path: Path) -> None:
     settings = resolve_settings(cell.protocol, cell.base_dir)
-    if settings.name != "inception-pt":
-        return
     where = f"{sweep_path}: line {cell.line}: cell {cell.name!r}" if cell.line else (
         f"{sweep_path}: cell {cell.name!r}")
+    if settings.name != "inception-pt":
+        if settings.weights and not Path(settings.weights).is_file():
+            raise ProtocolError(f"{where}: model.weights: {settings.weights}: no such file "
+                                "(inception-s takes a trunk written by tart robot pretrain)")
+        return
     if not settings.weights:
         raise ProtocolError(f"{where}: model.weights: inception-pt needs a local file of "
                             "torchvision's inception_v3 ImageNet weights (nothing is downloaded)")

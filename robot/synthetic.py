@@ -267,6 +267,10 @@ class SyntheticSensor(Sensor):
             raise SensorError(f"fabric {fabric!r} is not in the catalogue {where} "
                               f"(known: {known})") from None
 
+    def no_contact_frame(self) -> np.ndarray:
+        """taxim's GelSight Mini frame with nothing pressed (see :func:`no_contact_image`)."""
+        return no_contact_image(self.catalogue.render)
+
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
         return self.touch_many([(fabric, pose)])[0]
 

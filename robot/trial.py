@@ -171,7 +171,7 @@ def run_trial(
     pose_rng = seeds.pose_rng()
     sensor.reset(seed=seeds.sensor)
     strategy.reset(seed=seeds.strategy)
-    learner = Learner(settings, seeds.learner)
+    learner = Learner(settings, seeds.learner, background=sensor.no_contact_frame)
     top = max(budgets)
 
     # (object, onset, duration, force at capture, peak force, threshold, depth): the last four

@@ -207,3 +207,33 @@ def test_tart_robot_pretrain_on_a_labs_recordings(tmp_path, capsys):
     assert "exists; pass --force" in capsys.readouterr().err
     assert main([*args, "--force", "--steps", "0"]) == 2
     assert "--steps must be at least 1" in capsys.readouterr().err
+
+
+def test_a_pretrained_trunk_is_the_frozen_trunk_of_a_trial(tmp_path):
+    from robot.inception import ModelError
+    from robot.learner import Learner, LearnerSettings
+
+    touches = grating_touchset(per_fabric=2)
+    model = pretrain(touches, PretrainSettings(steps=1, batch_fabrics=3, input_size=(48, 64),
+                                               background=True))
+    save_trunk(model, tmp_path / "trunk.pt")
+    settings = LearnerSettings(weights=str(tmp_path / "trunk.pt"), input_size=(48, 64),
+                               rotations=2, reference_copies=2, mc_samples=4,
+                               epochs_initial=2)
+    frame = np.full((240, 320, 3), 128, np.uint8)
+    learner = Learner(settings, seed=0, background=lambda: frame)
+    trunk = {k: v.clone() for k, v in learner.net.state_dict().items() if not k.startswith("fc.")}
+    rng = np.random.default_rng(0)
+    for platform in range(5):
+        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
+    fc_before = learner.net.fc.weight.clone()
+    learner.update(2)
+    probs = learner.predict()
+    assert probs.shape == (4, 2, 4) and np.allclose(probs.sum(-1), 1.0)
+    assert not torch.equal(fc_before, learner.net.fc.weight)  # the head trained ...
+    for name, value in learner.net.state_dict().items():  # ... the trunk, stats too, did not
+        if name in trunk:
+            assert torch.equal(trunk[name], value), name
+    # a background-subtracted trunk on a sensor without a no-contact frame: one clear error
+    with pytest.raises(ModelError, match="background-subtracted touches"):
+        Learner(settings, seed=0, background=lambda: None)
