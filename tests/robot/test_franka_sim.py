@@ -312,7 +312,14 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
 def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeypatch, capsys):
     """``tart robot calibrate`` as an operator runs it: the command connects to the robot and
     reads its pose on each Enter typed on stdin; before each Enter a "hand" (here the
-    command's own connection, standing in for hand guiding) brings the arm onto the platform."""
+    command's own connection, standing in for hand guiding) brings the arm onto the platform.
+
+    The command's contract is to record where the arm is when Enter is pressed, so that is
+    checked exactly (to 0.1 mm), against the pose the hand left the arm at. Where the hand
+    leaves it is checked only loosely (within 5 mm of the platform's centre): on a loaded
+    machine the stand-in hand's pose after its press was 2.2-4.3 mm off the centre in y
+    (3 of 20 runs with two busy processes failed an earlier 2 mm check against the centre),
+    which is the hand's precision under load, not the command's."""
     import io
     import sys
 
@@ -330,10 +337,13 @@ def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeyp
     platform = iter(range(5))
     prompts = []
 
+    left_at = []  # where the hand left the arm before each Enter
+
     def hand() -> str:
         robot = connected[0]
         guide_onto(robot, next(platform),
                    robot.current_cartesian_state.pose.end_effector_pose.quaternion)
+        left_at.append(robot.current_cartesian_state.pose.end_effector_pose.translation)
         prompts.append(capsys.readouterr().out)
         return "\n"
 
@@ -364,7 +374,8 @@ def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeyp
     assert cal.robot == sim.hostname and cal.hover_height == pytest.approx(0.02)
     for p in range(5):
         x, y, z = cal.surface(p)
-        assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=2e-3)
+        assert (x, y, z) == pytest.approx(tuple(left_at[p]), abs=1e-4), (p, left_at[p])
+        assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=5e-3), (p, x, y, z)
         assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
     assert f"calibration -> {out}" in printed
     # a second run refuses to overwrite it
