@@ -280,6 +280,28 @@ def learning_figure(curves: pd.DataFrame, title: str = "") -> Figure:
     return fig
 
 
+def classify_figure(curves: pd.DataFrame) -> Figure:
+    """The paper's Fig. 2: training and validation accuracy against step, mean ± SD per model."""
+    with matplotlib.rc_context(RC):
+        fig, axes = _figure(6.4, 2.6, ncols=2, sharey=True)
+        models = list(dict.fromkeys(curves["model"].astype(str)))
+        for ax, (split, label) in zip(axes, (("train", "Training accuracy"),
+                                             ("val", "Validation accuracy")), strict=True):
+            for i, model in enumerate(models):
+                part = curves[(curves["model"] == model) & (curves["split"] == split)]
+                x = part["step"].to_numpy(float)
+                mean = part["mean"].to_numpy(float)
+                sd = part["sd"].fillna(0).to_numpy(float)
+                c = colour(model, i)
+                ax.fill_between(x, mean - sd, mean + sd, color=c, alpha=0.18, linewidth=0)
+                ax.plot(x, mean, color=c, label=model, linewidth=1.4)
+            ax.set_xlabel("Step")
+            ax.set_ylabel(label)
+        axes[0].set_ylim(0, 1.02)
+        axes[0].legend(frameon=False, fontsize=7, title="± SD shaded", title_fontsize=7)
+    return fig
+
+
 def most_touched_figure(table: pd.DataFrame) -> Figure:
     """Share of trials in which the most-touched comparison was the chosen one."""
     with matplotlib.rc_context(RC):

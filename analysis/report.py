@@ -467,6 +467,34 @@ def _learning_section(records: Records, notes: list[str]) -> Section:
     return section
 
 
+def _classify_section(data_dir: str | Path) -> Section:
+    """The supervised experiment (``tart robot classify``), if its record is in the data."""
+    from analysis.classify import classify_curves, final_accuracy, read_classify
+
+    section = Section("Supervised classification (the paper's Fig. 2)")
+    record = read_classify(data_dir)
+    if record.empty:
+        return section
+    final = final_accuracy(record)
+    display = pd.DataFrame({
+        "Model": final["model"], "Runs": final["runs"], "Step": final["step"],
+        "Training accuracy": [_pm(m, s) for m, s in zip(final["train_mean"], final["train_sd"],
+                                                        strict=True)],
+        "Validation accuracy": [_pm(m, s) for m, s in zip(final["val_mean"], final["val_sd"],
+                                                          strict=True)]})
+    section.items.append(Table(
+        "classify_final", "Final accuracy of the supervised experiment",
+        "tart robot classify: every layer trained, no dropout, on the same training and "
+        "validation touches for every model; mean ± SD (ddof = 1) across runs at the last step.",
+        final, display))
+    curves = classify_curves(record)
+    section.items.append(Plot(
+        "classify_curves", "Training and validation accuracy per step",
+        "Line = mean across runs, shaded band = ± SD across runs.",
+        lambda: _figures().classify_figure(curves)))
+    return section
+
+
 def _stats_section(comp: pd.DataFrame, notes: list[str]) -> Section:
     section = Section("Statistics")
     matched = comp[(comp["agent_kind"] == "robot") & comp["matched_to"].notna()]
@@ -596,6 +624,7 @@ def build_report(
             "(linear) and max per run.", forces, force_display(forces))]))
     if "robot" in set(records.trials["agent_kind"].astype(str)):
         sections.append(_learning_section(records, notes))
+    sections.append(_classify_section(data_dir))
     sections.append(_stats_section(comp, notes))
     n_h = int((records.trials["agent_kind"] == "human").sum())
     n_s = int((records.trials["agent_kind"] == "simulated").sum())

@@ -23,6 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     register_hardware(robot_sub)
     register_sweep(robot_sub)
     register_pretrain(robot_sub)
+    register_classify(robot_sub)
 
 
 # --------------------------------------------------------------------------- sensors
@@ -396,4 +397,111 @@ def run_pretrain(args: argparse.Namespace) -> int:
     print(f"pretrain: {settings.objective}, {len(touches)} touches of {card['fabrics']} fabrics, "
           f"{settings.steps} steps, final loss {card['final_loss']:.3f} -> {out} "
           f"({card['bytes'] / 1e6:.1f} MB, sha256 {card['sha256'][:12]})")
+    return 0
+
+
+# --------------------------------------------------------------------------- supervised experiment
+
+
+def register_classify(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot classify --out DATA_DIR [--models ...] [--runs N] ...``."""
+    from robot.classify import ClassifySettings
+
+    d = ClassifySettings()
+    cls = robot_sub.add_parser(
+        "classify", help="the paper's supervised experiment (Fig. 2): models trained on N "
+                         "fabrics from 10 touches each",
+        description="Train each model (every layer, no dropout) on train touches per fabric "
+                    "and record training and validation accuracy every --eval-every steps, "
+                    "for --runs runs, into DATA_DIR/robot/classify/fig2_classify.tsv; "
+                    "tart analyze DATA_DIR draws the paper's two panels.")
+    cls.add_argument("--out", required=True, metavar="DATA_DIR", help="data folder")
+    cls.add_argument("--models", default="inception-s,inception-ri",
+                     help="comma-separated: inception-s, inception-ri, inception-pt (needs "
+                          "--imagenet-weights), inception-tactile (needs --trunk) "
+                          "(default: %(default)s)")
+    cls.add_argument("--imagenet-weights", metavar="FILE",
+                     help="torchvision inception_v3 ImageNet weights (for inception-pt)")
+    cls.add_argument("--trunk", metavar="FILE",
+                     help="a trunk from tart robot pretrain (for inception-tactile)")
+    cls.add_argument("--replay", metavar="DIR", help="a recorded data set instead of the "
+                     "synthetic fabrics")
+    cls.add_argument("--runs", type=int, default=d.runs, help="runs per model (default: "
+                     "%(default)s)")
+    cls.add_argument("--train", type=int, default=d.train_per_fabric, metavar="N",
+                     help="training touches per fabric (default: %(default)s)")
+    cls.add_argument("--val", type=int, default=d.val_per_fabric, metavar="N",
+                     help="validation touches per fabric (default: %(default)s)")
+    cls.add_argument("--steps", type=int, default=d.steps, help="training steps (default: "
+                     "%(default)s)")
+    cls.add_argument("--eval-every", type=int, default=d.eval_every, metavar="N",
+                     help="steps between two evaluations (default: %(default)s)")
+    cls.add_argument("--input-size", default="x".join(map(str, d.input_size)), metavar="RxC",
+                     help="model input, rows x columns (default: %(default)s; the paper: "
+                          "240x320, on a GPU)")
+    cls.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    cls.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    cls.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_catalogue_args(cls)
+    cls.set_defaults(func=run_classify)
+
+
+def run_classify(args: argparse.Namespace) -> int:
+    import torch
+    from tqdm import tqdm
+
+    from analysis.classify import final_accuracy
+    from protocols.atomic import atomic_write_text
+    from robot.classify import CLASSIFY_MODELS, ClassifySettings, run_classification
+    from robot.inception import ModelError
+    from robot.learner import resolve_device
+
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    unknown = [m for m in models if m not in CLASSIFY_MODELS]
+    if unknown or not models:
+        raise ModelError(f"--models: unknown {', '.join(unknown) or '(none given)'} "
+                         f"(known: {', '.join(CLASSIFY_MODELS)})")
+    try:
+        rows, cols = (int(v) for v in args.input_size.lower().split("x"))
+    except ValueError:
+        raise ModelError(f"--input-size: expected ROWSxCOLS, got {args.input_size!r}") from None
+    for name, value, least in (("--runs", args.runs, 1), ("--train", args.train, 1),
+                               ("--val", args.val, 1), ("--steps", args.steps, 1),
+                               ("--eval-every", args.eval_every, 1),
+                               ("--input-size", min(rows, cols), 48),
+                               ("--threads", args.threads, 1)):
+        if value < least:
+            raise ModelError(f"{name} must be at least {least}")
+    small = [m for m in models if m in ("inception-ri", "inception-pt") and min(rows, cols) < 75]
+    if small:
+        raise ModelError(f"--input-size {rows}x{cols}: {', '.join(small)} (Inception-v3) needs "
+                         "at least 75x75")
+    resolve_device(args.device)
+    if args.replay:
+        from robot.replay import ReplaySensor
+
+        sensor = ReplaySensor(args.replay, min_samples=args.train + args.val)
+        fabrics = _fabric_list(args.fabrics) or list(sensor.fabrics)
+    else:
+        sensor, fabrics = _sensor_and_fabrics(args)
+    torch.set_num_threads(args.threads)
+    settings = ClassifySettings(train_per_fabric=args.train, val_per_fabric=args.val,
+                                steps=args.steps, eval_every=args.eval_every,
+                                input_size=(rows, cols), runs=args.runs, seed=args.seed,
+                                device=args.device)
+    bar = tqdm(total=len(models) * args.runs, desc="classify", unit="run",
+               disable=args.no_progress)
+    record = run_classification(sensor, fabrics, models, settings,
+                                imagenet_weights=args.imagenet_weights, trunk=args.trunk,
+                                progress=lambda _m, _r: bar.update(1))
+    bar.close()
+    target = Path(args.out) / "robot" / "classify" / "fig2_classify.tsv"
+    target.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
+    final = final_accuracy(record)
+    print(f"classify: {len(fabrics)} fabrics, {args.train} training and {args.val} validation "
+          f"touches each, {args.steps} steps, input {rows}x{cols} -> {target}")
+    for row in final.itertuples(index=False):
+        print(f"  {row.model:18s} validation {100 * row.val_mean:5.1f}% ± {100 * row.val_sd:4.1f} "
+              f"(training {100 * row.train_mean:5.1f}%), {row.runs} runs")
     return 0

@@ -1,0 +1,107 @@
+"""The paper's supervised experiment: tart robot classify and its panels in tart analyze."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from analysis.classify import classify_curves, final_accuracy
+from robot.classify import ClassifySettings, classification_touches, run_classification
+from robot.sensor import Sensor, TactileReading, TouchPose
+
+FREQUENCIES = {"A": 0.05, "B": 0.11, "C": 0.24}
+
+
+class GratingSensor(Sensor):
+    """Three 'fabrics' that differ in stripe frequency; the pose's yaw turns the stripes
+    and its offset shifts their phase, plus pixel noise from the sensor's generator."""
+
+    name = "grating"
+    fabrics = tuple(FREQUENCIES)
+
+    def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
+        yy, xx = np.mgrid[0:240, 0:320]
+        a = math.radians(pose.yaw_deg)
+        phase = 2 * math.pi * FREQUENCIES[fabric] * (xx * math.cos(a) + yy * math.sin(a))
+        wave = np.sin(phase + pose.x_mm)
+        noise = self.np_random.normal(0, 8, (240, 320, 1))
+        image = (128 + 80 * wave[..., None] + noise).clip(0, 255).repeat(3, -1)
+        return TactileReading(image.astype(np.uint8), 1.0, {"fabric": fabric})
+
+
+def test_training_and_validation_touches_are_distinct_and_seeded():
+    sensor = GratingSensor()
+    train, val = classification_touches(sensor, ["A", "B"], 3, 4, seed=1)
+    assert train.fabrics == ("A",) * 3 + ("B",) * 3 and len(val) == 8
+    again, _ = classification_touches(GratingSensor(), ["A", "B"], 3, 4, seed=1)
+    assert np.array_equal(train.images, again.images)
+    flat = np.concatenate([train.images, val.images]).reshape(14, -1)
+    assert len({row.tobytes() for row in flat}) == 14  # no touch in both sets
+
+
+def test_a_model_learns_the_fabrics_from_a_few_touches():
+    torch.set_num_threads(1)
+    settings = ClassifySettings(train_per_fabric=4, val_per_fabric=6, steps=40, eval_every=20,
+                                batch_size=16, input_size=(48, 64), runs=2, seed=0)
+    record = run_classification(GratingSensor(), list(FREQUENCIES), ["inception-s"], settings)
+    assert set(record.columns) == {"model", "run", "step", "split", "accuracy"}
+    assert sorted(record["step"].unique()) == [0, 20, 40]
+    final = final_accuracy(record).iloc[0]
+    assert final.runs == 2 and final.step == 40
+    # three fabrics: chance is 1/3; after 40 steps the validation touches are recognised
+    assert final.val_mean >= 0.8, record
+    start = record[(record["step"] == 0) & (record["split"] == "val")]["accuracy"].mean()
+    assert final.val_mean > start + 0.2
+
+
+def test_curves_and_final_accuracy_are_mean_and_sd_over_runs():
+    record = pd.DataFrame({
+        "model": ["m"] * 8, "run": [0, 0, 0, 0, 1, 1, 1, 1],
+        "step": [0, 0, 5, 5] * 2, "split": ["train", "val"] * 4,
+        "accuracy": [0.25, 0.25, 0.75, 0.5, 0.25, 0.5, 1.0, 1.0]})
+    curves = classify_curves(record)
+    val5 = curves[(curves["split"] == "val") & (curves["step"] == 5)].iloc[0]
+    assert val5["mean"] == pytest.approx(0.75) and val5["runs"] == 2
+    assert val5["sd"] == pytest.approx(math.sqrt(((0.5 - 0.75) ** 2 + (1 - 0.75) ** 2) / 1))
+    final = final_accuracy(record).iloc[0]
+    assert (final.step, final.train_mean, final.val_mean) == (5, 0.875, 0.75)
+
+
+def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys):
+    from PIL import Image
+
+    from analysis.synthetic import write_synthetic_records
+    from tart.cli import main
+
+    sensor = GratingSensor()
+    rng = np.random.default_rng(0)
+    for fabric in FREQUENCIES:
+        (tmp_path / "lab" / fabric).mkdir(parents=True)
+        for s in range(5):
+            pose = TouchPose(yaw_deg=float(rng.uniform(-180, 180)), x_mm=float(rng.uniform(0, 6)))
+            image = sensor.touch(fabric, pose).image
+            Image.fromarray(image).save(tmp_path / "lab" / fabric / f"{s:03d}.png")
+    data = tmp_path / "data"
+    write_synthetic_records(data, participants=2, seeds=0)
+    args = ["robot", "classify", "--out", str(data), "--replay", str(tmp_path / "lab"),
+            "--train", "2", "--val", "3", "--steps", "4", "--eval-every", "2", "--runs", "2",
+            "--input-size", "48x64", "--threads", "1", "--no-progress"]
+    # Inception-v3 does not fit 48 x 64: refused before any work
+    assert main(args) == 2
+    assert "inception-ri (Inception-v3) needs at least 75x75" in capsys.readouterr().err
+    args += ["--models", "inception-s"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "3 fabrics, 2 training and 3 validation touches each" in out and "inception-s" in out
+    record = pd.read_csv(data / "robot" / "classify" / "fig2_classify.tsv", sep="\t")
+    assert len(record) == 2 * 3 * 2  # runs x evaluations (steps 0, 2, 4) x splits
+    assert main(["analyze", str(data), "--out", str(tmp_path / "report")]) == 0
+    report = (tmp_path / "report" / "report.html").read_text()
+    assert "Supervised classification" in report and "classify_curves" in report
+    # more touches asked for than the data set has: one line naming the fabric
+    assert main([*args, "--train", "4", "--val", "4"]) == 2
+    assert "at least 8 needed" in capsys.readouterr().err
