@@ -436,9 +436,10 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
                      "%(default)s)")
     cls.add_argument("--eval-every", type=int, default=d.eval_every, metavar="N",
                      help="steps between two evaluations (default: %(default)s)")
-    cls.add_argument("--input-size", default="x".join(map(str, d.input_size)), metavar="RxC",
-                     help="model input, rows x columns (default: %(default)s; the paper: "
-                          "240x320, on a GPU)")
+    cls.add_argument("--input-size", metavar="RxC",
+                     help="model input, rows x columns (default: "
+                          f"{'x'.join(map(str, d.input_size))}, or 96x128 when an Inception-v3 "
+                          "model is asked for; the paper: 240x320, on a GPU)")
     cls.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     cls.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
     cls.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -461,10 +462,13 @@ def run_classify(args: argparse.Namespace) -> int:
     if unknown or not models:
         raise ModelError(f"--models: unknown {', '.join(unknown) or '(none given)'} "
                          f"(known: {', '.join(CLASSIFY_MODELS)})")
+    v3 = any(m in ("inception-ri", "inception-pt") for m in models)
+    default = "96x128" if v3 else "x".join(map(str, ClassifySettings().input_size))
+    size = args.input_size or default
     try:
-        rows, cols = (int(v) for v in args.input_size.lower().split("x"))
+        rows, cols = (int(v) for v in size.lower().split("x"))
     except ValueError:
-        raise ModelError(f"--input-size: expected ROWSxCOLS, got {args.input_size!r}") from None
+        raise ModelError(f"--input-size: expected ROWSxCOLS, got {size!r}") from None
     for name, value, least in (("--runs", args.runs, 1), ("--train", args.train, 1),
                                ("--val", args.val, 1), ("--steps", args.steps, 1),
                                ("--eval-every", args.eval_every, 1),
