@@ -23,7 +23,6 @@ accuracy`` that ``tart robot classify`` writes and ``tart analyze`` draws.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -36,31 +35,12 @@ from robot.learner import rotated_crops
 from robot.pretrain import images_to_tensor, load_trunk
 from robot.sensor import PoseLimits, Sensor, sample_pose
 from robot.touchset import TouchSet, pooled
+from robot.training_settings import ClassifySettings
 
 __all__ = ["CLASSIFY_MODELS", "ClassifySettings", "classification_touches",
            "run_classification", "train_classifier"]
 
 CLASSIFY_MODELS = ("inception-s", "inception-ri", "inception-pt", "inception-tactile")
-
-
-@dataclass(frozen=True)
-class ClassifySettings:
-    """The experiment's settings (defaults: the paper's 10 / 20 touches, a CPU-sized input).
-
-    ``input_size`` 72 × 96 on a CPU (the default trial input); the paper's 240 × 320 on
-    a GPU (``device="cuda"``).
-    """
-
-    train_per_fabric: int = 10
-    val_per_fabric: int = 20
-    steps: int = 300
-    eval_every: int = 10
-    batch_size: int = 32
-    lr: float = 1e-3
-    input_size: tuple[int, int] = (72, 96)
-    runs: int = 3
-    seed: int = 0
-    device: str = "cpu"
 
 
 def classification_touches(sensor: Sensor, fabrics: Sequence[str], n_train: int, n_val: int,
@@ -180,7 +160,7 @@ def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: Classi
 
 
 def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[str],
-                       settings: ClassifySettings = ClassifySettings(), *,
+                       settings: ClassifySettings | None = None, *,
                        imagenet_weights: str | None = None, trunk: str | None = None,
                        progress: Callable[[str, int], None] | None = None) -> pd.DataFrame:
     """Every model's ``runs`` runs on the same touches: the tidy record.
@@ -190,6 +170,7 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
     the weights' initialisation (or the head's, for pretrained models), the batches and
     the rotations.
     """
+    settings = settings or ClassifySettings()
     if len(set(fabrics)) < 2:
         raise ModelError("classification needs at least two fabrics")
     train, val = classification_touches(sensor, fabrics, settings.train_per_fabric,

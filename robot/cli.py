@@ -301,7 +301,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
     """``tart robot pretrain --out FILE [--objective simclr|supervised] ...``."""
     from robot.fabrics import FAMILIES
-    from robot.pretrain import PretrainSettings
+    from robot.training_settings import PretrainSettings
 
     d = PretrainSettings()
     pre = robot_sub.add_parser(
@@ -405,7 +405,7 @@ def run_pretrain(args: argparse.Namespace) -> int:
 
 def register_classify(robot_sub: argparse._SubParsersAction) -> None:
     """``tart robot classify --out DATA_DIR [--models ...] [--runs N] ...``."""
-    from robot.classify import ClassifySettings
+    from robot.training_settings import ClassifySettings
 
     d = ClassifySettings()
     cls = robot_sub.add_parser(

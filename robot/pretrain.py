@@ -37,7 +37,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
@@ -47,45 +47,10 @@ from torch import Tensor, nn
 from robot.inception import InceptionNet, ModelError
 from robot.learner import rotated_crops
 from robot.touchset import TouchSet
+from robot.training_settings import PretrainSettings
 
 __all__ = ["PretrainSettings", "Pretrained", "images_to_tensor", "load_trunk", "nt_xent",
            "pretrain", "save_trunk"]
-
-Objective = Literal["simclr", "supervised"]
-
-
-@dataclass(frozen=True)
-class PretrainSettings:
-    """How a trunk is pretrained.
-
-    Parameters
-    ----------
-    objective
-        ``simclr`` or ``supervised`` (see the module docstring).
-    background
-        Subtract the no-contact frame from every touch first.
-    steps, batch_fabrics
-        Optimiser steps, and fabrics per batch (each contributes two touches).
-    lr, weight_decay
-        AdamW's learning rate and weight decay.
-    temperature
-        NT-Xent's temperature (``simclr``).
-    input_size
-        ``(rows, cols)`` of the rotate-then-crop copies (the learner's ``input_size``).
-    seed
-        Seeds the weights, the batches and the rotations.
-    """
-
-    objective: Objective = "simclr"
-    background: bool = True
-    steps: int = 600
-    batch_fabrics: int = 32
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
-    temperature: float = 0.2
-    input_size: tuple[int, int] = (72, 96)
-    seed: int = 0
-
 
 @dataclass
 class Pretrained:
@@ -130,7 +95,7 @@ def _views(x: Tensor, index: np.ndarray, rng: np.random.Generator,
     return torch.cat([rotated_crops(x[i], rng.uniform(0.0, 360.0, 1), size) for i in index])
 
 
-def pretrain(touches: TouchSet, settings: PretrainSettings = PretrainSettings(), *,
+def pretrain(touches: TouchSet, settings: PretrainSettings | None = None, *,
              progress: Callable[[int, float], None] | None = None) -> Pretrained:
     """Train an Inception-S trunk on ``touches`` (see the module docstring).
 
@@ -139,10 +104,11 @@ def pretrain(touches: TouchSet, settings: PretrainSettings = PretrainSettings(),
     touches
         At least two fabrics with at least two touches each.
     settings
-        :class:`PretrainSettings`.
+        :class:`PretrainSettings` (its defaults if ``None``).
     progress
         Called as ``progress(step, loss)`` after every step.
     """
+    settings = settings or PretrainSettings()
     labels, names = touches.labels()
     counts = np.bincount(labels, minlength=len(names))
     usable = np.flatnonzero(counts >= 2)

@@ -92,3 +92,16 @@ def test_difficulty_runs_on_the_packaged_families_by_name(tmp_path, capsys):
                  "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not in the catalogue: F01 (known: K01, K02" in err[0]
+
+
+def test_the_command_line_builds_without_torch():
+    """The session window's PsychoPy environment has no torch: building ``tart``'s parser
+    (every wing registers its commands) must not import it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['torch'] = None\n"
+            "from tart.cli import build_parser; build_parser()\n"
+            "assert 'torch' not in [m for m in sys.modules if sys.modules[m] is not None]")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
