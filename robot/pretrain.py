@@ -153,7 +153,7 @@ def pretrain(touches: TouchSet, settings: PretrainSettings | None = None, *,
         if progress is not None:
             progress(step, losses[-1])
     net.eval()
-    families = sorted(set(touches.families))
+    families = sorted({str(f) for f in touches.families})
     card = {"objective": settings.objective, "settings": asdict(settings),
             "fabrics": len(names), "touches": len(touches), "families": families,
             "final_loss": float(np.mean(losses[-20:])) if losses else None}

@@ -71,9 +71,9 @@ class TouchSet:
 
     def subset(self, keep: np.ndarray | Sequence[bool]) -> TouchSet:
         """The touches where ``keep`` is true."""
-        keep = np.asarray(keep, dtype=bool)
-        return TouchSet(self.images[keep], tuple(np.asarray(self.fabrics)[keep]),
-                        tuple(np.asarray(self.families)[keep]), self.background)
+        keep = np.asarray(keep, dtype=bool)  # names stay Python str (they go into model cards)
+        return TouchSet(self.images[keep], tuple(np.asarray(self.fabrics)[keep].tolist()),
+                        tuple(np.asarray(self.families)[keep].tolist()), self.background)
 
     def labels(self) -> tuple[np.ndarray, tuple[str, ...]]:
         """Integer fabric labels and the fabric names they index (sorted)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["ClassifySettings", "Objective", "PretrainSettings"]
+__all__ = ["ClassifySettings", "PretrainSettings"]
 
 Objective = Literal["simclr", "supervised"]
 

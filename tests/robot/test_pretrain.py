@@ -135,7 +135,10 @@ def test_supervised_pretraining_learns_the_fabrics():
 
 
 def test_a_saved_trunk_loads_with_its_card_and_hash(tmp_path):
+    # a subset, as the leave-one-family-out benchmark makes: its names must stay plain str,
+    # or the card would hold numpy scalars that a weights-only load refuses
     touches = grating_touchset(per_fabric=2)
+    touches = touches.subset(np.asarray(touches.fabrics) != "G5")
     model = pretrain(touches, PretrainSettings(steps=1, batch_fabrics=3, input_size=(48, 64)))
     card = save_trunk(model, tmp_path / "trunk.pt", command="tart robot pretrain --steps 1")
     data = (tmp_path / "trunk.pt").read_bytes()
