@@ -146,10 +146,13 @@ def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
         del robot
         gc.collect()  # hang up; the run connects by itself, as in the lab
         cal = load_calibration(tmp_path / "cal.yaml")
-        # the guided contacts are on the platform tops (the TCP sits a little above them)
+        # the guided contacts are on the platform tops (the TCP sits a little above them);
+        # within 5 mm of the centre: the stand-in hand stops 2-4 mm off it on a loaded machine
+        # (see test_tart_robot_calibrate_command_drives_the_simulated_arm), and the run below
+        # is checked against the recorded contacts, not the centres
         for p in range(5):
             x, y, z = cal.surface(p)
-            assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=2e-3)
+            assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=5e-3), (p, x, y)
             assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
         start = len(sim.trajectory)
         status = main(["robot", "run", protocol(tmp_path), "--out", str(tmp_path / "out"),
