@@ -11,7 +11,7 @@ layouts) on touches of fabrics of X that no trunk saw: different fabrics (anothe
 seed) of X's structures. The representations:
 
 - ``random``: Inception-S with random weights, batch norm calibrated on the touches
-  (today's default trunk);
+  (the default trunk before tactile-v1);
 - ``filterbank`` and ``filterbank-bg``: fixed Gabor-energy statistics, on raw and on
   background-subtracted touches;
 - ``<objective>`` and ``<objective>-bg`` for each objective: trunks pretrained
@@ -27,13 +27,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from benchmarks._tsv import append_rows
 from robot.fabric_sampler import random_catalogue
 from robot.fabrics import FAMILIES
 from robot.pretrain import PretrainSettings, pretrain, save_trunk
@@ -65,17 +65,6 @@ def done_rows(path: Path) -> set[tuple[str, str]]:
     with open(path, newline="", encoding="utf-8") as handle:
         return {(r["held_out"], r["representation"]) for r in csv.DictReader(handle,
                                                                              delimiter="\t")}
-
-
-def append(path: Path, rows: list[dict]) -> None:
-    new = not path.exists()
-    with open(path, "a", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, FIELDS, delimiter="\t")
-        if new:
-            writer.writeheader()
-        writer.writerows(rows)
-        handle.flush()
-        os.fsync(handle.fileno())
 
 
 def main() -> None:
@@ -146,7 +135,7 @@ def main() -> None:
                      "correct": int(result.correct),
                          "accuracy": round(float(result.accuracy), 4),
                          "se": round(float(result.se), 4), "train_s": round(train_s, 1)})
-        append(table, rows)
+        append_rows(table, FIELDS, rows)
         print(f"{family:9s} {name:15s} " + "  ".join(
             f"{r['shots']} shot {r['accuracy']:.3f} ({r['se']:.3f})" for r in rows)
             + f"  [{train_s:.0f} s]", flush=True)

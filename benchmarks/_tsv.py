@@ -1,0 +1,29 @@
+"""The benchmarks' resumable result files: fsynced TSV appends and reading them back."""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+
+def append_rows(path: Path, fields: list[str], rows: list[dict]) -> None:
+    """Append ``rows`` to the TSV at ``path`` (header first if new) and fsync before
+    returning, so a benchmark stopped at any moment keeps every finished result."""
+    new = not path.exists()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fields, delimiter="\t")
+        if new:
+            writer.writeheader()
+        writer.writerows(rows)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    """Every row of a TSV written by :func:`append_rows` (none if it does not exist)."""
+    if not path.exists():
+        return []
+    with open(path, newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle, delimiter="\t"))
