@@ -269,6 +269,12 @@ class GelSightSensor(Sensor):
         """One fresh tactile image: ``(240, 320, 3)`` ``uint8`` RGB."""
         return crop_resize(self.read_frame(), self.crop)
 
+    def no_contact_frame(self) -> np.ndarray:
+        """A fresh frame taken now. A trial asks for it before its first touch, while the
+        arm holds the sensor clear of the platforms, so the gel is unpressed: the frame a
+        background-subtracting trunk (``tactile-v1``) needs, taken in today's light."""
+        return self.capture()
+
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
         """Capture what the gel is pressed on now (the arm has pressed it at ``pose``)."""
         if self._fabrics is not None and fabric not in self._fabrics:

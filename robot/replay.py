@@ -51,9 +51,11 @@ from robot.sensor import (
     simulated_duration,
 )
 
-__all__ = ["DEFAULT_PATTERN", "ReplaySensor", "pattern_regex"]
+__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "ReplaySensor", "pattern_regex"]
 
 DEFAULT_PATTERN = "{fabric}/{sample}.{ext}"
+BACKGROUND_SAMPLES = 64
+"""Images the no-contact frame is estimated from when a data set has no background.png."""
 
 _TOKENS = {
     "{fabric}": r"(?P<fabric>[A-Za-z0-9]+)",
@@ -128,6 +130,7 @@ class ReplaySensor(Sensor):
             raise SensorError("\n".join(short))
         self._samples = dict(sorted(samples.items()))
         self._used: dict[str, set[int]] = {}
+        self._background: np.ndarray | None = None
 
     @property
     def fabrics(self) -> tuple[str, ...]:
@@ -179,11 +182,22 @@ class ReplaySensor(Sensor):
         if faults:
             raise SensorError("\n".join(faults))
 
-    def no_contact_frame(self) -> np.ndarray | None:
+    def no_contact_frame(self) -> np.ndarray:
         """``background.png`` in the data set's folder (a frame taken with nothing
-        pressed), if the lab recorded one."""
-        path = self.root / "background.png"
-        return self.load(path) if path.is_file() else None
+        pressed), if the lab recorded one; otherwise an estimate: the per-pixel median of
+        up to :data:`BACKGROUND_SAMPLES` of the data set's images, spread evenly over its
+        fabrics and samples (the gel's unpressed shading dominates it, while the textures
+        of different touches do not line up). Computed once per sensor."""
+        if self._background is None:
+            path = self.root / "background.png"
+            if path.is_file():
+                self._background = self.load(path)
+            else:
+                paths = [p for fabric in self.fabrics for p in self._paths(fabric)]
+                step = max(1, len(paths) // BACKGROUND_SAMPLES)
+                stack = np.stack([self.load(p) for p in paths[::step][:BACKGROUND_SAMPLES]])
+                self._background = np.median(stack, axis=0).round().astype(np.uint8)
+        return self._background
 
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
         paths = self._paths(fabric)
