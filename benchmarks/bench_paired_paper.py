@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import csv
 import multiprocessing
-import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -35,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from benchmarks._tsv import append_rows
 from robot.learner import LearnerSettings
 from robot.plan import random_layouts
 from robot.run import TRIAL_THREADS
@@ -57,6 +57,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1, help="trials run at once")
     parser.add_argument("--out", type=Path, help="append per-trial outcomes here; resume from it")
+    parser.add_argument("--weights", default=None,
+                        help="the default side's trunk (default: the random trunk the saved "
+                             "results were measured with; e.g. tactile-v1)")
     args = parser.parse_args()
     budgets = [int(b) for b in args.budgets.split(",")]
     layouts = random_layouts(HARD8, args.trials, args.seed)
@@ -68,37 +71,43 @@ def main() -> None:
     def record(i: int, result: dict) -> None:
         results[i] = result
         if args.out:
-            append_rows(args.out, [{"strategy": args.strategy, "seed": args.seed, "trial": i,
-                                    "side": name, "budget": b, "correct": int(c),
-                                    "seconds": round(side["seconds"], 3),
-                                    "round0_s": round(side["round0_s"], 3),
-                                    "round_s": round(side["round_s"], 3)}
-                                   for name, side in result.items()
-                                   for b, c in zip(budgets, side["correct"], strict=True)])
+            rows = [{"strategy": args.strategy, "seed": args.seed, "trial": i,
+                     "side": name, "budget": b, "correct": int(c),
+                     "seconds": round(side["seconds"], 3),
+                     "round0_s": round(side["round0_s"], 3),
+                     "round_s": round(side["round_s"], 3)}
+                    for name, side in result.items()
+                    for b, c in zip(budgets, side["correct"], strict=True)]
+            append_rows(args.out, FIELDS, rows)
         print(f"trial {i + 1}/{len(layouts)} ({len(results)} done): "
               + ", ".join(f"{n} {result[n]['seconds']:.0f} s" for n in SIDES), flush=True)
         report(results, budgets, args.strategy, input_size)
 
     if args.workers <= 1:
         for i in todo:
-            record(i, paired_trial(layouts[i], args.strategy, budgets, args.seed))
+            record(i, paired_trial(layouts[i], args.strategy, budgets, args.seed, args.weights))
     else:
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(args.workers, mp_context=context) as pool:
             futures = {pool.submit(paired_trial, layouts[i], args.strategy, budgets,
-                                   args.seed): i for i in todo}
+                                   args.seed, args.weights): i for i in todo}
             for future in as_completed(futures):
                 record(futures[future], future.result())
     if not todo and results:
         report(results, budgets, args.strategy, input_size)
 
 
-def paired_trial(layout: Layout, strategy: str, budgets: list[int], seed: int) -> dict:
-    """Both sides of one paired trial: ``{side: {correct, seconds, round0_s, round_s}}``."""
+def paired_trial(layout: Layout, strategy: str, budgets: list[int], seed: int,
+                 weights: str | None = None) -> dict:
+    """Both sides of one paired trial: ``{side: {correct, seconds, round0_s, round_s}}``.
+
+    ``weights``: the default side's trunk (``None``: the random trunk, as the results in
+    ``benchmarks/results/paired-paper-*.tsv`` were measured; ``tactile-v1``: today's default).
+    """
     torch.set_num_threads(TRIAL_THREADS)
     sensor = make_sensor("synthetic")
-    fast = LearnerSettings()
-    paper = fast.model_copy(update={"train_layers": "all"})
+    fast = LearnerSettings(weights=weights)
+    paper = LearnerSettings(train_layers="all")  # every layer from its random initialisation
     result = {}
     for name, settings in zip(SIDES, (fast, paper), strict=True):
         start = time.perf_counter()
@@ -117,18 +126,6 @@ def paired_trial(layout: Layout, strategy: str, budgets: list[int], seed: int) -
 
 FIELDS = ["strategy", "seed", "trial", "side", "budget", "correct", "seconds", "round0_s",
           "round_s"]
-
-
-def append_rows(path: Path, rows: list[dict]) -> None:
-    """Append rows to the outcome TSV (header first if new) and fsync before going on."""
-    new = not path.exists()
-    with open(path, "a", newline="", encoding="utf-8") as handle:
-        writer = csv.DictWriter(handle, FIELDS, delimiter="\t")
-        if new:
-            writer.writeheader()
-        writer.writerows(rows)
-        handle.flush()
-        os.fsync(handle.fileno())
 
 
 def read_done(path: Path, strategy: str, seed: int, budgets: list[int]) -> dict:

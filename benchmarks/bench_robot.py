@@ -2,9 +2,11 @@
 
 Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3]
 
-Default configuration: full trials to budget 25 (20 rounds) on the synthetic
-hard fabrics (touches cached after the first run), timing every round's update
-(training + MC prediction) and acquisition. Paper configuration (Inception-S,
+Head-mode configurations (the protocol default, whose trunk is the packaged
+``tactile-v1``; the random trunk it replaced; the filter bank): full trials to
+budget 25 (20 rounds) on the synthetic hard fabrics (touches cached after the
+first run), timing every round's decision (``compute_s``: acquisition, update,
+MC prediction), all in one run so their ratios are comparable. Paper configuration (Inception-S,
 all layers trained, 240x320, 10 rotations, 10 epochs per round): too slow to
 run whole, so one round's cost is *measured over a few training steps* at the
 training-set sizes of rounds 0, 10 and 20 and extrapolated to 10 epochs
@@ -21,10 +23,11 @@ import numpy as np
 import torch
 
 from robot.learner import Learner, LearnerSettings
-from robot.run import random_layouts
+from robot.plan import random_layouts
+from robot.seeds import trial_seeds
 from robot.sensor import make_sensor
 from robot.strategies import make_strategy
-from robot.trial import run_trial, trial_seed
+from robot.trial import run_trial
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 PAPER = LearnerSettings(train_layers="all", input_size=(240, 320))
@@ -34,27 +37,37 @@ def peak_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def default_rounds(trials: int) -> None:
+CONFIGURATIONS = {
+    "default": LearnerSettings(),
+    "random trunk": LearnerSettings(weights=None),
+    "filterbank": LearnerSettings(name="filterbank", weights=None),
+}
+"""The head-mode configurations timed round by round (the protocol default first)."""
+
+
+def default_rounds(trials: int, name: str = "default") -> dict[int, float]:
+    """Median decision latency (``compute_s``) at rounds 0, 10 and 20 of full trials."""
     sensor = make_sensor("synthetic")
-    settings = LearnerSettings()
+    settings = CONFIGURATIONS[name]
     rows: dict[int, list[float]] = {0: [], 10: [], 20: []}
     walls = []
     for layout in random_layouts(HARD8, trials, 3):
-        timings: list[dict[str, float]] = []
         start = time.perf_counter()
-        run_trial(layout, strategy=make_strategy("variance"), budgets=[25], settings=settings,
-                  sensor=sensor, seed=trial_seed(0, layout), agents=["bench"], timings=timings)
+        outcome = run_trial(layout, strategy=make_strategy("variance"), budgets=[25],
+                            settings=settings, sensor=sensor,
+                            seeds=trial_seeds(0, 0, None, layout.trial), agents=["bench"])[0]
         walls.append(time.perf_counter() - start)
-        for t in timings:
-            if t["round"] in rows:
-                rows[t["round"]].append(t["update_s"] + t["acquire_s"])
-    print(f"default configuration ({trials} trials of 25 touches, variance, measured):")
+        for r in rows:
+            rows[r].append(outcome.rounds[r].compute_s)
+    weights = settings.weights or "random"
+    print(f"{name} ({settings.name}, trunk {weights}; {trials} trials of 25 touches, variance, "
+          "measured):")
     print("| round | median latency (s) | max (s) |")
     print("| --- | --- | --- |")
     for r, values in rows.items():
         print(f"| {r} | {np.median(values):.3f} | {max(values):.3f} |")
     print(f"trial wall time (25 touches, cached renders): median {np.median(walls):.1f} s; "
-          f"peak RSS so far {peak_mib():.0f} MiB")
+          f"peak RSS so far {peak_mib():.0f} MiB", flush=True)
     return {r: float(np.median(v)) for r, v in rows.items()}
 
 
@@ -98,11 +111,16 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--trials", type=int, default=3)
     parser.add_argument("--paper-steps", type=int, default=3)
+    parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
+                        help="head-mode configurations to time: " + ", ".join(CONFIGURATIONS))
+    parser.add_argument("--threads", type=int, default=2, help="torch threads (2: the target)")
     args = parser.parse_args()
+    torch.set_num_threads(args.threads)
     print(f"torch threads: {torch.get_num_threads()}")
-    fast = default_rounds(args.trials)
+    names = args.configurations.split(",")
+    fast = {name: default_rounds(args.trials, name) for name in names}[names[0]]
     slow = paper_rounds(args.paper_steps)
-    print("| round | default (s) | paper (s, extrapolated) | speed-up |")
+    print(f"| round | {names[0]} (s) | paper (s, extrapolated) | speed-up |")
     print("| --- | --- | --- | --- |")
     for r in (0, 10, 20):
         print(f"| {r} | {fast[r]:.3f} | {slow[r]:.0f} | {slow[r] / fast[r]:.0f}x |")

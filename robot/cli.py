@@ -422,8 +422,9 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
                           "(default: %(default)s)")
     cls.add_argument("--imagenet-weights", metavar="FILE",
                      help="torchvision inception_v3 ImageNet weights (for inception-pt)")
-    cls.add_argument("--trunk", metavar="FILE",
-                     help="a trunk from tart robot pretrain (for inception-tactile)")
+    cls.add_argument("--trunk", metavar="FILE", default="tactile-v1",
+                     help="a trunk from tart robot pretrain, or a packaged trunk's name, for "
+                          "inception-tactile (default: %(default)s)")
     cls.add_argument("--replay", metavar="DIR", help="a recorded data set instead of the "
                      "synthetic fabrics")
     cls.add_argument("--runs", type=int, default=d.runs, help="runs per model (default: "

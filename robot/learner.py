@@ -43,14 +43,20 @@ from typing import Literal
 import numpy as np
 import torch
 import torch.nn.functional as F  # noqa: N812
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 from torch import Tensor, nn
 
 from protocols.protocol import ProtocolModel
-from robot.inception import InceptionNet, ModelError, build_model, check_dropout_rate
+from robot.filterbank import FilterBankNet
+from robot.inception import ModelError, build_model, check_dropout_rate
 from robot.mc_dropout import mc_dropout, stochastic_head
 
-__all__ = ["Learner", "LearnerSettings", "resolve_device", "rotated_crops", "to_tensor"]
+__all__ = ["DEFAULT_TRUNK", "Learner", "LearnerSettings", "resolve_device", "rotated_crops",
+           "to_tensor"]
+
+
+DEFAULT_TRUNK = "tactile-v1"
+"""The packaged trunk (:mod:`robot.trunks`) of ``inception-s`` in head mode by default."""
 
 
 class LearnerSettings(ProtocolModel):
@@ -63,11 +69,16 @@ class LearnerSettings(ProtocolModel):
     Parameters
     ----------
     name
-        ``inception-s`` (default), ``inception-ri`` or ``inception-pt``.
+        ``inception-s`` (default), ``inception-ri``, ``inception-pt``, or
+        ``filterbank``: the fixed Gabor-energy statistics of :mod:`robot.filterbank`
+        (no trained trunk: only batch norm, set from the trial's touches, and the head).
     weights
         ``inception-pt``: the local file of torchvision ``inception_v3``
         ImageNet weights; ``inception-s``: a trunk written by ``tart robot
-        pretrain`` (frozen in head mode, its batch-norm statistics kept; if it was
+        pretrain``, or the name of a packaged one (:mod:`robot.trunks`); by default
+        the packaged :data:`DEFAULT_TRUNK` when the model is ``inception-s`` trained in
+        ``head`` mode, and none otherwise (``weights: null``: the random trunk)
+        (frozen in head mode, its batch-norm statistics kept; if it was
         trained on background-subtracted touches, the sensor's no-contact frame is
         subtracted from every touch). Relative paths are resolved against the
         protocol's folder when a protocol is loaded.
@@ -95,9 +106,13 @@ class LearnerSettings(ProtocolModel):
     --------
     >>> LearnerSettings(dropout=0.15).dropout
     0.15
+    >>> LearnerSettings().weights, LearnerSettings(train_layers="all").weights
+    ('tactile-v1', None)
+    >>> LearnerSettings(weights=None).weights is None  # the random trunk
+    True
     """
 
-    name: Literal["inception-ri", "inception-pt", "inception-s"] = "inception-s"
+    name: Literal["inception-ri", "inception-pt", "inception-s", "filterbank"] = "inception-s"
     weights: str | None = None
     dropout: float = 0.25
     dropout_after: tuple[str, ...] = ("avgpool",)
@@ -114,6 +129,17 @@ class LearnerSettings(ProtocolModel):
     mc_samples: int = Field(50, ge=1)
     batch_norm: Literal["recalibrate", "cumulative", "running"] = "recalibrate"
     device: Literal["auto", "cpu", "cuda"] = "cpu"
+
+    @model_validator(mode="after")
+    def _default_trunk(self) -> LearnerSettings:
+        # The packaged trunk is the default of the default model in the default (head)
+        # regime; the paper's regime (every layer trained) and the other models start from
+        # their own initialisation unless weights are given. An explicit null keeps the
+        # random trunk.
+        if ("weights" not in self.model_fields_set and self.name == "inception-s"
+                and self.train_layers == "head"):
+            object.__setattr__(self, "weights", DEFAULT_TRUNK)
+        return self
 
     @field_validator("dropout")
     @classmethod
@@ -211,10 +237,15 @@ class Learner:
         trunk_file = settings.weights if settings.name == "inception-s" else None
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(init_seed))
-            self.net: InceptionNet = build_model(
-                settings.name, num_classes=4, dropout=settings.dropout,
-                dropout_after=settings.dropout_after,
-                weights=None if trunk_file else settings.weights)
+            if settings.name == "filterbank":
+                if settings.weights:
+                    raise ModelError("the filterbank model takes no weights file")
+                self.net = FilterBankNet(num_classes=4, dropout=settings.dropout)
+            else:
+                self.net = build_model(
+                    settings.name, num_classes=4, dropout=settings.dropout,
+                    dropout_after=settings.dropout_after,
+                    weights=None if trunk_file else settings.weights)
         self.background: Tensor | None = None
         if trunk_file:
             from robot.pretrain import load_trunk
@@ -225,7 +256,7 @@ class Learner:
                 if frame is None:
                     raise ModelError(f"{trunk_file}: this trunk was trained on background-"
                                      "subtracted touches, and the sensor has no no-contact "
-                                     "frame (replay: put background.png in the data set)")
+                                     "frame (its no_contact_frame() returned None)")
                 self.background = to_tensor(frame).to(self.device)
         self.net.to(self.device)
         if settings.train_layers == "all" and settings.batch_norm != "running":

@@ -30,6 +30,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -183,20 +184,32 @@ def save_trunk(model: Pretrained, path: str | Path, *, command: str = "") -> dic
     card = dict(card, sha256=hashlib.sha256(data).hexdigest(), bytes=len(data))
     atomic_write_bytes(path.with_suffix(".json"),
                        (json.dumps(card, indent=2, sort_keys=True) + "\n").encode())
-    return card
+    return dict(card)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_trunk(path: str, mtime_ns: int, size: int) -> tuple[dict[str, Tensor], dict[str, Any]]:
+    """One trunk file's weights and card, read once per process (every trial of a run
+    loads the same trunk; the key changes when the file does)."""
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        return blob["state_dict"], blob["card"]
+    except Exception as exc:
+        raise ModelError(f"{path}: not a tart trunk file ({exc})") from None
 
 
 def load_trunk(net: InceptionNet, path: str | Path) -> dict[str, Any]:
     """Load a :func:`save_trunk` file into an Inception-S ``net`` (``fc`` untouched);
-    returns the file's card. A file of another format or shape is an error naming it."""
-    path = Path(path)
+    returns the file's card. ``path`` may name a packaged trunk (:mod:`robot.trunks`).
+    A file of another format or shape is an error naming it."""
+    from robot.trunks import packaged_trunks, trunk_path
+
+    path = trunk_path(path)
     if not path.is_file():
-        raise ModelError(f"{path}: no such trunk weights file")
-    try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-        state, card = blob["state_dict"], blob["card"]
-    except Exception as exc:
-        raise ModelError(f"{path}: not a tart trunk file ({exc})") from None
+        raise ModelError(f"{path}: no such trunk weights file (packaged trunks: "
+                         f"{', '.join(packaged_trunks()) or 'none'})")
+    stat = path.stat()
+    state, card = _read_trunk(str(path.resolve()), stat.st_mtime_ns, stat.st_size)
     if card.get("format") != "tart-trunk-1" or net.variant != "s":
         raise ModelError(f"{path}: a {card.get('model', '?')} trunk of format "
                          f"{card.get('format', '?')}; this learner is inception-{net.variant}")
@@ -208,4 +221,4 @@ def load_trunk(net: InceptionNet, path: str | Path) -> dict[str, Any]:
                          f"e.g. {wrong[0]})")
     net.load_state_dict({k: v.float() if v.is_floating_point() else v
                          for k, v in state.items()}, strict=False)
-    return card
+    return dict(card)

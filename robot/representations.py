@@ -5,8 +5,8 @@ learner does (``rotations`` random rotate-then-crop copies of each touch, their
 trunk features averaged), so the probe (:mod:`robot.probe`) sees what a trial's
 head would see. :func:`make_trunk` builds the representations compared:
 
-- ``random``: today's default, Inception-S with random weights and batch norm
-  calibrated on the touches themselves (the head mode's calibration);
+- ``random``: the default before ``tactile-v1``, Inception-S with random weights
+  and batch norm calibrated on the touches themselves (the head mode's calibration);
 - ``filterbank``: the fixed Gabor-energy statistics of :mod:`robot.filterbank`;
 - a path: a trunk written by ``tart robot pretrain`` (:func:`robot.pretrain.save_trunk`).
 

@@ -373,7 +373,8 @@ def execute_plan(plan: RunPlan, settings: LearnerSettings, sensor: Sensor, out: 
 def resolve_settings(spec: RobotRunProtocol, base: Path) -> LearnerSettings:
     """The protocol's model settings with a relative ``weights`` path made absolute.
 
-    Relative paths are resolved against ``base``, the protocol file's folder.
+    Relative paths are resolved against ``base``, the protocol file's folder; the
+    name of a packaged trunk (``tactile-v1``, :mod:`robot.trunks`) is kept as it is.
 
     Examples
     --------
@@ -384,7 +385,10 @@ def resolve_settings(spec: RobotRunProtocol, base: Path) -> LearnerSettings:
     '/data/w.pth'
     """
     settings = spec.model
-    if settings.weights and not Path(settings.weights).is_absolute():
+    from robot.trunks import is_packaged_trunk
+
+    if (settings.weights and not Path(settings.weights).is_absolute()
+            and not is_packaged_trunk(settings.weights)):
         settings = settings.model_copy(update={"weights": str(base / settings.weights)})
     return settings
 

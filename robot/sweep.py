@@ -165,11 +165,13 @@ def _base_source(sweep: Sweep, raw: dict[str, Any]) -> tuple[dict[str, Any], Pat
 
 
 def _check_weights(cell: SweepCell, sweep_path: Path) -> None:
+    from robot.trunks import trunk_path
+
     settings = resolve_settings(cell.protocol, cell.base_dir)
     where = f"{sweep_path}: line {cell.line}: cell {cell.name!r}" if cell.line else (
         f"{sweep_path}: cell {cell.name!r}")
     if settings.name != "inception-pt":
-        if settings.weights and not Path(settings.weights).is_file():
+        if settings.weights and not trunk_path(settings.weights).is_file():
             raise ProtocolError(f"{where}: model.weights: {settings.weights}: no such file "
                                 "(inception-s takes a trunk written by tart robot pretrain)")
         return

@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 import torch
 
+from robot.inception import ModelError
 from robot.learner import Learner, LearnerSettings, rotated_crops
 
-TINY = LearnerSettings(input_size=(48, 64), rotations=3, reference_copies=4, mc_samples=6,
+TINY = LearnerSettings(weights=None,  # the random trunk: these tests are of the mechanics
+                       input_size=(48, 64), rotations=3, reference_copies=4, mc_samples=6,
                        epochs_initial=2, epochs_per_round=1)
 
 
@@ -81,22 +83,35 @@ def grating(frequency, rng):
     return np.repeat(grey[:, :, None], 3, axis=2)
 
 
-@pytest.mark.parametrize("train_layers", ["head", "all"])
-def test_both_regimes_learn_a_separable_trial_after_the_initial_touches(train_layers):
+# The filter bank's wavelengths end at 10.5 px of the 72 x 96 input (about 21 px of the
+# sensor image), so it gets gratings inside that band: 2 pi / f = 9-25 px of the image.
+FINE = (0.25, 0.35, 0.5, 0.7)
+
+
+@pytest.mark.parametrize(("train_layers", "name", "frequencies"),
+                         [("head", "inception-s", FREQUENCIES), ("all", "inception-s", FREQUENCIES),
+                          ("head", "filterbank", FINE)])
+def test_both_regimes_learn_a_separable_trial_after_the_initial_touches(train_layers, name,
+                                                                        frequencies):
     # The paper's update (10 rotations, 10 epochs, 10 reference copies) on four gratings;
     # the match moves over all four platforms, so a constant answer fails three of them.
     # Before the batch-norm fix, 'all' answered platform 1 with p = 1.00 on every trial.
-    settings = LearnerSettings(train_layers=train_layers, mc_samples=20)
+    settings = LearnerSettings(name=name, train_layers=train_layers, mc_samples=20, weights=None)
     for match in (1, 2, 3, 4):
         rng = np.random.default_rng(match)
         learner = Learner(settings, seed=match)
-        learner.observe(0, grating(FREQUENCIES[match - 1], rng))
+        learner.observe(0, grating(frequencies[match - 1], rng))
         for platform in range(1, 5):
-            learner.observe(platform, grating(FREQUENCIES[platform - 1], rng))
+            learner.observe(platform, grating(frequencies[platform - 1], rng))
         learner.update(settings.epochs_initial)
         p = learner.predict().mean(axis=(0, 1))
         assert int(np.argmax(p)) + 1 == match, (match, p.round(2))
         assert p[match - 1] > 0.5, (match, p.round(2))
+
+
+def test_the_filterbank_model_takes_no_weights_file():
+    with pytest.raises(ModelError, match="filterbank model takes no weights"):
+        Learner(LearnerSettings(name="filterbank", weights="trunk.pt"), seed=0)
 
 
 def test_running_batch_norm_statistics_collapse_in_all_mode():

@@ -94,11 +94,11 @@ def test_device_defaults_to_the_cpu_and_cuda_without_a_gpu_is_a_clear_error():
     from robot.learner import Learner, LearnerSettings
 
     assert LearnerSettings().device == "cpu"
-    assert Learner(LearnerSettings(device="auto"), seed=0).device.type == (
+    assert Learner(LearnerSettings(device="auto", weights=None), seed=0).device.type == (
         "cuda" if torch.cuda.is_available() else "cpu")
     if not torch.cuda.is_available():
         with pytest.raises(ModelError, match="sees no CUDA device"):
-            Learner(LearnerSettings(device="cuda"), seed=0)
+            Learner(LearnerSettings(device="cuda", weights=None), seed=0)
 
 
 def test_the_dry_run_checks_the_poses_the_trial_loop_sends_to_the_arm(tmp_path):

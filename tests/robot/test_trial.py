@@ -20,7 +20,8 @@ from robot.sensor import Sensor, TactileReading, TouchPose
 from robot.strategies import make_strategy
 from robot.trial import Layout, run_trial
 
-TINY = LearnerSettings(input_size=(48, 64), rotations=2, reference_copies=3, mc_samples=5,
+TINY = LearnerSettings(weights=None,  # the random trunk: these tests are of the mechanics
+                       input_size=(48, 64), rotations=2, reference_copies=3, mc_samples=5,
                        epochs_initial=2, epochs_per_round=1)
 FABRICS = ("A1", "B2", "C3", "D4", "E5")
 
