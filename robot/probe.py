@@ -36,7 +36,29 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["probe_accuracy", "probe_trials"]
+__all__ = ["fabric_jackknife_se", "probe_accuracy", "probe_trials"]
+
+
+def fabric_jackknife_se(hits: Sequence[float], involved: Sequence[set]) -> float:
+    """Jackknife standard error over fabrics of the mean of ``hits``.
+
+    Each fabric is left out in turn with every trial it takes part in
+    (``involved[t]``: the fabrics of trial ``t``); the SE is the jackknife's
+    ``sqrt((k - 1) / k * sum((mean_-f - mean(mean_-f))^2))`` over the ``k`` fabrics.
+    Use it when trials share a finite set of fabrics: they are then not independent
+    evidence, and the binomial SE over trials would understate the uncertainty.
+
+    Examples
+    --------
+    >>> round(fabric_jackknife_se([1, 0, 1], [{"a", "b"}, {"b", "c"}, {"a", "c"}]), 4)
+    0.6667
+    """
+    hits = np.asarray(hits, dtype=np.float64)
+    names = sorted({name for trial in involved for name in trial})
+    leave_out = np.array([hits[[name not in trial for trial in involved]].mean()
+                          for name in names])
+    k = len(names)
+    return float(np.sqrt((k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)))
 
 
 def probe_trials(fabrics: Sequence, shots: int, trials: int, seed: int
@@ -103,11 +125,8 @@ def probe_accuracy(features: np.ndarray, fabrics: Sequence, *, shots: int = 1,
         ref = z[reference] / (np.linalg.norm(z[reference]) + 1e-12)
         hits[t] = float(np.argmax(centroids @ ref) == match)
         involved.append(set(fabrics[comparison[:, 0]].tolist()))
-    names = sorted({name for trial in involved for name in trial})
-    leave_out = np.array([hits[[name not in trial for trial in involved]].mean()
-                          for name in names])
-    k = len(names)
-    se = float(np.sqrt((k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)))
+    se = fabric_jackknife_se(hits, involved)
+    k = len({name for trial in involved for name in trial})
     return pd.DataFrame([{"shots": shots, "trials": len(plan), "fabrics": k,
                           "correct": int(hits.sum()), "accuracy": float(hits.mean()),
                           "se": se}])
