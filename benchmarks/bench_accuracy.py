@@ -18,10 +18,11 @@ import time
 import numpy as np
 
 from robot.learner import LearnerSettings
-from robot.run import random_layouts
+from robot.plan import random_layouts
+from robot.seeds import trial_seeds
 from robot.sensor import make_sensor
 from robot.strategies import make_strategy
-from robot.trial import run_trial, trial_seed
+from robot.trial import run_trial
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 
@@ -34,7 +35,10 @@ def main() -> None:
     parser.add_argument("--fabrics", default=",".join(HARD8))
     parser.add_argument("--catalogue", default=None)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--weights", default="tactile-v1",
+                        help="the trunk (default: %(default)s; 'none': the random trunk)")
     args = parser.parse_args()
+    settings = LearnerSettings(weights=None if args.weights == "none" else args.weights)
     budgets = [int(b) for b in args.budgets.split(",")]
     strategies = args.strategies.split(",")
     sensor = make_sensor("synthetic", catalogue=args.catalogue)
@@ -44,13 +48,13 @@ def main() -> None:
     for i, layout in enumerate(layouts):
         for s in strategies:
             outcomes = run_trial(layout, strategy=make_strategy(s), budgets=budgets,
-                                 settings=LearnerSettings(), sensor=sensor,
-                                 seed=trial_seed(args.seed, layout),
+                                 settings=settings, sensor=sensor,
+                                 seeds=trial_seeds(args.seed, 0, None, layout.trial),
                                  agents=[f"b{b}" for b in budgets])
             correct[s][i] = [o.trial.correct for o in outcomes]
         print(f"trial {i + 1}/{len(layouts)} ({time.perf_counter() - start:.0f} s)", flush=True)
     n = len(layouts)
-    print(f"\n{n} trials on {args.fabrics}; accuracy (SE) by budget")
+    print(f"\n{n} trials on {args.fabrics}, trunk {args.weights}; accuracy (SE) by budget")
     print("| strategy | " + " | ".join(str(b) for b in budgets) + " |")
     print("| --- |" + " --- |" * len(budgets))
     for s in strategies:

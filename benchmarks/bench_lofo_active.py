@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from benchmarks._trials import play
 from benchmarks._tsv import append_rows, read_rows
 from robot.fabric_sampler import random_catalogue
 from robot.fabrics import FAMILIES, Catalogue
@@ -50,10 +51,8 @@ from robot.plan import random_layouts
 from robot.probe import fabric_jackknife_se
 from robot.replay import ReplaySensor
 from robot.run import TRIAL_THREADS
-from robot.seeds import trial_seeds
-from robot.strategies import make_strategy
 from robot.synthetic_dataset import write_synthetic_dataset
-from robot.trial import Layout, run_trial
+from robot.trial import Layout
 
 FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", "reference",
           "comparisons", "round0_s", "round_s", "seconds"]
@@ -83,17 +82,9 @@ def one_trial(folder: str, settings: LearnerSettings, layout: Layout, strategy: 
     """Play one trial; its correctness at each budget and its decision latencies."""
     torch.set_num_threads(TRIAL_THREADS)
     sensor = _SENSORS.setdefault(folder, ReplaySensor(folder))
-    started = time.perf_counter()
-    outcomes = run_trial(layout, strategy=make_strategy(strategy), budgets=budgets,
-                         settings=settings, sensor=sensor,
-                         seeds=trial_seeds(seed, 0, None, layout.trial),
-                         agents=[f"b{b}" for b in budgets])
-    rounds = outcomes[-1].rounds
-    later = [r.compute_s for r in rounds[1:]]
-    return {"correct": [int(o.trial.correct) for o in outcomes],
-            "round0_s": rounds[0].compute_s,
-            "round_s": float(np.median(later)) if later else 0.0,
-            "seconds": time.perf_counter() - started}
+    result = play(layout, strategy, budgets, settings, sensor, seed)
+    later = result.pop("later_s")
+    return dict(result, round_s=float(np.median(later)) if later else 0.0)
 
 
 def held_out_set(work: Path, family: str, fabrics: int, touches: int, seed: int) -> Path:

@@ -27,21 +27,19 @@ from __future__ import annotations
 import argparse
 import csv
 import multiprocessing
-import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from benchmarks._trials import play
 from benchmarks._tsv import append_rows
 from robot.learner import LearnerSettings
 from robot.plan import random_layouts
 from robot.run import TRIAL_THREADS
-from robot.seeds import trial_seeds
 from robot.sensor import make_sensor
-from robot.strategies import make_strategy
-from robot.trial import Layout, run_trial
+from robot.trial import Layout
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 
@@ -110,17 +108,9 @@ def paired_trial(layout: Layout, strategy: str, budgets: list[int], seed: int,
     paper = LearnerSettings(train_layers="all")  # every layer from its random initialisation
     result = {}
     for name, settings in zip(SIDES, (fast, paper), strict=True):
-        start = time.perf_counter()
-        outcomes = run_trial(layout, strategy=make_strategy(strategy), budgets=budgets,
-                             settings=settings, sensor=sensor,
-                             seeds=trial_seeds(seed, 0, None, layout.trial),
-                             agents=[f"b{b}" for b in budgets])
-        rounds = outcomes[-1].rounds
-        later = [r.compute_s for r in rounds[1:]]
-        result[name] = {"correct": [int(o.trial.correct) for o in outcomes],
-                        "seconds": time.perf_counter() - start,
-                        "round0_s": rounds[0].compute_s,
-                        "round_s": float(np.mean(later)) if later else 0.0}
+        side = play(layout, strategy, budgets, settings, sensor, seed)
+        later = side.pop("later_s")
+        result[name] = dict(side, round_s=float(np.mean(later)) if later else 0.0)
     return result
 
 
