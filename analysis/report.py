@@ -42,7 +42,7 @@ from analysis.sources import touch_source_summary
 from analysis.stats import cochran_strategies, mcnemar_vs_humans, paired_participants
 from analysis.tables import fmt_number, fmt_p, fmt_percent, to_csv, to_latex, to_markdown
 from analysis.touches import touch_counts_check, touches_distribution, touches_per_trial
-from protocols import TartError, __version__
+from protocols import TartError, __version__, find_records
 from protocols.atomic import staged_directory
 
 __all__ = ["Plot", "Report", "Table", "analyze", "build_report", "write_report"]
@@ -495,6 +495,15 @@ def _classify_section(data_dir: str | Path) -> Section:
     return section
 
 
+def _classify_summary(data_dir: str | Path) -> str:
+    from analysis.classify import read_classify
+
+    record = read_classify(data_dir)
+    runs = record[["model", "run"]].drop_duplicates()
+    return (f"Supervised experiment: {runs['model'].nunique()} model(s), {len(runs)} runs, "
+            f"up to step {int(record['step'].max())}.")
+
+
 def _stats_section(comp: pd.DataFrame, notes: list[str]) -> Section:
     section = Section("Statistics")
     matched = comp[(comp["agent_kind"] == "robot") & comp["matched_to"].notna()]
@@ -583,6 +592,12 @@ def build_report(
     simulated : {"include", "exclude", "only"}
         Simulated participants beside the humans, left out, or alone.
     """
+    if Path(data_dir).is_dir() and not find_records(Path(data_dir))["trials"]:
+        classify = _classify_section(data_dir)
+        if classify.items:  # a folder with only the supervised experiment
+            return Report(str(data_dir), [classify], [
+                "No trials records (*_beh.tsv): only the supervised experiment "
+                "(tart robot classify) is reported."], [_classify_summary(data_dir)])
     records = load_records(data_dir, touches=touches, simulated=simulated)
     notes = list(records.notes)
     comp, conf = comparison_set(records.trials, configuration)

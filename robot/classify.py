@@ -22,7 +22,7 @@ accuracy`` that ``tart robot classify`` writes and ``tart analyze`` draws.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 
 import numpy as np
 import pandas as pd
@@ -162,24 +162,32 @@ def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: Classi
 def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[str],
                        settings: ClassifySettings | None = None, *,
                        imagenet_weights: str | None = None, trunk: str | None = None,
-                       progress: Callable[[str, int], None] | None = None) -> pd.DataFrame:
+                       skip: Collection[tuple[str, int]] = (),
+                       on_run: Callable[[pd.DataFrame], None] | None = None) -> pd.DataFrame:
     """Every model's ``runs`` runs on the same touches: the tidy record.
 
     Training and validation touches are drawn once (from ``settings.seed``) and shared
     by every model and run, so models are compared on the same touches; runs differ in
     the weights' initialisation (or the head's, for pretrained models), the batches and
-    the rotations.
+    the rotations. A run depends only on the settings, the model and its index, so
+    the ``(model, run)`` pairs in ``skip`` (done earlier) are left out and the others
+    are the same as in one uninterrupted call. ``on_run`` receives each run's rows as
+    soon as it ends (``tart robot classify`` writes them then).
     """
     settings = settings or ClassifySettings()
     if len(set(fabrics)) < 2:
         raise ModelError("classification needs at least two fabrics")
+    todo = [(name, run) for name in models for run in range(settings.runs)
+            if (name, run) not in set(skip)]
+    if not todo:
+        return pd.DataFrame(columns=["model", "run", "step", "split", "accuracy"])
     train, val = classification_touches(sensor, fabrics, settings.train_per_fabric,
                                         settings.val_per_fabric, settings.seed)
     parts = []
-    for name in models:
-        for run in range(settings.runs):
-            parts.append(train_classifier(name, train, val, settings, run,
-                                          imagenet_weights=imagenet_weights, trunk=trunk))
-            if progress is not None:
-                progress(name, run)
+    for name, run in todo:
+        part = train_classifier(name, train, val, settings, run,
+                                imagenet_weights=imagenet_weights, trunk=trunk)
+        parts.append(part)
+        if on_run is not None:
+            on_run(part)
     return pd.concat(parts, ignore_index=True)

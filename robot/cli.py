@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robot.errors import SensorError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -448,7 +452,53 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
     cls.set_defaults(func=run_classify)
 
 
+def _classify_key(args: argparse.Namespace, settings, fabrics: list[str]) -> dict:
+    """What makes two classify calls' runs comparable (the runs and models may differ)."""
+    from dataclasses import asdict
+
+    key = {k: v for k, v in asdict(settings).items() if k != "runs"}
+    key["input_size"] = list(key["input_size"])
+    return {"settings": key, "fabrics": list(fabrics),
+            "touches": str(Path(args.replay).resolve()) if args.replay
+            else f"synthetic:{args.catalogue or 'wovens'}",
+            "trunk": args.trunk, "imagenet_weights": args.imagenet_weights}
+
+
+def _earlier_classify_runs(target: Path, key: dict) -> pd.DataFrame:
+    """The runs already in ``target`` if they were made with ``key``; writes the key if new."""
+    import json
+
+    import pandas as pd
+
+    from protocols import TartError
+    from protocols.atomic import atomic_write_text
+
+    meta = target.with_suffix(".json")
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(meta, json.dumps(key, indent=1) + "\n")
+        return pd.DataFrame(columns=["model", "run", "step", "split", "accuracy"])
+    try:
+        earlier = json.loads(meta.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        earlier = None
+    if earlier != key:
+        what = "it has no readable settings file" if not isinstance(earlier, dict) else \
+            "; ".join(_differences(earlier, key))
+        raise TartError(f"{target}: made with other settings ({what}); choose another --out "
+                        "to keep both")
+    return pd.read_csv(target, sep="\t")
+
+
+def _differences(earlier: dict, now: dict) -> list[str]:
+    flat = {**earlier.get("settings", {}), **{k: v for k, v in earlier.items() if k != "settings"}}
+    here = {**now["settings"], **{k: v for k, v in now.items() if k != "settings"}}
+    return [f"{k} {flat.get(k)!r} there, {here.get(k)!r} here" for k in here
+            if flat.get(k) != here.get(k)]
+
+
 def run_classify(args: argparse.Namespace) -> int:
+    import pandas as pd
     import torch
     from tqdm import tqdm
 
@@ -494,15 +544,24 @@ def run_classify(args: argparse.Namespace) -> int:
                                 steps=args.steps, eval_every=args.eval_every,
                                 input_size=(rows, cols), runs=args.runs, seed=args.seed,
                                 device=args.device)
-    bar = tqdm(total=len(models) * args.runs, desc="classify", unit="run",
-               disable=args.no_progress)
-    record = run_classification(sensor, fabrics, models, settings,
-                                imagenet_weights=args.imagenet_weights, trunk=args.trunk,
-                                progress=lambda _m, _r: bar.update(1))
-    bar.close()
     target = Path(args.out) / "robot" / "classify" / "fig2_classify.tsv"
-    target.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
+    record = _earlier_classify_runs(target, _classify_key(args, settings, fabrics))
+    done = set(zip(record["model"], record["run"].astype(int), strict=True))
+    todo = sum((m, r) not in done for m in models for r in range(args.runs))
+    if done:
+        print(f"classify: {len(done)} runs already in {target}; {todo} to go")
+    bar = tqdm(total=todo, desc="classify", unit="run", disable=args.no_progress)
+
+    def write(part: pd.DataFrame) -> None:  # every finished run is on disk before the next
+        nonlocal record
+        record = pd.concat([record, part], ignore_index=True) if len(record) else part
+        atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
+        bar.update(1)
+
+    run_classification(sensor, fabrics, models, settings, imagenet_weights=args.imagenet_weights,
+                       trunk=args.trunk, skip=done, on_run=write)
+    bar.close()
+    record = record[record["model"].isin(models) & (record["run"] < args.runs)]
     final = final_accuracy(record)
     print(f"classify: {len(fabrics)} fabrics, {args.train} training and {args.val} validation "
           f"touches each, {args.steps} steps, input {rows}x{cols} -> {target}")

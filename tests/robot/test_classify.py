@@ -71,20 +71,29 @@ def test_curves_and_final_accuracy_are_mean_and_sd_over_runs():
     assert (final.step, final.train_mean, final.val_mean) == (5, 0.875, 0.75)
 
 
-def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys):
+def _write_lab(folder, touches: int = 5) -> None:
+    """A replay data set of the grating fabrics (PNG touches at random poses)."""
     from PIL import Image
-
-    from analysis.synthetic import write_synthetic_records
-    from tart.cli import main
 
     sensor = GratingSensor()
     rng = np.random.default_rng(0)
     for fabric in FREQUENCIES:
-        (tmp_path / "lab" / fabric).mkdir(parents=True)
-        for s in range(5):
+        (folder / fabric).mkdir(parents=True)
+        for s in range(touches):
             pose = TouchPose(yaw_deg=float(rng.uniform(-180, 180)), x_mm=float(rng.uniform(0, 6)))
             image = sensor.touch(fabric, pose).image
-            Image.fromarray(image).save(tmp_path / "lab" / fabric / f"{s:03d}.png")
+            Image.fromarray(image).save(folder / fabric / f"{s:03d}.png")
+
+
+SMALL = ["--train", "2", "--val", "3", "--steps", "4", "--eval-every", "2",
+         "--input-size", "48x64", "--threads", "1", "--no-progress", "--models", "inception-s"]
+
+
+def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys):
+    from analysis.synthetic import write_synthetic_records
+    from tart.cli import main
+
+    _write_lab(tmp_path / "lab")
     data = tmp_path / "data"
     write_synthetic_records(data, participants=2, seeds=0)
     args = ["robot", "classify", "--out", str(data), "--replay", str(tmp_path / "lab"),
@@ -105,3 +114,59 @@ def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys
     # more touches asked for than the data set has: one line naming the fabric
     assert main([*args, "--train", "4", "--val", "4"]) == 2
     assert "at least 8 needed" in capsys.readouterr().err
+
+
+def test_a_folder_with_only_the_supervised_experiment_gets_its_report(tmp_path):
+    from tart.cli import main
+
+    _write_lab(tmp_path / "lab")
+    data = tmp_path / "data"
+    assert main(["robot", "classify", "--out", str(data), "--replay", str(tmp_path / "lab"),
+                 "--runs", "2", *SMALL]) == 0
+    assert main(["analyze", str(data), "--out", str(tmp_path / "report")]) == 0
+    final = pd.read_csv(tmp_path / "report" / "tables" / "classify_final.csv")
+    record = pd.read_csv(data / "robot" / "classify" / "fig2_classify.tsv", sep="\t")
+    last = record[(record["step"] == 4) & (record["split"] == "val")]["accuracy"]
+    assert final["runs"].tolist() == [2] and final["val_mean"].iloc[0] == pytest.approx(last.mean())
+    assert (tmp_path / "report" / "figures" / "classify_curves.png").stat().st_size > 0
+
+
+def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsys, monkeypatch):
+    import robot.classify
+    from tart.cli import main
+
+    _write_lab(tmp_path / "lab")
+    base = ["robot", "classify", "--replay", str(tmp_path / "lab"), "--runs", "3", *SMALL]
+    assert main([*base, "--out", str(tmp_path / "whole")]) == 0
+    whole = pd.read_csv(tmp_path / "whole" / "robot" / "classify" / "fig2_classify.tsv",
+                        sep="\t")
+
+    # the third run dies: the two finished runs are on disk
+    real, calls = robot.classify.train_classifier, []
+
+    def dies_on_third(*a, **k):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(robot.classify, "train_classifier", dies_on_third)
+    target = tmp_path / "cut" / "robot" / "classify" / "fig2_classify.tsv"
+    assert main([*base, "--out", str(tmp_path / "cut")]) == 130  # Ctrl-C, as tart reports it
+    assert sorted(pd.read_csv(target, sep="\t")["run"].unique()) == [0, 1]
+    monkeypatch.setattr(robot.classify, "train_classifier", real)
+    capsys.readouterr()
+
+    # the same command again runs only the missing run, and the record is the whole one's
+    assert main([*base, "--out", str(tmp_path / "cut")]) == 0
+    assert "2 runs already in" in capsys.readouterr().out
+    resumed = pd.read_csv(target, sep="\t")
+    pd.testing.assert_frame_equal(resumed.sort_values(["run", "step", "split"]).reset_index(
+        drop=True), whole.sort_values(["run", "step", "split"]).reset_index(drop=True))
+
+    # other settings into the same folder: refused, the record untouched
+    before = target.read_bytes()
+    assert main([*base, "--out", str(tmp_path / "cut"), "--steps", "6"]) == 2
+    err = capsys.readouterr().err
+    assert "made with other settings (steps 4 there, 6 here)" in err
+    assert target.read_bytes() == before
