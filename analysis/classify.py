@@ -24,6 +24,8 @@ __all__ = ["CLASSIFY_SUFFIX", "classify_curves", "final_accuracy", "read_classif
 
 CLASSIFY_SUFFIX = "_classify.tsv"
 COLUMNS = ("model", "run", "step", "split", "accuracy")
+MODEL_ORDER = ("inception-s", "inception-ri", "inception-pt", "inception-tactile")
+"""``tart robot classify``'s models, in the order (and so the colours) every figure uses."""
 
 
 def read_classify(data_dir: str | Path) -> pd.DataFrame:

@@ -284,10 +284,17 @@ def classify_figure(curves: pd.DataFrame) -> Figure:
     """The paper's Fig. 2: training and validation accuracy against step, mean ± SD per model."""
     with matplotlib.rc_context(RC):
         fig, axes = _figure(6.4, 2.6, ncols=2, sharey=True)
-        models = list(dict.fromkeys(curves["model"].astype(str)))
+        from analysis.classify import MODEL_ORDER
+
+        # a model keeps its colour in every figure, whichever models a record holds
+        seen = list(dict.fromkeys(curves["model"].astype(str)))
+        order = [m for m in MODEL_ORDER if m in seen] + [m for m in seen if m not in MODEL_ORDER]
+        slots = {m: MODEL_ORDER.index(m) if m in MODEL_ORDER else len(MODEL_ORDER) + k
+                 for k, m in enumerate(order)}
         for ax, (split, label) in zip(axes, (("train", "Training accuracy"),
                                              ("val", "Validation accuracy")), strict=True):
-            for i, model in enumerate(models):
+            for model in order:
+                i = slots[model]
                 part = curves[(curves["model"] == model) & (curves["split"] == split)]
                 x = part["step"].to_numpy(float)
                 mean = part["mean"].to_numpy(float)

@@ -170,3 +170,20 @@ def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsy
     err = capsys.readouterr().err
     assert "made with other settings (steps 4 there, 6 here)" in err
     assert target.read_bytes() == before
+
+
+def test_a_model_keeps_its_colour_whichever_models_the_figure_holds():
+    from analysis.figures import classify_figure
+
+    def curves(models):
+        return pd.DataFrame([{"model": m, "split": s, "step": st, "mean": 0.5, "sd": 0.1,
+                              "runs": 2} for m in models for s in ("train", "val")
+                             for st in (0, 10)])
+
+    def colours(fig):
+        return {line.get_label(): line.get_color() for line in fig.axes[0].get_lines()}
+
+    both = colours(classify_figure(curves(["inception-s", "inception-tactile"])))
+    alone = colours(classify_figure(curves(["inception-tactile"])))
+    assert both["inception-tactile"] == alone["inception-tactile"]
+    assert both["inception-tactile"] != both["inception-s"]
