@@ -467,12 +467,11 @@ def _learning_section(records: Records, notes: list[str]) -> Section:
     return section
 
 
-def _classify_section(data_dir: str | Path) -> Section:
+def _classify_section(record: pd.DataFrame) -> Section:
     """The supervised experiment (``tart robot classify``), if its record is in the data."""
-    from analysis.classify import classify_curves, final_accuracy, read_classify
+    from analysis.classify import classify_curves, final_accuracy
 
     section = Section("Supervised classification (the paper's Fig. 2)")
-    record = read_classify(data_dir)
     if record.empty:
         return section
     final = final_accuracy(record)
@@ -495,10 +494,7 @@ def _classify_section(data_dir: str | Path) -> Section:
     return section
 
 
-def _classify_summary(data_dir: str | Path) -> str:
-    from analysis.classify import read_classify
-
-    record = read_classify(data_dir)
+def _classify_summary(record: pd.DataFrame) -> str:
     runs = record[["model", "run"]].drop_duplicates()
     return (f"Supervised experiment: {runs['model'].nunique()} model(s), {len(runs)} runs, "
             f"up to step {int(record['step'].max())}.")
@@ -592,12 +588,14 @@ def build_report(
     simulated : {"include", "exclude", "only"}
         Simulated participants beside the humans, left out, or alone.
     """
-    if Path(data_dir).is_dir() and not find_records(Path(data_dir))["trials"]:
-        classify = _classify_section(data_dir)
-        if classify.items:  # a folder with only the supervised experiment
-            return Report(str(data_dir), [classify], [
-                "No trials records (*_beh.tsv): only the supervised experiment "
-                "(tart robot classify) is reported."], [_classify_summary(data_dir)])
+    from analysis.classify import read_classify
+
+    classify = read_classify(data_dir) if Path(data_dir).is_dir() else pd.DataFrame()
+    if not classify.empty and not find_records(Path(data_dir))["trials"]:
+        # a folder with only the supervised experiment
+        return Report(str(data_dir), [_classify_section(classify)], [
+            "No trials records (*_beh.tsv): only the supervised experiment "
+            "(tart robot classify) is reported."], [_classify_summary(classify)])
     records = load_records(data_dir, touches=touches, simulated=simulated)
     notes = list(records.notes)
     comp, conf = comparison_set(records.trials, configuration)
@@ -639,7 +637,7 @@ def build_report(
             "(linear) and max per run.", forces, force_display(forces))]))
     if "robot" in set(records.trials["agent_kind"].astype(str)):
         sections.append(_learning_section(records, notes))
-    sections.append(_classify_section(data_dir))
+    sections.append(_classify_section(classify))
     sections.append(_stats_section(comp, notes))
     n_h = int((records.trials["agent_kind"] == "human").sum())
     n_s = int((records.trials["agent_kind"] == "simulated").sum())

@@ -30,6 +30,7 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
+from analysis.classify import COLUMNS
 from robot.inception import InceptionNet, ModelError, build_model
 from robot.learner import rotated_crops
 from robot.pretrain import images_to_tensor, load_trunk
@@ -177,10 +178,11 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
     settings = settings or ClassifySettings()
     if len(set(fabrics)) < 2:
         raise ModelError("classification needs at least two fabrics")
+    done = set(skip)
     todo = [(name, run) for name in models for run in range(settings.runs)
-            if (name, run) not in set(skip)]
+            if (name, run) not in done]
     if not todo:
-        return pd.DataFrame(columns=["model", "run", "step", "split", "accuracy"])
+        return pd.DataFrame(columns=list(COLUMNS))
     train, val = classification_touches(sensor, fabrics, settings.train_per_fabric,
                                         settings.val_per_fabric, settings.seed)
     parts = []

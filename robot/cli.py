@@ -470,6 +470,7 @@ def _earlier_classify_runs(target: Path, key: dict) -> pd.DataFrame:
 
     import pandas as pd
 
+    from analysis.classify import COLUMNS
     from protocols import TartError
     from protocols.atomic import atomic_write_text
 
@@ -477,7 +478,7 @@ def _earlier_classify_runs(target: Path, key: dict) -> pd.DataFrame:
     if not target.exists():
         target.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(meta, json.dumps(key, indent=1) + "\n")
-        return pd.DataFrame(columns=["model", "run", "step", "split", "accuracy"])
+        return pd.DataFrame(columns=list(COLUMNS))
     try:
         earlier = json.loads(meta.read_text(encoding="utf-8"))
     except (OSError, ValueError):
