@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import time
 
-from robot.learner import LearnerSettings
-from robot.seeds import trial_seeds
-from robot.sensor import Sensor
+from robot.core.seeds import trial_seeds
+from robot.model.learner import LearnerSettings
+from robot.runs.trial import Layout, run_trial
+from robot.sensors.interface import Sensor
 from robot.strategies import make_strategy
-from robot.trial import Layout, run_trial
 
 
 def play(layout: Layout, strategy: str, budgets: list[int], settings: LearnerSettings,

@@ -4,7 +4,7 @@ Run:  PYTHONPATH=. python benchmarks/bench_accuracy.py [--trials 32] [--max-budg
 
 Every strategy runs each trial once to the largest budget; accuracy at a
 smaller budget is read from the same trajectory (a budget-b run is exactly
-the first b - 5 rounds, see robot.trial). All strategies meet the same trials
+the first b - 5 rounds, see robot.runs.trial). All strategies meet the same trials
 with the same seeds, so round 0 (YOTO, 5 touches) is shared. Prints accuracy
 with its binomial standard error per budget and strategy, and the paired
 difference of each strategy against Random.
@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from robot.learner import LearnerSettings
-from robot.plan import random_layouts
-from robot.seeds import trial_seeds
-from robot.sensor import make_sensor
+from robot.core.seeds import trial_seeds
+from robot.model.learner import LearnerSettings
+from robot.runs.plan import random_layouts
+from robot.runs.trial import run_trial
+from robot.sensors.interface import make_sensor
 from robot.strategies import make_strategy
-from robot.trial import run_trial
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 

@@ -25,7 +25,7 @@ import numpy as np
 def bench_frames() -> None:
     import cv2
 
-    from robot.gelsight import GelSightSensor, crop_resize
+    from robot.sensors.gelsight import GelSightSensor, crop_resize
 
     rng = np.random.default_rng(0)
     for w, h in ((3280, 2464), (640, 480)):
@@ -60,8 +60,8 @@ def bench_arm(touches: int) -> None:
     except ImportError:
         print("franky / franky-sim not installed: arm benchmark skipped")
         return
-    from robot.franka import FrankaArm, TouchSettings
-    from robot.sensor import TactileReading, sample_pose
+    from robot.arm.franka import FrankaArm, TouchSettings
+    from robot.sensors.interface import TactileReading, sample_pose
     from tests.robot.simfranka import simulated_franka, surface_calibration
 
     image = np.zeros((240, 320, 3), np.uint8)

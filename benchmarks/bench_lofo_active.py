@@ -10,7 +10,7 @@ For each held-out family X:
 1. ``--fabrics`` (8) random fabrics of X's structures (seed ``--seed + 2``: neither
    the pretraining fabrics, seed 0, nor the probe's, seed 1) are rendered at
    ``--touches`` (24) random poses each and written as a replay data set
-   (:func:`robot.synthetic_dataset.write_synthetic_dataset`), the format of a lab's
+   (:func:`robot.sensors.replay_export.write_synthetic_dataset`), the format of a lab's
    recordings and of the hidden check set;
 2. ``--trials`` random layouts of those fabrics are played through the replay sensor
    by every strategy (YOTO at 5 touches, the others to the largest budget, read at
@@ -28,7 +28,7 @@ Every representation and strategy meets the same layouts with the same trial see
 Each finished trial's rows are appended (fsynced) to ``--work``/trials.tsv and a rerun
 skips them; jobs run in rounds of ``--block`` trials over every cell, so a run stopped
 early has about as many trials in every cell. The standard error is a jackknife over the
-family's fabrics (:func:`robot.probe.fabric_jackknife_se`): the trials share 8 fabrics.
+family's fabrics (:func:`robot.training.probe.fabric_jackknife_se`): the trials share 8 fabrics.
 """
 
 from __future__ import annotations
@@ -44,15 +44,15 @@ import torch
 
 from benchmarks._trials import play
 from benchmarks._tsv import append_rows, read_rows
-from robot.fabric_sampler import random_catalogue
-from robot.fabrics import FAMILIES, Catalogue
-from robot.learner import LearnerSettings
-from robot.plan import random_layouts
-from robot.probe import fabric_jackknife_se
-from robot.replay import ReplaySensor
-from robot.run import TRIAL_THREADS
-from robot.synthetic_dataset import write_synthetic_dataset
-from robot.trial import Layout
+from robot.execution.driver import TRIAL_THREADS
+from robot.fabrics.catalogue import FAMILIES, Catalogue
+from robot.fabrics.sampler import random_catalogue
+from robot.model.learner import LearnerSettings
+from robot.runs.plan import random_layouts
+from robot.runs.trial import Layout
+from robot.sensors.replay import ReplaySensor
+from robot.sensors.replay_export import write_synthetic_dataset
+from robot.training.probe import fabric_jackknife_se
 
 FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", "reference",
           "comparisons", "round0_s", "round_s", "seconds"]

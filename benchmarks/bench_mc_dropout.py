@@ -14,8 +14,8 @@ import time
 
 import torch
 
-from robot.inception import build_model
-from robot.mc_dropout import mc_predict, mc_predict_naive
+from robot.model.inception import build_model
+from robot.model.mc_dropout import mc_predict, mc_predict_naive
 
 
 def best_of(fn, repeats: int) -> float:

@@ -7,7 +7,7 @@ With ``--out`` every finished trial's outcomes are appended (and fsynced) to a
 TSV, and a rerun with the same arguments skips the trials already there, so the
 slow side can run in the background and be stopped and resumed at will.
 ``--workers N`` runs N trials at once in separate processes, each on one torch
-thread (as every robot trial runs, see :data:`robot.run.TRIAL_THREADS`); only
+thread (as every robot trial runs, see :data:`robot.execution.driver.TRIAL_THREADS`); only
 the main process writes the file, and a trial's outcomes do not depend on
 which worker ran it or in what order trials finish.
 
@@ -35,11 +35,11 @@ import torch
 
 from benchmarks._trials import play
 from benchmarks._tsv import append_rows
-from robot.learner import LearnerSettings
-from robot.plan import random_layouts
-from robot.run import TRIAL_THREADS
-from robot.sensor import make_sensor
-from robot.trial import Layout
+from robot.execution.driver import TRIAL_THREADS
+from robot.model.learner import LearnerSettings
+from robot.runs.plan import random_layouts
+from robot.runs.trial import Layout
+from robot.sensors.interface import make_sensor
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 

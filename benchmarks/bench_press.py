@@ -33,8 +33,8 @@ import numpy as np
 
 
 def press_series(gel, settings, touches: int) -> list[dict]:
-    from robot.franka import FrankaArm
-    from robot.sensor import TactileReading, TouchPose
+    from robot.arm.franka import FrankaArm
+    from robot.sensors.interface import TactileReading, TouchPose
     from tests.robot.simfranka import SAMPLE_S, simulated_franka, surface_calibration
 
     image = np.zeros((240, 320, 3), np.uint8)
@@ -92,7 +92,7 @@ def summary(name: str, rows: list[dict]) -> None:
 def main() -> None:
     import os
 
-    from robot.franka import TouchSettings
+    from robot.arm.franka import TouchSettings
     from tests.robot.simfranka import GEL
 
     parser = argparse.ArgumentParser()

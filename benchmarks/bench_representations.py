@@ -4,9 +4,9 @@ Run:  PYTHONPATH=. python benchmarks/bench_representations.py
           [--families woven,knit,pile,nonwoven,mesh] [--objectives simclr,supervised]
           [--steps 400] [--work benchmarks/results/representations]
 
-For each held-out family X: trunks are pretrained (``robot.pretrain``) on random
+For each held-out family X: trunks are pretrained (``robot.training.pretrain``) on random
 fabrics of every *other* family, then every representation is probed
-(``robot.probe``: nearest centroid, z-scored within the trial, 4-way random
+(``robot.training.probe``: nearest centroid, z-scored within the trial, 4-way random
 layouts) on touches of fabrics of X that no trunk saw: different fabrics (another
 seed) of X's structures. The representations:
 
@@ -34,12 +34,12 @@ import numpy as np
 import torch
 
 from benchmarks._tsv import append_rows
-from robot.fabric_sampler import random_catalogue
-from robot.fabrics import FAMILIES
-from robot.pretrain import PretrainSettings, pretrain, save_trunk
-from robot.probe import probe_accuracy
-from robot.representations import embed, make_trunk
-from robot.touchset import TouchSet, synthetic_touchset
+from robot.fabrics.catalogue import FAMILIES
+from robot.fabrics.sampler import random_catalogue
+from robot.training.pretrain import PretrainSettings, pretrain, save_trunk
+from robot.training.probe import probe_accuracy
+from robot.training.representations import embed, make_trunk
+from robot.training.touchset import TouchSet, synthetic_touchset
 
 FIELDS = ["held_out", "representation", "shots", "trials", "fabrics", "correct", "accuracy",
           "se", "train_s"]

@@ -22,12 +22,12 @@ import time
 import numpy as np
 import torch
 
-from robot.learner import Learner, LearnerSettings
-from robot.plan import random_layouts
-from robot.seeds import trial_seeds
-from robot.sensor import make_sensor
+from robot.core.seeds import trial_seeds
+from robot.model.learner import Learner, LearnerSettings
+from robot.runs.plan import random_layouts
+from robot.runs.trial import run_trial
+from robot.sensors.interface import make_sensor
 from robot.strategies import make_strategy
-from robot.trial import run_trial
 
 HARD8 = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
 PAPER = LearnerSettings(train_layers="all", input_size=(240, 320))

@@ -31,9 +31,9 @@ from PIL import Image
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot.replay import ReplaySensor
-from robot.sensor import TouchPose, sample_pose
-from robot.synthetic import SyntheticSensor
+from robot.sensors.interface import TouchPose, sample_pose
+from robot.sensors.replay import ReplaySensor
+from robot.sensors.synthetic import SyntheticSensor
 
 
 def _row(label: str, seconds: list[float]) -> str:

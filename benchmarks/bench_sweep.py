@@ -8,7 +8,7 @@ random layouts, one repetition and budget ``--budget`` (YOTO: 5), fast default
 model. In one run it measures and prints:
 
 1. *sequential*: each cell run on its own with ``tart robot run``'s code
-   (:func:`robot.run.run_protocol`), one after another, in this process;
+   (:func:`robot.execution.driver.run_protocol`), one after another, in this process;
 2. *sweep on local Ray* with ``--workers`` CPUs: wall time (Ray start and stop
    included) and the ratio to (1); the records are compared with (1) (timing
    columns and the command line aside);
@@ -43,8 +43,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from robot.run import run_protocol  # noqa: E402
-from robot.sweep import load_sweep, run_sweep  # noqa: E402
+from robot.execution.driver import run_protocol  # noqa: E402
+from robot.execution.sweep import load_sweep, run_sweep  # noqa: E402
 from tests.robot.sweep_helpers import (  # noqa: E402
     TAG,
     end_tagged,

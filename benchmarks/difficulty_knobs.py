@@ -6,7 +6,7 @@ Run from the repository root::
 
 For each variant (the default catalogue; more pixel noise; lighter or deeper
 presses; F02 made closer to F01) it prints the 1-NN accuracy, the one-touch
-4AFC accuracy and the same-vs-different AUC of :mod:`robot.difficulty` on the
+4AFC accuracy and the same-vs-different AUC of :mod:`robot.survey.difficulty` on the
 chosen fabrics (default: the 8 most confused by texture features). The
 calibration of the trial loop's CNN uses the same knobs.
 """
@@ -20,10 +20,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from robot.difficulty import measure_difficulty
-from robot.fabrics import default_catalogue_path
-from robot.sensor import PoseLimits
-from robot.synthetic import SyntheticSensor
+from robot.fabrics.catalogue import default_catalogue_path
+from robot.sensors.interface import PoseLimits
+from robot.sensors.synthetic import SyntheticSensor
+from robot.survey.difficulty import measure_difficulty
 
 HARDEST = "F06,F08,F01,F03,F02,F04,F05,F09"
 

@@ -5,7 +5,7 @@ Run:  PYTHONPATH=. python benchmarks/lofo_table.py TRIALS.tsv [TRIALS.tsv ...]
 
 One row per held-out family and representation, one column per strategy and budget
 (YOTO at 5, the others at each budget found), each cell the accuracy with its
-jackknife SE over the family's fabrics (:func:`robot.probe.fabric_jackknife_se`) and,
+jackknife SE over the family's fabrics (:func:`robot.training.probe.fabric_jackknife_se`) and,
 where the cells of the table differ in size, the trial count. ``--trials N`` keeps the
 first N layouts of every cell, so representations run on fewer layouts (the paper's
 configuration) are compared on the same trials. The last rows are the mean over
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from robot.probe import fabric_jackknife_se
+from robot.training.probe import fabric_jackknife_se
 
 STRATEGIES = ("yoto", "variance", "entropy", "random", "toptwo")
 FAMILY_ORDER = ("woven", "knit", "pile", "nonwoven", "mesh")

@@ -296,6 +296,12 @@ ROUNDS = TableSchema("rounds", "rounds", RoundRecord, ("agent", "trial", "round"
 
 SCHEMAS: dict[str, TableSchema] = {s.name: s for s in (DESIGN, TRIALS, TOUCHES, ROUNDS)}
 
+CLASSIFY_SUFFIX = "_classify.tsv"
+"""File ending of the supervised experiment's record (``tart robot classify``: Fig. 2)."""
+CLASSIFY_COLUMNS = ("model", "run", "step", "split", "accuracy")
+"""Columns of the supervised experiment's record: one row per model, run, step and split
+(``train`` or ``val``), with that split's accuracy."""
+
 
 # --- records <-> frames -------------------------------------------------------------------
 

@@ -21,7 +21,7 @@ from protocols import TartError, __version__
 
 def build_parser() -> argparse.ArgumentParser:
     from analysis import cli as analysis_cli
-    from robot import cli as robot_cli
+    from robot.cli import commands as robot_cli
     from study import cli as study_cli
     from tart import pipeline
 

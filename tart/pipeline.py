@@ -110,9 +110,9 @@ def _write_similarity(path: Path, fabrics: list[str], matrix) -> None:
 
 def run_demo(args: argparse.Namespace) -> int:
     from protocols import atomic_write_text
-    from robot.difficulty import measure_difficulty
-    from robot.run import run_protocol
-    from robot.sensor import make_sensor
+    from robot.execution.driver import run_protocol
+    from robot.sensors.interface import make_sensor
+    from robot.survey.difficulty import measure_difficulty
     from study.design_files import write_study_design
     from study.fabric_selection import read_confusion
     from study.simulate import SimulationModel, simulate_participants

@@ -2,7 +2,7 @@
 
 Hand-made records: three YOTO runs matched to participants 01-03, two trials
 each. The sidecar of each run names its trials' trajectories (as
-``robot.trial.RunRecords`` writes them); run 02 copies run 01's trajectories.
+``robot.runs.trial.RunRecords`` writes them); run 02 copies run 01's trajectories.
 """
 
 from __future__ import annotations

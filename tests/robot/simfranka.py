@@ -193,7 +193,7 @@ def surface_calibration(hostname: str | None = None, hover_height: float = 0.02,
                         error_m: float = 0.0):
     """A calibration whose contacts are where the fingertips touch the platforms (plus
     ``error_m``), as a careful operator would record them, without guiding."""
-    from robot.calibration import calibrate_from_poses
+    from robot.arm.calibration import calibrate_from_poses
 
     return calibrate_from_poses(
         [((PLATFORM_X, y, PLATFORM_TOP + TCP_ABOVE_CONTACT + error_m), (1.0, 0.0, 0.0, 0.0))

@@ -7,8 +7,8 @@ import pytest
 pytest.importorskip("taxim")
 pytest.importorskip("skimage")
 
-from robot.difficulty import measure_difficulty
-from robot.synthetic import SyntheticSensor
+from robot.sensors.synthetic import SyntheticSensor
+from robot.survey.difficulty import measure_difficulty
 
 pytestmark = [pytest.mark.slow, pytest.mark.sim]
 

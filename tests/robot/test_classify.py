@@ -10,8 +10,12 @@ import pytest
 import torch
 
 from analysis.classify import classify_curves, final_accuracy
-from robot.classify import ClassifySettings, classification_touches, run_classification
-from robot.sensor import Sensor, TactileReading, TouchPose
+from robot.sensors.interface import Sensor, TactileReading, TouchPose
+from robot.training.classify_experiment import (
+    ClassifySettings,
+    classification_touches,
+    run_classification,
+)
 
 FREQUENCIES = {"A": 0.05, "B": 0.11, "C": 0.24}
 
@@ -132,7 +136,7 @@ def test_a_folder_with_only_the_supervised_experiment_gets_its_report(tmp_path):
 
 
 def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsys, monkeypatch):
-    import robot.classify
+    import robot.training.classify_experiment
     from tart.cli import main
 
     _write_lab(tmp_path / "lab")
@@ -142,7 +146,7 @@ def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsy
                         sep="\t")
 
     # the third run dies: the two finished runs are on disk
-    real, calls = robot.classify.train_classifier, []
+    real, calls = robot.training.classify_experiment.train_classifier, []
 
     def dies_on_third(*a, **k):
         calls.append(1)
@@ -150,11 +154,11 @@ def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsy
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(robot.classify, "train_classifier", dies_on_third)
+    monkeypatch.setattr(robot.training.classify_experiment, "train_classifier", dies_on_third)
     target = tmp_path / "cut" / "robot" / "classify" / "fig2_classify.tsv"
     assert main([*base, "--out", str(tmp_path / "cut")]) == 130  # Ctrl-C, as tart reports it
     assert sorted(pd.read_csv(target, sep="\t")["run"].unique()) == [0, 1]
-    monkeypatch.setattr(robot.classify, "train_classifier", real)
+    monkeypatch.setattr(robot.training.classify_experiment, "train_classifier", real)
     capsys.readouterr()
 
     # the same command again runs only the missing run, and the record is the whole one's

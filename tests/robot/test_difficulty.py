@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.difficulty import difficulty_from_features, hardest_subset, texture_features
+from robot.survey.difficulty import difficulty_from_features, hardest_subset, texture_features
 
 
 def _clusters(spread: float, n_fabrics=6, touches=8, dim=5, seed=0):

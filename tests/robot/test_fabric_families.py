@@ -16,11 +16,8 @@ import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter
 
-from robot.errors import CatalogueError
-from robot.fabric_knits import InterlockParams, KnitParams, RibParams, leg_geometry
-from robot.fabric_nonwovens import FeltParams, LenoParams
-from robot.fabric_piles import CorduroyParams, TerryParams, VelvetParams
-from robot.fabrics import (
+from robot.core.errors import CatalogueError
+from robot.fabrics.catalogue import (
     MM_PER_PX,
     STRUCTURES,
     FabricParams,
@@ -28,7 +25,10 @@ from robot.fabrics import (
     load_catalogue,
     swatch,
 )
-from robot.textile import splat_segments
+from robot.fabrics.knits import InterlockParams, KnitParams, RibParams, leg_geometry
+from robot.fabrics.nonwovens import FeltParams, LenoParams
+from robot.fabrics.piles import CorduroyParams, TerryParams, VelvetParams
+from robot.fabrics.textile import splat_segments
 
 CLEAN = {"spacing_jitter": 0.0, "hairiness_mm": 0.0, "waviness_mm": 0.0}
 """No irregularity: the geometry alone."""
@@ -161,7 +161,8 @@ def _neighbour_wale_lag(params: KnitParams) -> float:
     pc = 10 / params.courses_per_cm / MM_PER_PX
     lags = np.arange(0, int(np.ceil(pc)))
     score = np.zeros(len(lags))
-    # with no jitter wale m's centre is at m p_w (robot.textile.centres); wale index j = m + 2
+    # with no jitter wale m's centre is at m p_w (robot.fabrics.textile.centres); wale index j = m
+    # + 2
     for m in range(2, int(SIZE / pw) - 2, 2):
         a = h[:, round(m * pw)] - h[:, round(m * pw)].mean()
         b = h[:, round((m + 1) * pw)] - h[:, round((m + 1) * pw)].mean()
@@ -360,7 +361,7 @@ def test_bad_family_entries_name_file_line_and_field(tmp_path, text, expected):
 
 
 def test_every_structure_belongs_to_one_family_group():
-    from robot.fabrics import FAMILIES, fabric_family
+    from robot.fabrics.catalogue import FAMILIES, fabric_family
 
     members = [s for group in FAMILIES.values() for s in group]
     assert sorted(members) == sorted(STRUCTURES)

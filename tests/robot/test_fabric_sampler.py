@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.fabric_sampler import SAMPLED_STRUCTURES, random_catalogue, random_fabric
-from robot.fabrics import STRUCTURES, FabricParams, swatch
+from robot.fabrics.catalogue import STRUCTURES, FabricParams, swatch
+from robot.fabrics.sampler import SAMPLED_STRUCTURES, random_catalogue, random_fabric
 
 
 def test_every_structure_can_be_drawn():

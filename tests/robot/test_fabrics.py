@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robot.errors import CatalogueError
-from robot.fabrics import (
+from robot.core.errors import CatalogueError
+from robot.fabrics.catalogue import (
     MM_PER_PX,
     WEAVES,
     FabricParams,

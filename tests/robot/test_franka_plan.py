@@ -13,16 +13,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from protocols.errors import ProtocolError
-from robot.calibration import (
+from robot.arm.calibration import (
     CalibrationError,
     calibrate_from_poses,
     calibrate_interactive,
     load_calibration,
     write_calibration,
 )
-from robot.errors import ArmError, ArmLimitError
-from robot.franka import FrankaArm, TouchSettings, check_motions, plan_touch, yaw_quaternion
-from robot.sensor import TactileReading, TouchPose
+from robot.arm.franka import FrankaArm, TouchSettings, check_motions, plan_touch, yaw_quaternion
+from robot.core.errors import ArmError, ArmLimitError
+from robot.sensors.interface import TactileReading, TouchPose
 
 DOWN = (1.0, 0.0, 0.0, 0.0)  # x, y, z, w: the gel facing down (180 deg about x)
 POSES = [((0.5, -0.16 + 0.08 * i, 0.1), DOWN) for i in range(5)]
@@ -215,7 +215,7 @@ class _StallingRobot:
 
 def test_a_lift_that_stops_short_is_tried_again_then_refused():
     pytest.importorskip("franky")
-    from robot.errors import TouchAbortedError
+    from robot.core.errors import TouchAbortedError
 
     cal = calibrate_from_poses(POSES, hover_height=0.02)  # safe height 0.12 m
     # one early stop: recovered and lifted again from where it stopped

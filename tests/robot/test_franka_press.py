@@ -16,9 +16,9 @@ import pytest
 franky = pytest.importorskip("franky")
 pytest.importorskip("franky_sim")
 
-from robot.errors import TouchAbortedError  # noqa: E402
-from robot.franka import FrankaArm, TouchSettings  # noqa: E402
-from robot.sensor import TactileReading, TouchPose  # noqa: E402
+from robot.arm.franka import FrankaArm, TouchSettings  # noqa: E402
+from robot.core.errors import TouchAbortedError  # noqa: E402
+from robot.sensors.interface import TactileReading, TouchPose  # noqa: E402
 from tests.robot.simfranka import (  # noqa: E402
     PLATFORM_TOP,
     SAMPLE_S,

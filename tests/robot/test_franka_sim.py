@@ -9,7 +9,7 @@ own ``Reaction``.
 
 Calibration is done the way an operator does it: the arm is brought onto each
 platform (here by a "hand" that drives it down until it feels contact) and the
-pose read on Enter, both through :func:`robot.calibration.calibrate_interactive`
+pose read on Enter, both through :func:`robot.arm.calibration.calibrate_interactive`
 and through the ``tart robot calibrate`` command itself (Enter typed on stdin).
 The trial is run with ``tart robot run PROTOCOL.yaml``, the command a lab uses
 on the real robot.
@@ -27,15 +27,15 @@ franky = pytest.importorskip("franky")
 pytest.importorskip("franky_sim")
 
 from protocols import TOUCHES, TRIALS, read_table, robot_path  # noqa: E402
-from robot.calibration import (  # noqa: E402
+from robot.arm.calibration import (  # noqa: E402
     calibrate_from_poses,
     calibrate_interactive,
     load_calibration,
     write_calibration,
 )
-from robot.errors import ArmLimitError  # noqa: E402
-from robot.franka import FrankaArm  # noqa: E402
-from robot.sensor import TactileReading, TouchPose  # noqa: E402
+from robot.arm.franka import FrankaArm  # noqa: E402
+from robot.core.errors import ArmLimitError  # noqa: E402
+from robot.sensors.interface import TactileReading, TouchPose  # noqa: E402
 from tests.robot.simfranka import (  # noqa: E402
     PLATFORM_TOP,
     PLATFORM_X,
@@ -230,8 +230,8 @@ FAST = dict(dwell_s=0.05, dynamics_factor=0.3, press_speed_mm_s=10.0)
 
 
 def test_sensor_failure_while_pressed_lifts_the_arm_and_aborts():
-    from robot.errors import SensorError, TouchAbortedError
-    from robot.franka import TouchSettings
+    from robot.arm.franka import TouchSettings
+    from robot.core.errors import SensorError, TouchAbortedError
 
     with simulated_franka() as sim:
         cal = nominal_calibration(sim.hostname)
@@ -250,7 +250,7 @@ def test_sensor_failure_while_pressed_lifts_the_arm_and_aborts():
 def test_a_missed_contact_is_retried_and_the_retry_can_succeed():
     import mujoco
 
-    from robot.franka import TouchSettings
+    from robot.arm.franka import TouchSettings
 
     with simulated_franka() as sim:
         cal = nominal_calibration(sim.hostname)

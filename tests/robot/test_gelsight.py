@@ -15,9 +15,9 @@ import pytest
 
 cv2 = pytest.importorskip("cv2")
 
-from robot.errors import SensorError  # noqa: E402
-from robot.gelsight import GelSightSensor, crop_resize, find_gelsight  # noqa: E402
-from robot.sensor import TouchPose, check_image  # noqa: E402
+from robot.core.errors import SensorError  # noqa: E402
+from robot.sensors.gelsight import GelSightSensor, crop_resize, find_gelsight  # noqa: E402
+from robot.sensors.interface import TouchPose, check_image  # noqa: E402
 
 H, W = 480, 640
 # crop 0.15: int(480 * 0.15) = 72 rows off top and bottom, int(640 * 0.15) = 96 columns off

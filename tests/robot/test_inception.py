@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from robot.inception import ModelError, build_model, load_pretrained
+from robot.model.inception import ModelError, build_model, load_pretrained
 
 # (name, shape) pairs from torchvision's inception_v3 (Szegedy et al. 2016, table 1)
 TORCHVISION_V3 = {

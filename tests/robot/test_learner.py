@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from robot.inception import ModelError
-from robot.learner import Learner, LearnerSettings, rotated_crops
+from robot.model.inception import ModelError
+from robot.model.learner import Learner, LearnerSettings, rotated_crops
 
 TINY = LearnerSettings(weights=None,  # the random trunk: these tests are of the mechanics
                        input_size=(48, 64), rotations=3, reference_copies=4, mc_samples=6,
@@ -54,7 +54,7 @@ def test_same_seed_same_predictions():
 
 
 def test_pretrained_trunk_keeps_its_batch_norm_statistics(tmp_path):
-    from robot.inception import build_model
+    from robot.model.inception import build_model
 
     donor = build_model("inception-ri", dropout=0.25, num_classes=1000)
     with torch.no_grad():

@@ -7,8 +7,9 @@ import importlib
 
 import pytest
 
-MODULES = ["robot.inception", "robot.mc_dropout", "robot.strategies", "robot.learner",
-           "robot.trial", "robot.run", "robot.arm", "robot.protocol"]
+MODULES = ["robot.model.inception", "robot.model.mc_dropout", "robot.strategies",
+           "robot.model.learner", "robot.runs.trial", "robot.execution.driver",
+           "robot.arm.interface", "robot.runs.run_protocol"]
 
 
 @pytest.mark.parametrize("name", MODULES)

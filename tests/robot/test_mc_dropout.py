@@ -6,8 +6,8 @@ import numpy as np
 import torch
 from scipy import stats
 
-from robot.inception import build_model
-from robot.mc_dropout import mc_dropout, mc_predict, mc_predict_naive
+from robot.model.inception import build_model
+from robot.model.mc_dropout import mc_dropout, mc_predict, mc_predict_naive
 
 
 def small_net(**options):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from robot.run import run_protocol
+from robot.execution.driver import run_protocol
 from tests.robot.test_run_protocol import TINY_SET, replay_dataset
 
 

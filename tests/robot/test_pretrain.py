@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import torch
 
-from robot.filterbank import FilterBankNet, gabor_bank
-from robot.pretrain import PretrainSettings, load_trunk, nt_xent, pretrain, save_trunk
-from robot.probe import probe_accuracy, probe_trials
-from robot.representations import embed, make_trunk
-from robot.touchset import TouchSet, pooled
+from robot.model.filterbank import FilterBankNet, gabor_bank
+from robot.training.pretrain import PretrainSettings, load_trunk, nt_xent, pretrain, save_trunk
+from robot.training.probe import probe_accuracy, probe_trials
+from robot.training.representations import embed, make_trunk
+from robot.training.touchset import TouchSet, pooled
 
 
 def grating_touchset(frequencies=(0.06, 0.09, 0.13, 0.19, 0.27, 0.38), per_fabric=6, seed=0):
@@ -153,15 +153,15 @@ def test_a_saved_trunk_loads_with_its_card_and_hash(tmp_path):
     features = embed(net, touches, background=True, input_size=(48, 64), rotations=2)
     assert features.shape == (len(touches), 768) and np.isfinite(features).all()
     (tmp_path / "bad.pt").write_bytes(b"not torch")
-    from robot.inception import ModelError
+    from robot.model.inception import ModelError
 
     with pytest.raises(ModelError, match=r"bad\.pt: not a tart trunk file"):
         load_trunk(make_trunk("random"), tmp_path / "bad.pt")
 
 
 def test_synthetic_touchset_renders_every_fabric_with_its_family(tmp_path):
-    from robot.fabric_sampler import random_catalogue
-    from robot.touchset import synthetic_touchset
+    from robot.fabrics.sampler import random_catalogue
+    from robot.training.touchset import synthetic_touchset
 
     catalogue = random_catalogue(["leno", "woven"], per_structure=1, seed=3)
     touches = synthetic_touchset(catalogue, touches_per_fabric=2, seed=0,
@@ -213,8 +213,8 @@ def test_tart_robot_pretrain_on_a_labs_recordings(tmp_path, capsys):
 
 
 def test_a_pretrained_trunk_is_the_frozen_trunk_of_a_trial(tmp_path):
-    from robot.inception import ModelError
-    from robot.learner import Learner, LearnerSettings
+    from robot.model.inception import ModelError
+    from robot.model.learner import Learner, LearnerSettings
 
     touches = grating_touchset(per_fabric=2)
     model = pretrain(touches, PretrainSettings(steps=1, batch_fabrics=3, input_size=(48, 64),

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from robot.errors import SensorError
-from robot.replay import ReplaySensor, pattern_regex
-from robot.sensor import TouchPose, check_sensor
+from robot.core.errors import SensorError
+from robot.sensors.interface import TouchPose, check_sensor
+from robot.sensors.replay import ReplaySensor, pattern_regex
 
 
 def _image(value: int, size=(320, 240)) -> Image.Image:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from protocols import ProtocolError, packaged_protocol
-from robot.protocol import load_robot_protocol
+from robot.runs.run_protocol import load_robot_protocol
 from tart.cli import main
 
 
@@ -90,8 +90,8 @@ def test_set_overrides_are_validated_like_the_file_and_recorded(tmp_path, capsys
 def test_device_defaults_to_the_cpu_and_cuda_without_a_gpu_is_a_clear_error():
     import torch
 
-    from robot.inception import ModelError
-    from robot.learner import Learner, LearnerSettings
+    from robot.model.inception import ModelError
+    from robot.model.learner import Learner, LearnerSettings
 
     assert LearnerSettings().device == "cpu"
     assert Learner(LearnerSettings(device="auto", weights=None), seed=0).device.type == (
@@ -102,11 +102,11 @@ def test_device_defaults_to_the_cpu_and_cuda_without_a_gpu_is_a_clear_error():
 
 
 def test_the_dry_run_checks_the_poses_the_trial_loop_sends_to_the_arm(tmp_path):
-    from robot.arm import NoArm
-    from robot.calibration import calibrate_from_poses, write_calibration
-    from robot.hardware_cli import dry_run_plan
-    from robot.plan import plan_protocol
-    from robot.run import execute_plan, make_protocol_sensor
+    from robot.arm.calibration import calibrate_from_poses, write_calibration
+    from robot.arm.interface import NoArm
+    from robot.cli.hardware import dry_run_plan
+    from robot.execution.driver import execute_plan, make_protocol_sensor
+    from robot.runs.plan import plan_protocol
 
     class RecordingArm(NoArm):
         def __init__(self):
@@ -146,7 +146,7 @@ def test_the_dry_run_checks_the_poses_the_trial_loop_sends_to_the_arm(tmp_path):
 
 
 def test_a_protocol_names_a_packaged_catalogue(tmp_path):
-    from robot.run import make_protocol_sensor
+    from robot.execution.driver import make_protocol_sensor
 
     path = tmp_path / "run.yaml"
     path.write_text("kind: robot-run\nname: x\nlayouts: {random: {trials: 1}}\n"

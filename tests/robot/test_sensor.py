@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from robot.errors import SensorCheckError, SensorError
-from robot.sensor import (
+from robot.core.errors import SensorCheckError, SensorError
+from robot.sensors.interface import (
     IMAGE_SHAPE,
     PoseLimits,
     Sensor,
@@ -134,8 +134,8 @@ def test_np_random_is_seeded_by_reset():
 
 
 def test_make_sensor_builds_registered_kinds(tmp_path):
-    from robot.replay import ReplaySensor
-    from robot.sensor import make_sensor, register_sensor
+    from robot.sensors.interface import make_sensor, register_sensor
+    from robot.sensors.replay import ReplaySensor
 
     (tmp_path / "F1").mkdir()
     from PIL import Image

@@ -11,8 +11,8 @@ import sys
 import pytest
 
 from protocols import ProtocolError, TartError
-from robot.run import run_protocol
-from robot.sweep import load_sweep, run_sweep
+from robot.execution.driver import run_protocol
+from robot.execution.sweep import load_sweep, run_sweep
 from tart.cli import main
 from tests.robot.sweep_helpers import (
     TWO_CELLS,

@@ -21,8 +21,8 @@ import pytest
 
 ray = pytest.importorskip("ray", reason='Ray is not installed (pip install -e ".[sweep]")')
 
-from robot.run import run_protocol  # noqa: E402
-from robot.sweep import load_sweep, run_sweep  # noqa: E402
+from robot.execution.driver import run_protocol  # noqa: E402
+from robot.execution.sweep import load_sweep, run_sweep  # noqa: E402
 from tests.robot.sweep_helpers import (  # noqa: E402
     TAG,
     TWO_CELLS,

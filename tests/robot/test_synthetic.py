@@ -9,10 +9,10 @@ from scipy.ndimage import gaussian_filter
 pytest.importorskip("taxim")
 pytest.importorskip("jax")
 
-from robot.errors import SensorError
-from robot.fabrics import default_catalogue_path, load_catalogue
-from robot.sensor import TouchPose, check_sensor, sample_pose
-from robot.synthetic import MAX_OFFSET_MM, SyntheticSensor
+from robot.core.errors import SensorError
+from robot.fabrics.catalogue import default_catalogue_path, load_catalogue
+from robot.sensors.interface import TouchPose, check_sensor, sample_pose
+from robot.sensors.synthetic import MAX_OFFSET_MM, SyntheticSensor
 
 pytestmark = pytest.mark.sim
 

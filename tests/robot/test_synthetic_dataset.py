@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from robot.fabric_sampler import random_catalogue
-from robot.replay import ReplaySensor
-from robot.sensor import TouchPose
-from robot.synthetic_dataset import write_synthetic_dataset
+from robot.fabrics.sampler import random_catalogue
+from robot.sensors.interface import TouchPose
+from robot.sensors.replay import ReplaySensor
+from robot.sensors.replay_export import write_synthetic_dataset
 
 pytestmark = pytest.mark.sim
 

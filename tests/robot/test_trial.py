@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from protocols import ROUNDS, TRIALS, human_path, read_sidecar, read_table, write_table
-from robot.arm import NoArm
-from robot.learner import LearnerSettings
-from robot.plan import plan_matched, plan_protocol, random_layouts
-from robot.protocol import RobotRunProtocol
-from robot.run import execute_plan
-from robot.seeds import trial_seeds
-from robot.sensor import Sensor, TactileReading, TouchPose
+from robot.arm.interface import NoArm
+from robot.core.seeds import trial_seeds
+from robot.execution.driver import execute_plan
+from robot.model.learner import LearnerSettings
+from robot.runs.plan import plan_matched, plan_protocol, random_layouts
+from robot.runs.run_protocol import RobotRunProtocol
+from robot.runs.trial import Layout, run_trial
+from robot.sensors.interface import Sensor, TactileReading, TouchPose
 from robot.strategies import make_strategy
-from robot.trial import Layout, run_trial
 
 TINY = LearnerSettings(weights=None,  # the random trunk: these tests are of the mechanics
                        input_size=(48, 64), rotations=2, reference_copies=3, mc_samples=5,

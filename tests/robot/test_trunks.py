@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from robot.inception import ModelError
-from robot.learner import Learner, LearnerSettings
-from robot.protocol import RobotRunProtocol
-from robot.run import resolve_settings
-from robot.trunks import TRUNK_DIR, is_packaged_trunk, packaged_trunks, trunk_path
+from robot.execution.driver import resolve_settings
+from robot.model.inception import ModelError
+from robot.model.learner import Learner, LearnerSettings
+from robot.model.trunks import TRUNK_DIR, is_packaged_trunk, packaged_trunks, trunk_path
+from robot.runs.run_protocol import RobotRunProtocol
 
 
 def test_tactile_v1_is_packaged_small_and_matches_its_card():
@@ -61,11 +61,11 @@ def test_the_default_learner_tells_unseen_fabrics_apart():
     # four families, drawn with a seed the trunk's pretraining never used; each fabric is
     # the reference twice (the match on two platforms). A constant answer scores 2 / 8 and
     # guessing scores 7 or more with probability 0.0004.
-    from robot.fabric_sampler import random_catalogue
-    from robot.seeds import trial_seeds
+    from robot.core.seeds import trial_seeds
+    from robot.fabrics.sampler import random_catalogue
+    from robot.runs.trial import Layout, run_trial
+    from robot.sensors.synthetic import SyntheticSensor
     from robot.strategies import make_strategy
-    from robot.synthetic import SyntheticSensor
-    from robot.trial import Layout, run_trial
 
     catalogue = random_catalogue(["woven", "jersey", "velvet", "felt"], 1, seed=7)
     fabrics = tuple(catalogue)

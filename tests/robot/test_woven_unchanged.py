@@ -4,7 +4,7 @@ The hashes below were computed on main *before* the fabric families were added
 (issue 11), so a change to the woven model, its defaults or the catalogue
 loader that moves a single byte of a woven height map, or any woven fabric's
 cache key, fails here. If the change is intended, bump
-``robot.synthetic.RENDERER_VERSION`` and recompute them.
+``robot.sensors.synthetic.RENDERER_VERSION`` and recompute them.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import hashlib
 
 import pytest
 
-from robot.fabrics import load_catalogue, swatch
+from robot.fabrics.catalogue import load_catalogue, swatch
 
 # sha256(swatch(cat[f]).tobytes())[:16] at the packaged SWATCH_PX, one per weave kind
 HEIGHT_MAP_SHA256 = {

@@ -1,0 +1,3 @@
+"""Arms behind one interface (:class:`robot.arm.interface.Arm`): none (a table of sensors), the
+Franka Panda via franky, and platform calibration.
+"""

@@ -1,0 +1,3 @@
+"""The `tart robot` commands: runs, sweeps, training, catalogue tools (:mod:`robot.cli.commands`)
+and the hardware (:mod:`robot.cli.hardware`).
+"""

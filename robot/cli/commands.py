@@ -1,0 +1,590 @@
+"""Subcommands of the ``robot`` wing (registered into ``tart`` by :mod:`tart.cli`).
+
+``tart robot COMMAND``; each group of commands registers itself in its own
+function below so that later additions (the trial loop, the hardware) merge
+cleanly.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from robot.core.errors import SensorError
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add this wing's subcommands to the ``tart`` parser."""
+    robot = subparsers.add_parser("robot", help="the robot side: sensors, fabrics, runs")
+    robot_sub = robot.add_subparsers(dest="robot_command", metavar="COMMAND")
+    robot.set_defaults(func=lambda args: (robot.print_help(), 2)[1])
+    register_sensor_commands(robot_sub)
+    register_run_commands(robot_sub)
+    register_hardware(robot_sub)
+    register_sweep(robot_sub)
+    register_pretrain(robot_sub)
+    register_classify(robot_sub)
+
+
+# --------------------------------------------------------------------------- sensors
+
+
+def _fabric_list(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    return [f.strip() for f in text.split(",") if f.strip()]
+
+
+def _add_catalogue_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--catalogue", metavar="YAML",
+                        help="fabric catalogue: a YAML file or a packaged name, wovens "
+                        "(default: the 25 woven fabrics) or families (knits, piles, "
+                        "felts, leno)")
+    parser.add_argument("--fabrics", metavar="IDS", help="comma-separated subset, e.g. F01,F02")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the poses (default: 0)")
+    parser.add_argument("--cache-dir", metavar="DIR",
+                        help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
+    parser.add_argument("--no-cache", action="store_true", help="render afresh, write no cache")
+
+
+def register_sensor_commands(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot fabrics`` and ``tart robot difficulty``."""
+    fabrics = robot_sub.add_parser(
+        "fabrics", help="write a contact sheet (PNG) of the synthetic fabric catalogue")
+    fabrics.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    fabrics.add_argument("--touches", type=int, default=4, help="touches per fabric (default: 4)")
+    fabrics.add_argument("--scale", type=float, default=0.5,
+                         help="thumbnail size relative to 320x240 (default: 0.5)")
+    fabrics.add_argument("--columns", type=int, default=5, help="fabrics per row (default: 5)")
+    fabrics.add_argument("--colors", type=int, default=None,
+                         help="quantise the PNG to this many colours (smaller file)")
+    _add_catalogue_args(fabrics)
+    fabrics.set_defaults(func=run_fabrics)
+
+    difficulty = robot_sub.add_parser(
+        "difficulty", help="measure how hard the catalogue is with texture features")
+    difficulty.add_argument("--touches", type=int, default=12,
+                            help="touches per fabric (default: 12)")
+    difficulty.add_argument("--trials", type=int, default=2000,
+                            help="simulated 4AFC trials (default: 2000)")
+    difficulty.add_argument("--out", metavar="DIR", help="also write difficulty.json here")
+    _add_catalogue_args(difficulty)
+    difficulty.set_defaults(func=run_difficulty)
+
+    dataset = robot_sub.add_parser(
+        "dataset", help="check a recorded tactile data set for replay (reads every image)")
+    dataset.add_argument("root", help="the data set's folder")
+    dataset.add_argument("--pattern", default="{fabric}/{sample}.{ext}",
+                         help="relative path pattern (default: %(default)s)")
+    dataset.add_argument("--resize", action="store_true",
+                         help="accept images of another size (resized to 320x240 on replay)")
+    dataset.add_argument("--min-samples", type=int, default=1,
+                         help="fewest samples a fabric may have (default: 1)")
+    dataset.set_defaults(func=run_dataset)
+
+
+def _sensor_and_fabrics(args: argparse.Namespace):
+    from robot.sensors.synthetic import SyntheticSensor
+
+    sensor = SyntheticSensor(args.catalogue, cache_dir=args.cache_dir,
+                             use_cache=not args.no_cache)
+    chosen = _fabric_list(args.fabrics) or list(sensor.fabrics)
+    unknown = [f for f in chosen if f not in sensor.catalogue]
+    if unknown:
+        raise SensorError(f"--fabrics: not in the catalogue: {', '.join(unknown)} "
+                          f"(known: {', '.join(sensor.fabrics)})")
+    return sensor, chosen
+
+
+def run_fabrics(args: argparse.Namespace) -> int:
+    from robot.survey.contact_sheet import contact_sheet, write_contact_sheet
+
+    if args.colors is not None and not 2 <= args.colors <= 256:
+        raise SensorError("--colors must be in 2..256")
+    sensor, chosen = _sensor_and_fabrics(args)
+    names = {f: sensor.catalogue[f].name for f in chosen}
+    sheet = contact_sheet(sensor, chosen, names=names, touches=args.touches, seed=args.seed,
+                          scale=args.scale, columns=args.columns)
+    target = Path(args.out) / "fabrics-contact-sheet.png"
+    try:
+        path = write_contact_sheet(target, sheet, colors=args.colors)
+    except OSError as exc:
+        raise SensorError(f"{target}: cannot write ({exc.strerror or exc})") from None
+    print(f"contact sheet: {len(chosen)} fabrics x {args.touches} touches -> {path} "
+          f"({sensor.misses} rendered, {sensor.hits} from the cache)")
+    return 0
+
+
+def run_difficulty(args: argparse.Namespace) -> int:
+    import json
+
+    from protocols.atomic import atomic_write_text
+    from robot.survey.difficulty import measure_difficulty
+
+    if args.touches < 3 or args.trials < 1:
+        raise SensorError("--touches must be >= 3 and --trials >= 1")
+    sensor, chosen = _sensor_and_fabrics(args)
+    result = measure_difficulty(sensor, chosen, touches=args.touches, seed=args.seed,
+                                trials=args.trials)
+    print(result.summary())
+    if args.out:
+        target = Path(args.out) / "difficulty.json"
+        try:
+            path = atomic_write_text(target, json.dumps(result.as_dict(), indent=2) + "\n")
+        except OSError as exc:
+            raise SensorError(f"{target}: cannot write ({exc.strerror or exc})") from None
+        print(f"written: {path}")
+    return 0
+
+
+def run_dataset(args: argparse.Namespace) -> int:
+    from robot.sensors.replay import ReplaySensor
+
+    sensor = ReplaySensor(args.root, pattern=args.pattern, resize=args.resize,
+                          min_samples=args.min_samples)
+    sensor.verify()
+    counts = {fabric: len(sensor.samples(fabric)) for fabric in sensor.fabrics}
+    print(f"{args.root}: {len(counts)} fabrics, {sum(counts.values())} images, "
+          f"{min(counts.values())}-{max(counts.values())} per fabric; all readable")
+    return 0
+
+
+# --------------------------------------------------------------------------- runs
+
+
+def register_run_commands(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot run PROTOCOL.yaml [--matched-to DATA_DIR]``."""
+    run = robot_sub.add_parser(
+        "run", help="run robot trials from a robot-run protocol (resumable)",
+        description="Run the strategies of a robot-run protocol and write trials, touches "
+                    "and rounds records under OUT/robot/<run>/. A rerun skips finished trials.")
+    run.add_argument("protocol", metavar="PROTOCOL.yaml",
+                     help="a robot-run protocol file, or the name of a shipped one "
+                          "(e.g. robot-default)")
+    run.add_argument("--out", default="robot-output", metavar="DIR",
+                     help="data folder for the records (default: %(default)s)")
+    run.add_argument("--matched-to", metavar="DATA_DIR",
+                     help="repeat every participant trial under DATA_DIR with its touch budget")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     dest="overrides",
+                     help="override a protocol field, validated like the file and recorded in "
+                          "the provenance (e.g. --set model.dropout=0.15; repeatable)")
+    run.add_argument("--workers", type=int, default=1, metavar="N",
+                     help="run N trials side by side in local processes (records are the same; "
+                          "default: %(default)s)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=run_robot)
+
+
+def run_robot(args: argparse.Namespace) -> int:
+    from robot.execution.driver import run_protocol
+
+    summary = run_protocol(args.protocol, args.out, matched_to=args.matched_to,
+                           overrides=args.overrides, progress=not args.no_progress,
+                           workers=args.workers)
+    print(f"robot: {summary.trials_run} trial(s) run, {summary.trials_skipped} already done, "
+          f"{len(summary.runs)} run(s) under {Path(args.out) / 'robot'}")
+    if summary.raised_budgets:
+        print(f"robot: {summary.raised_budgets} participant trial(s) had fewer than 5 touches; "
+              "their robot budget was raised to 5 (recorded as raised_budgets in each run's "
+              "sidecar)")
+    return 0
+
+
+# --------------------------------------------------------------------------- hardware
+
+
+def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot sensor``, ``tart robot calibrate`` and ``tart robot run --dry-run``."""
+    from robot.cli import hardware as hardware_cli
+
+    sensor = robot_sub.add_parser(
+        "sensor", help="the live GelSight Mini: snapshot, preview or a frame check",
+        description="Open the GelSight Mini (found by name, or --device) and write a snapshot, "
+                    "show a live preview, or print its frame size and rate.")
+    sensor.add_argument("--device", metavar="INDEX|PATH",
+                        help="camera index, /dev/video* or /dev/v4l/by-id/... path, or a video "
+                             "file (default: the first device named GelSight)")
+    sensor.add_argument("--snapshot", metavar="FILE.png", help="write one processed image")
+    sensor.add_argument("--preview", action="store_true", help="live preview window")
+    sensor.add_argument("--frames", type=int, default=10,
+                        help="frames to read for the check / preview (0: preview until closed)")
+    sensor.add_argument("--crop", type=float, default=0.15,
+                        help="border fraction cropped (default: %(default)s)")
+    sensor.add_argument("--timeout", type=float, default=2.0,
+                        help="seconds to wait for a frame (default: %(default)s)")
+    sensor.set_defaults(func=hardware_cli.run_sensor)
+
+    calibrate = robot_sub.add_parser(
+        "calibrate", help="guide the Franka to each platform and write the calibration",
+        description="Connect to the Franka, ask for the arm to be guided by hand onto each of "
+                    "the five platforms in turn (Enter records the pose) and write the "
+                    "calibration file that `arm: {kind: franka, calibration: FILE}` names.")
+    calibrate.add_argument("--host", required=True, help="the robot's (FCI) address")
+    calibrate.add_argument("--out", required=True, metavar="FILE.yaml", help="calibration file")
+    calibrate.add_argument("--hover", type=float, default=0.03,
+                           help="hover height above each platform, m (default: %(default)s)")
+    calibrate.add_argument("--margin", type=float, default=0.10,
+                           help="workspace margin around the platforms, m (default: %(default)s)")
+    calibrate.add_argument("--force", action="store_true", help="replace an existing file")
+    calibrate.set_defaults(func=hardware_cli.run_calibrate)
+
+    run = robot_sub.choices.get("run")
+    if run is not None:
+        run.add_argument("--dry-run", action="store_true",
+                         help="print the planned arm motions and check the limits; move nothing")
+        real = run.get_default("func")
+
+        def run_or_plan(args: argparse.Namespace) -> int:
+            if args.dry_run:
+                return hardware_cli.dry_run(args.protocol, args.matched_to,
+                                            overrides=args.overrides)
+            return real(args)
+
+        run.set_defaults(func=run_or_plan)
+
+
+# --------------------------------------------------------------------------- sweeps
+
+
+def register_sweep(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot sweep SWEEP.yaml --out DIR [--address auto|HOST:PORT] [--workers N]``."""
+    sweep = robot_sub.add_parser(
+        "sweep", help="run every cell of a robot-sweep file (Ray; resumable)",
+        description="Validate every cell of a robot-sweep file, then run every trial of every "
+                    "cell (as Ray tasks, or in this process with --workers 1) and write each "
+                    "cell's records under OUT/<cell label>/robot/<run>/. A rerun skips "
+                    "finished trials.")
+    sweep.add_argument("sweep", metavar="SWEEP.yaml",
+                       help="a robot-sweep file, or the name of a shipped one "
+                            "(e.g. robot-sweep-ablation)")
+    sweep.add_argument("--out", required=True, metavar="DIR", help="data folder for the records")
+    sweep.add_argument("--address", metavar="auto|HOST:PORT",
+                       help="join a running Ray cluster (default: start a local Ray)")
+    sweep.add_argument("--workers", type=int, metavar="N",
+                       help="trials at once: 1 runs in this process without Ray; N > 1 on a "
+                            "local Ray with N CPUs (default: all CPUs), or at most N at once "
+                            "on the --address cluster")
+    sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       dest="overrides",
+                       help="set a protocol field in every cell, after the sweep's own "
+                            "(e.g. --set layouts.random.trials=2; repeatable)")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(func=run_sweep_command)
+
+
+def run_sweep_command(args: argparse.Namespace) -> int:
+    import time
+
+    from robot.execution.sweep import run_sweep
+
+    started = time.perf_counter()
+    result = run_sweep(args.sweep, args.out, workers=args.workers, address=args.address,
+                       overrides=args.overrides, progress=not args.no_progress)
+    wall = time.perf_counter() - started
+    run = sum(s.trials_run for s in result.summaries)
+    done = sum(s.trials_skipped for s in result.summaries)
+    where = "in this process" if args.workers == 1 and not args.address else "on Ray"
+    nodes = {p.node for _, p in result.placements}
+    if nodes:
+        where += f" ({len(nodes)} node(s))"
+    print(f"sweep {result.sweep.spec.name}: {len(result.sweep.cells)} cell(s), {run} trial(s) "
+          f"run {where}, {done} already done, {wall:.1f} s; records under {Path(args.out)}")
+    print("per-trial compute (sum of the rounds' compute_s) per cell:")
+    print(result.table())
+    return 0
+
+
+# --------------------------------------------------------------------------- pretraining
+
+
+def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot pretrain --out FILE [--objective simclr|supervised] ...``."""
+    from robot.fabrics.catalogue import FAMILIES
+    from robot.training.settings import PretrainSettings
+
+    d = PretrainSettings()
+    pre = robot_sub.add_parser(
+        "pretrain", help="pretrain a tactile trunk on synthetic touches (and a lab's recordings)",
+        description="Render touches of many random fabrics of every family (minus any "
+                    "--exclude-family), optionally add a lab's recordings (--replay), train "
+                    "Inception-S's trunk on them and write the weights with a model card "
+                    "(FILE and FILE.json). Same seed and thread count, same weights.")
+    pre.add_argument("--out", required=True, metavar="FILE", help="weights file to write (.pt)")
+    pre.add_argument("--objective", choices=("simclr", "supervised"), default=d.objective,
+                     help="contrastive (two touches of one fabric are positives) or fabric "
+                          "identity (default: %(default)s)")
+    pre.add_argument("--no-background", dest="background", action="store_false",
+                     help="train on raw touches (default: subtract the no-contact frame)")
+    pre.add_argument("--exclude-family", action="append", default=[], choices=tuple(FAMILIES),
+                     metavar="FAMILY", help="leave a family out (repeatable): "
+                     + ", ".join(FAMILIES))
+    pre.add_argument("--fabrics-per-structure", type=int, default=24, metavar="N",
+                     help="random fabrics drawn per structure; 0 with --replay trains on the "
+                          "recordings alone (default: %(default)s)")
+    pre.add_argument("--touches", type=int, default=8, metavar="N",
+                     help="touches per fabric (default: %(default)s)")
+    pre.add_argument("--replay", metavar="DIR",
+                     help="also train on a lab's recordings (a replay data set folder)")
+    pre.add_argument("--steps", type=int, default=d.steps, help="optimiser steps "
+                     "(default: %(default)s)")
+    pre.add_argument("--batch-fabrics", type=int, default=d.batch_fabrics, metavar="N",
+                     help="fabrics per batch, two touches each (default: %(default)s)")
+    pre.add_argument("--seed", type=int, default=0, help="seed (default: %(default)s)")
+    pre.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    pre.add_argument("--cache-dir", metavar="DIR",
+                     help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
+    pre.add_argument("--force", action="store_true", help="overwrite an existing FILE")
+    pre.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pre.set_defaults(func=run_pretrain)
+
+
+def run_pretrain(args: argparse.Namespace) -> int:
+    import shlex
+
+    import numpy as np
+    import torch
+    from tqdm import tqdm
+
+    from robot.fabrics.catalogue import FAMILIES
+    from robot.fabrics.sampler import random_catalogue
+    from robot.model.inception import ModelError
+    from robot.training.pretrain import PretrainSettings, pretrain, save_trunk
+    from robot.training.touchset import TouchSet, replay_touchset, synthetic_touchset
+
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise ModelError(f"{out}: exists; pass --force to overwrite it")
+    for name, value, least in (("--fabrics-per-structure", args.fabrics_per_structure,
+                                 0 if args.replay else 1),
+                                ("--touches", args.touches, 2), ("--steps", args.steps, 1),
+                                ("--batch-fabrics", args.batch_fabrics, 2),
+                                ("--threads", args.threads, 1)):
+        if value < least:
+            raise ModelError(f"{name} must be at least {least}")
+    structures = [s for family, members in FAMILIES.items()
+                  if family not in args.exclude_family for s in members]
+    torch.set_num_threads(args.threads)
+    parts = []
+    if args.fabrics_per_structure:
+        if not structures:
+            raise ModelError("--exclude-family left no family to pretrain on")
+        catalogue = random_catalogue(structures, args.fabrics_per_structure, args.seed)
+        print(f"pretrain: rendering {len(catalogue)} fabrics x {args.touches} touches "
+              f"({', '.join(structures)})", flush=True)
+        parts.append(synthetic_touchset(catalogue, args.touches, args.seed,
+                                        cache_dir=args.cache_dir))
+    if args.replay:
+        parts.append(replay_touchset(args.replay))
+    touches = parts[0] if len(parts) == 1 else TouchSet(
+        np.concatenate([p.images for p in parts]), parts[0].fabrics + parts[1].fabrics,
+        parts[0].families + parts[1].families, parts[0].background)
+    settings = PretrainSettings(objective=args.objective, background=args.background,
+                                steps=args.steps, batch_fabrics=args.batch_fabrics,
+                                seed=args.seed)
+    bar = tqdm(total=args.steps, desc="pretrain", disable=args.no_progress, unit="step")
+
+    def progress(step: int, loss: float) -> None:
+        bar.update(1)
+        bar.set_postfix(loss=f"{loss:.3f}")
+
+    model = pretrain(touches, settings, progress=progress)
+    bar.close()
+    model.card.update(excluded_families=sorted(args.exclude_family), threads=args.threads,
+                      fabrics_per_structure=args.fabrics_per_structure,
+                      touches_per_fabric=args.touches, replay=args.replay)
+    card = save_trunk(model, out, command=shlex.join(["tart", *getattr(args, "argv", [])]))
+    print(f"pretrain: {settings.objective}, {len(touches)} touches of {card['fabrics']} fabrics, "
+          f"{settings.steps} steps, final loss {card['final_loss']:.3f} -> {out} "
+          f"({card['bytes'] / 1e6:.1f} MB, sha256 {card['sha256'][:12]})")
+    return 0
+
+
+# --------------------------------------------------------------------------- supervised experiment
+
+
+def register_classify(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot classify --out DATA_DIR [--models ...] [--runs N] ...``."""
+    from robot.training.settings import ClassifySettings
+
+    d = ClassifySettings()
+    cls = robot_sub.add_parser(
+        "classify", help="the paper's supervised experiment (Fig. 2): models trained on N "
+                         "fabrics from 10 touches each",
+        description="Train each model (every layer, no dropout) on train touches per fabric "
+                    "and record training and validation accuracy every --eval-every steps, "
+                    "for --runs runs, into DATA_DIR/robot/classify/fig2_classify.tsv; "
+                    "tart analyze DATA_DIR draws the paper's two panels.")
+    cls.add_argument("--out", required=True, metavar="DATA_DIR", help="data folder")
+    cls.add_argument("--models", default="inception-s,inception-ri",
+                     help="comma-separated: inception-s, inception-ri, inception-pt (needs "
+                          "--imagenet-weights), inception-tactile (needs --trunk) "
+                          "(default: %(default)s)")
+    cls.add_argument("--imagenet-weights", metavar="FILE",
+                     help="torchvision inception_v3 ImageNet weights (for inception-pt)")
+    cls.add_argument("--trunk", metavar="FILE", default="tactile-v1",
+                     help="a trunk from tart robot pretrain, or a packaged trunk's name, for "
+                          "inception-tactile (default: %(default)s)")
+    cls.add_argument("--replay", metavar="DIR", help="a recorded data set instead of the "
+                     "synthetic fabrics")
+    cls.add_argument("--runs", type=int, default=d.runs, help="runs per model (default: "
+                     "%(default)s)")
+    cls.add_argument("--train", type=int, default=d.train_per_fabric, metavar="N",
+                     help="training touches per fabric (default: %(default)s)")
+    cls.add_argument("--val", type=int, default=d.val_per_fabric, metavar="N",
+                     help="validation touches per fabric (default: %(default)s)")
+    cls.add_argument("--steps", type=int, default=d.steps, help="training steps (default: "
+                     "%(default)s)")
+    cls.add_argument("--eval-every", type=int, default=d.eval_every, metavar="N",
+                     help="steps between two evaluations (default: %(default)s)")
+    cls.add_argument("--input-size", metavar="RxC",
+                     help="model input, rows x columns (default: "
+                          f"{'x'.join(map(str, d.input_size))}, or 96x128 when an Inception-v3 "
+                          "model is asked for; the paper: 240x320, on a GPU)")
+    cls.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    cls.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    cls.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_catalogue_args(cls)
+    cls.set_defaults(func=run_classify)
+
+
+def _classify_key(args: argparse.Namespace, settings, fabrics: list[str]) -> dict:
+    """What makes two classify calls' runs comparable (the runs and models may differ)."""
+    from dataclasses import asdict
+
+    key = {k: v for k, v in asdict(settings).items() if k != "runs"}
+    key["input_size"] = list(key["input_size"])
+    return {"settings": key, "fabrics": list(fabrics),
+            "touches": str(Path(args.replay).resolve()) if args.replay
+            else f"synthetic:{args.catalogue or 'wovens'}",
+            "trunk": args.trunk, "imagenet_weights": args.imagenet_weights}
+
+
+def _earlier_classify_runs(target: Path, key: dict) -> pd.DataFrame:
+    """The runs already in ``target`` if they were made with ``key``; writes the key if new."""
+    import json
+
+    import pandas as pd
+
+    from protocols import TartError
+    from protocols.atomic import atomic_write_text
+    from protocols.records import CLASSIFY_COLUMNS as COLUMNS
+
+    meta = target.with_suffix(".json")
+    if not target.exists():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(meta, json.dumps(key, indent=1) + "\n")
+        return pd.DataFrame(columns=list(COLUMNS))
+    try:
+        earlier = json.loads(meta.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        earlier = None
+    if earlier != key:
+        what = "it has no readable settings file" if not isinstance(earlier, dict) else \
+            "; ".join(_differences(earlier, key))
+        raise TartError(f"{target}: made with other settings ({what}); choose another --out "
+                        "to keep both")
+    return pd.read_csv(target, sep="\t")
+
+
+def _differences(earlier: dict, now: dict) -> list[str]:
+    flat = {**earlier.get("settings", {}), **{k: v for k, v in earlier.items() if k != "settings"}}
+    here = {**now["settings"], **{k: v for k, v in now.items() if k != "settings"}}
+    return [f"{k} {flat.get(k)!r} there, {here.get(k)!r} here" for k in here
+            if flat.get(k) != here.get(k)]
+
+
+def _final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
+    """Per model, at its last step: runs and train / validation accuracy (mean, SD over runs).
+
+    The command's own summary line; ``tart analyze`` reports the record in full.
+    """
+    import pandas as pd
+
+    last = record[record["step"] == record.groupby("model")["step"].transform("max")]
+    wide = last.pivot_table(index=["model", "run"], columns="split", values="accuracy")
+    by_model = wide.groupby(level="model", sort=False)
+    return pd.DataFrame({"runs": by_model.size(), "train_mean": by_model["train"].mean(),
+                         "train_sd": by_model["train"].std(), "val_mean": by_model["val"].mean(),
+                         "val_sd": by_model["val"].std()}).reset_index()
+
+
+def run_classify(args: argparse.Namespace) -> int:
+    import pandas as pd
+    import torch
+    from tqdm import tqdm
+
+    from protocols.atomic import atomic_write_text
+    from robot.model.inception import ModelError
+    from robot.model.learner import resolve_device
+    from robot.training.classify_experiment import (
+        CLASSIFY_MODELS,
+        ClassifySettings,
+        run_classification,
+    )
+
+    models = [m.strip() for m in args.models.split(",") if m.strip()]
+    unknown = [m for m in models if m not in CLASSIFY_MODELS]
+    if unknown or not models:
+        raise ModelError(f"--models: unknown {', '.join(unknown) or '(none given)'} "
+                         f"(known: {', '.join(CLASSIFY_MODELS)})")
+    v3 = any(m in ("inception-ri", "inception-pt") for m in models)
+    default = "96x128" if v3 else "x".join(map(str, ClassifySettings().input_size))
+    size = args.input_size or default
+    try:
+        rows, cols = (int(v) for v in size.lower().split("x"))
+    except ValueError:
+        raise ModelError(f"--input-size: expected ROWSxCOLS, got {size!r}") from None
+    for name, value, least in (("--runs", args.runs, 1), ("--train", args.train, 1),
+                               ("--val", args.val, 1), ("--steps", args.steps, 1),
+                               ("--eval-every", args.eval_every, 1),
+                               ("--input-size", min(rows, cols), 48),
+                               ("--threads", args.threads, 1)):
+        if value < least:
+            raise ModelError(f"{name} must be at least {least}")
+    small = [m for m in models if m in ("inception-ri", "inception-pt") and min(rows, cols) < 75]
+    if small:
+        raise ModelError(f"--input-size {rows}x{cols}: {', '.join(small)} (Inception-v3) needs "
+                         "at least 75x75")
+    resolve_device(args.device)
+    if args.replay:
+        from robot.sensors.replay import ReplaySensor
+
+        sensor = ReplaySensor(args.replay, min_samples=args.train + args.val)
+        fabrics = _fabric_list(args.fabrics) or list(sensor.fabrics)
+    else:
+        sensor, fabrics = _sensor_and_fabrics(args)
+    torch.set_num_threads(args.threads)
+    settings = ClassifySettings(train_per_fabric=args.train, val_per_fabric=args.val,
+                                steps=args.steps, eval_every=args.eval_every,
+                                input_size=(rows, cols), runs=args.runs, seed=args.seed,
+                                device=args.device)
+    target = Path(args.out) / "robot" / "classify" / "fig2_classify.tsv"
+    record = _earlier_classify_runs(target, _classify_key(args, settings, fabrics))
+    done = set(zip(record["model"], record["run"].astype(int), strict=True))
+    todo = sum((m, r) not in done for m in models for r in range(args.runs))
+    if done:
+        print(f"classify: {len(done)} runs already in {target}; {todo} to go")
+    bar = tqdm(total=todo, desc="classify", unit="run", disable=args.no_progress)
+
+    def write(part: pd.DataFrame) -> None:  # every finished run is on disk before the next
+        nonlocal record
+        record = pd.concat([record, part], ignore_index=True) if len(record) else part
+        atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
+        bar.update(1)
+
+    run_classification(sensor, fabrics, models, settings, imagenet_weights=args.imagenet_weights,
+                       trunk=args.trunk, skip=done, on_run=write)
+    bar.close()
+    record = record[record["model"].isin(models) & (record["run"] < args.runs)]
+    final = _final_accuracy(record)
+    print(f"classify: {len(fabrics)} fabrics, {args.train} training and {args.val} validation "
+          f"touches each, {args.steps} steps, input {rows}x{cols} -> {target}")
+    for row in final.itertuples(index=False):
+        print(f"  {row.model:18s} validation {100 * row.val_mean:5.1f}% ± {100 * row.val_sd:4.1f} "
+              f"(training {100 * row.train_mean:5.1f}%), {row.runs} runs")
+    return 0

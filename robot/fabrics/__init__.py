@@ -1,0 +1,3 @@
+"""Synthetic fabrics: the woven catalogue and the other families (knits, piles, nonwovens), their
+shared textile geometry, and the fabric sampler.
+"""

@@ -1,0 +1,313 @@
+"""The robot's trial loop, and the resumable writing of its records.
+
+One trial (ARCHITECTURE.md, "Robot method"): touch objects 0-4 once each, train
+the learner, predict (round 0); then, round by round, let the strategy pick a
+comparison, touch it, train 10 more epochs and predict again, until the budget
+is spent. The trial's response is the last prediction.
+
+A trial's trajectory up to round ``r`` does not depend on the budget (the
+same seed draws the same poses, weights, batches and masks in the same order),
+so :func:`run_trial` runs once to the largest of several budgets and cuts the
+records for each smaller one: a budget-7 run is exactly the first two rounds
+of the budget-9 run with the same seed (tested).
+
+:class:`RunRecords` keeps a run's three tables on disk. After every finished
+trial it rewrites rounds, touches and then trials, each atomically; the trials
+table is the commit record. On a rerun, trials already in every run's trials
+table are skipped, and rows of any trial that is not are dropped, so a killed
+run loses at most the trial in progress.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from protocols import (
+    ROUNDS,
+    TOUCHES,
+    TRIALS,
+    RoundRecord,
+    TouchRecord,
+    TrialRecord,
+    read_sidecar,
+    read_table,
+    records_from_frame,
+    robot_path,
+    write_table,
+)
+from robot.arm.interface import Arm, NoArm
+from robot.core.budget import check_budgets
+from robot.core.seeds import TrialSeeds
+from robot.model.learner import Learner, LearnerSettings
+from robot.sensors.interface import PoseLimits, Sensor, sample_pose
+from robot.strategies import Strategy, mean_entropy
+
+__all__ = ["Layout", "RunRecords", "TrialOutcome", "run_trial", "trajectory_id"]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One trial's layout: the reference fabric, the four comparisons, the match."""
+
+    trial: int
+    reference: str
+    comparisons: tuple[str, str, str, str]
+    match_position: int
+    design_trial: int | None = None
+
+    def fabric(self, platform: int) -> str:
+        return self.reference if platform == 0 else self.comparisons[platform - 1]
+
+
+@dataclass
+class TrialOutcome:
+    """The records of one trial at one budget."""
+
+    budget: int
+    trial: TrialRecord
+    touches: list[TouchRecord] = field(default_factory=list)
+    rounds: list[RoundRecord] = field(default_factory=list)
+    trajectory: str = ""
+    budget_raised: bool = False
+
+
+def trajectory_id(layout: Layout, strategy: str, seeds: TrialSeeds) -> str:
+    """A short hash naming one trajectory: two trials with the same id replay each other.
+
+    The analysis counts independent evidence by it (two runs that replay one
+    trajectory are one sample). Budgets are left out: a smaller budget is a
+    prefix of the same trajectory.
+
+    Examples
+    --------
+    >>> from robot.core.seeds import trial_seeds
+    >>> lay = Layout(1, "A", ("A", "B", "C", "D"), 1)
+    >>> trajectory_id(lay, "variance", trial_seeds(0, 0, None, 1)) == trajectory_id(
+    ...     lay, "variance", trial_seeds(0, 0, "01", 1))
+    False
+    """
+    from robot.core.cache import touch_key
+
+    return touch_key(reference=layout.reference, comparisons=list(layout.comparisons),
+                     strategy=strategy, seeds=[seeds.pose, seeds.learner, seeds.strategy,
+                                               seeds.sensor])[:16]
+
+
+def _round_record(agent: str, layout: Layout, round_index: int, n_touches: int,
+                  touched: int | None, probs: np.ndarray, strategy_var: np.ndarray,
+                  compute_s: float) -> RoundRecord:
+    mean = probs.mean(axis=(0, 1))
+    mean = mean / mean.sum()
+    prediction = int(np.argmax(mean)) + 1
+    return RoundRecord(
+        agent=agent, trial=layout.trial, round=round_index, n_touches=n_touches,
+        touched=touched, prediction=prediction,
+        p_1=float(mean[0]), p_2=float(mean[1]), p_3=float(mean[2]), p_4=float(mean[3]),
+        var_1=float(strategy_var[0]), var_2=float(strategy_var[1]),
+        var_3=float(strategy_var[2]), var_4=float(strategy_var[3]),
+        entropy=mean_entropy(probs), correct=int(prediction == layout.match_position),
+        compute_s=float(compute_s),
+    )
+
+
+def run_trial(
+    layout: Layout,
+    *,
+    strategy: Strategy,
+    budgets: Sequence[int],
+    settings: LearnerSettings,
+    sensor: Sensor,
+    seeds: TrialSeeds,
+    agents: Sequence[str],
+    matched_to: str | None = None,
+    arm: Arm | None = None,
+    pose_limits: PoseLimits | None = None,
+) -> list[TrialOutcome]:
+    """Run one trial to ``max(budgets)`` and return its records for each budget.
+
+    Parameters
+    ----------
+    layout
+        The trial's fabrics.
+    strategy
+        The acquisition strategy. YOTO never touches after the initial five,
+        so its only budget is 5 (:func:`robot.core.budget.strategy_budgets`).
+    budgets
+        Total touches, the initial five included (each >= 5).
+    settings
+        The learner's settings.
+    sensor
+        The tactile data source.
+    seeds
+        The trial's seeds (:func:`robot.core.seeds.trial_seeds`): poses, learner,
+        strategy, sensor noise.
+    agents
+        Run agent label for each budget (also the session label of its records).
+    matched_to
+        Participant a matched run copies (``matched_to`` column).
+    arm
+        Moves and presses (default :class:`~robot.arm.interface.NoArm`).
+    pose_limits
+        Ranges of the touch poses.
+
+    Returns
+    -------
+    list of TrialOutcome
+        In the order of ``budgets``. Each round record's ``compute_s`` is that
+        round's decision latency: the strategy's choice, the model update and
+        the prediction (round 0: the initial update and prediction).
+    """
+    import time
+
+    if len(agents) != len(budgets):
+        raise ValueError("one agent label per budget")
+    check_budgets(budgets)
+    arm = arm or NoArm()
+    pose_rng = seeds.pose_rng()
+    sensor.reset(seed=seeds.sensor)
+    strategy.reset(seed=seeds.strategy)
+    learner = Learner(settings, seeds.learner, background=sensor.no_contact_frame)
+    top = max(budgets)
+
+    # (object, onset, duration, force at capture, peak force, threshold, depth): the last four
+    # are what a hardware arm measured (reading metadata), None for synthetic and replay touches
+    touches: list[tuple[Any, ...]] = []
+    clock = 0.0
+
+    def touch(platform: int) -> None:
+        nonlocal clock
+        pose = sample_pose(pose_rng, pose_limits, platform=platform)
+        fabric = layout.fabric(platform)
+        reading, duration = arm.touch(platform, pose, lambda: sensor.touch(fabric, pose))
+        learner.observe(platform, reading.image)
+        pressed = [reading.metadata.get(k) if reading.metadata.get("arm") else None
+                   for k in ("force_n", "peak_force_n", "force_threshold_n", "depth_mm")]
+        touches.append((platform, clock, float(duration), *pressed))
+        clock += float(duration)
+
+    for platform in range(5):
+        touch(platform)
+    rounds: list[tuple[int | None, np.ndarray, float]] = []  # (touched, probs, compute_s)
+    started = time.perf_counter()
+    learner.update(settings.epochs_initial)
+    probs = learner.predict()
+    rounds.append((None, probs, time.perf_counter() - started))
+    for _ in range(5, top):
+        started = time.perf_counter()
+        choice = strategy.select(probs)
+        chosen = time.perf_counter()
+        touch(choice)
+        resumed = time.perf_counter()
+        learner.update(settings.epochs_per_round)
+        probs = learner.predict()
+        rounds.append((choice, probs, (chosen - started) + (time.perf_counter() - resumed)))
+
+    outcomes = []
+    for agent, budget in zip(agents, budgets, strict=True):
+        round_records = [
+            _round_record(agent, layout, r, 5 + r, rounds[r][0], rounds[r][1],
+                          rounds[r][1].var(axis=0).mean(axis=0), rounds[r][2])
+            for r in range(budget - 5 + 1)
+        ]
+        final = round_records[-1]
+        touch_records = [TouchRecord(agent=agent, session=agent, trial=layout.trial,
+                                     onset=onset, duration=duration, object=obj,
+                                     source="robot", force_n=force, peak_force_n=peak,
+                                     force_threshold_n=threshold, depth_mm=depth)
+                         for obj, onset, duration, force, peak, threshold, depth
+                         in touches[:budget]]
+        last = touches[budget - 1]
+        trial = TrialRecord(
+            agent=agent, agent_kind="robot", strategy=strategy.name, matched_to=matched_to,
+            session=agent, trial=layout.trial, design_trial=layout.design_trial,
+            reference=layout.reference, comparison_1=layout.comparisons[0],
+            comparison_2=layout.comparisons[1], comparison_3=layout.comparisons[2],
+            comparison_4=layout.comparisons[3], match_position=layout.match_position,
+            response=final.prediction, correct=final.correct, n_touches=budget,
+            response_time=last[1] + last[2],
+        )
+        outcomes.append(TrialOutcome(budget, trial, touch_records, round_records,
+                                     trajectory_id(layout, strategy.name, seeds)))
+    return outcomes
+
+
+class RunRecords:
+    """The trials, touches and rounds tables of one robot run, kept on disk.
+
+    Parameters
+    ----------
+    root
+        Data folder; files go to ``root/robot/<run>/run-<run>_task-fabric4afc_<suffix>.tsv``.
+    run
+        The run label (letters and digits), also the agent and session label.
+    provenance
+        Merged into every sidecar (seed, protocol, settings).
+
+    Besides the provenance, the sidecars hold two keys per finished trial:
+    ``trajectories`` (trial → :func:`trajectory_id`, so the analysis can count
+    independent trajectories) and ``raised_budgets`` (the matched trials whose
+    participant used fewer than five touches).
+    """
+
+    def __init__(self, root: str | Path, run: str, provenance: dict[str, Any] | None = None):
+        self.root = Path(root)
+        self.run = run
+        self.provenance = provenance or {}
+        self.paths = {name: robot_path(self.root, run, schema.suffix)
+                      for name, schema in (("trials", TRIALS), ("touches", TOUCHES),
+                                           ("rounds", ROUNDS))}
+        self.trials: list[TrialRecord] = []
+        self.touches: list[TouchRecord] = []
+        self.rounds: list[RoundRecord] = []
+        self.trajectories: dict[int, str] = {}
+        self.raised: set[int] = set()
+        if self.paths["trials"].exists():
+            self.trials = records_from_frame(read_table(self.paths["trials"], TRIALS), TRIALS)
+            sidecar = read_sidecar(self.paths["trials"]).get("Provenance", {})
+            self.trajectories = {int(k): str(v)
+                                 for k, v in sidecar.get("trajectories", {}).items()}
+            self.raised = {int(t) for t in sidecar.get("raised_budgets", [])}
+            for name, schema in (("touches", TOUCHES), ("rounds", ROUNDS)):
+                if self.paths[name].exists():
+                    rows = records_from_frame(read_table(self.paths[name], schema), schema)
+                    setattr(self, name, rows)
+
+    @property
+    def finished(self) -> set[int]:
+        """Trial numbers whose trial record is on disk."""
+        return {t.trial for t in self.trials}
+
+    def keep_only(self, trials: set[int]) -> None:
+        """Forget the rows of every trial not in ``trials`` (an interrupted trial)."""
+        self.trials = [t for t in self.trials if t.trial in trials]
+        self.touches = [t for t in self.touches if t.trial in trials]
+        self.rounds = [r for r in self.rounds if r.trial in trials]
+        self.trajectories = {t: v for t, v in self.trajectories.items() if t in trials}
+        self.raised &= trials
+
+    def commit(self, outcome: TrialOutcome) -> None:
+        """Add one finished trial and rewrite the tables (rounds, touches, then trials)."""
+        trial = outcome.trial.trial
+        self.keep_only(self.finished - {trial})
+        self.trials.append(outcome.trial)
+        self.touches.extend(outcome.touches)
+        self.rounds.extend(outcome.rounds)
+        self.trajectories[trial] = outcome.trajectory
+        if outcome.budget_raised:
+            self.raised.add(trial)
+        order = sorted(range(len(self.trials)), key=lambda i: self.trials[i].trial)
+        self.trials = [self.trials[i] for i in order]
+        self.touches.sort(key=lambda t: (t.trial, t.onset))
+        self.rounds.sort(key=lambda r: (r.trial, r.round))
+        provenance = {**self.provenance,
+                      "trajectories": {str(t): self.trajectories[t]
+                                       for t in sorted(self.trajectories)},
+                      "raised_budgets": sorted(self.raised)}
+        write_table(self.paths["rounds"], self.rounds, ROUNDS, provenance)
+        write_table(self.paths["touches"], self.touches, TOUCHES, provenance)
+        write_table(self.paths["trials"], self.trials, TRIALS, provenance)

@@ -1,0 +1,321 @@
+"""Synthetic GelSight Mini touches of fabrics (the embedded default sensor).
+
+A touch takes the fabric's height map (:func:`robot.fabrics.catalogue.swatch`), cuts the
+sensor's 320×240 field of view out of it at the pose's offset and yaw
+(bilinear resampling), squashes its highest 1 % (cloth is compliant: a slub
+or a stray fibre does not hold the gel off the rest), presses it ``depth_mm``
+into the simulated gel and renders the GelSight Mini image with taxim's Mini
+calibration (JAX backend on the CPU). Then the sensor's noise is added: a per-touch light gain
+(``render.gain_jitter``) and pixel noise (``render.noise_sd`` grey levels).
+
+Everything random about a touch is a function of the fabric's parameters and
+the pose (the noise generator is seeded from the touch's cache key), so a
+touch is a pure function of ``(fabric, pose)``: the same seeded poses give the
+same images in any process, and rendered touches can be cached on disk
+(:class:`robot.core.cache.TouchCache`). The cache key hashes the renderer version,
+the fabric's physical parameters (:attr:`FabricParams.param_hash`), the render
+settings and the pose, so editing a fabric in the catalogue re-renders it and
+only it.
+
+taxim's contact-boundary shadows are off by default: a fabric covers the whole
+field of view, so there is almost no boundary to shade, and they cost ~8× the
+render time. Turn them on with ``render: {shadow: true}`` in the catalogue.
+
+Examples
+--------
+>>> import numpy as np, tempfile
+>>> from robot.sensors.interface import sample_pose
+>>> sensor = SyntheticSensor(cache_dir=tempfile.mkdtemp())  # doctest: +SKIP
+>>> reading = sensor.touch("F01", sample_pose(np.random.default_rng(0)))  # doctest: +SKIP
+>>> reading.image.shape, reading.image.dtype  # doctest: +SKIP
+((240, 320, 3), dtype('uint8'))
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import map_coordinates
+
+from robot.core.cache import TouchCache, touch_key
+from robot.core.errors import SensorError
+from robot.fabrics.catalogue import (
+    MM_PER_PX,
+    SWATCH_PX,
+    AnyFabric,
+    Catalogue,
+    load_catalogue,
+    swatch,
+)
+from robot.sensors.interface import (
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
+    Sensor,
+    TactileReading,
+    TouchPose,
+    simulated_duration,
+)
+
+__all__ = [
+    "BATCH",
+    "MAX_OFFSET_MM",
+    "RENDERER_VERSION",
+    "SyntheticSensor",
+    "no_contact_image",
+    "render_touch",
+    "render_touches",
+]
+
+RENDERER_VERSION = "tart-synthetic-2"
+"""Bump whenever the height-map model, the cropping or the rendering changes:
+it is part of every cache key, so old cached touches are never reused."""
+
+MAX_OFFSET_MM = (SWATCH_PX / 2 - math.hypot(IMAGE_WIDTH, IMAGE_HEIGHT) / 2 - 2) * MM_PER_PX
+"""Largest pose offset (mm) whose rotated field of view stays on the fabric sample."""
+
+COMPLIANCE_PERCENTILE = 99.0
+COMPLIANCE_SLOPE = np.float32(0.25)
+"""Heights above this percentile of the field of view are compressed by this slope."""
+
+_TAXIM: Any = None
+
+
+def _taxim() -> Any:
+    """The shared taxim renderer (built once per process: it loads ~75 MB of calibration)."""
+    global _TAXIM
+    if _TAXIM is None:
+        try:
+            from taxim import CALIB_GELSIGHT_MINI, Taxim
+        except ImportError as exc:  # pragma: no cover - depends on the install
+            raise SensorError("the synthetic sensor needs taxim and jax: "
+                              "pip install 'tart-suite[sim]'") from exc
+        # taxim's gradients are in pixels of its 640x480 calibration; at 320x240
+        # one output pixel spans 2 * pixmm, so pixmm = MM_PER_PX / 2.
+        with warnings.catch_warnings():  # taxim 1.4 passes device= to jax.jit (deprecated)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            _TAXIM = Taxim(calib_folder=CALIB_GELSIGHT_MINI, backend="jax", device="cpu",
+                           params={"sensor": {"pixmm": MM_PER_PX / 2}})
+    return _TAXIM
+
+
+def _field_of_view(height: np.ndarray, pose: TouchPose) -> np.ndarray:
+    """The 240x320 patch of ``height`` under the sensor at ``pose`` (bilinear)."""
+    rows, cols = np.mgrid[0:IMAGE_HEIGHT, 0:IMAGE_WIDTH].astype(np.float64)
+    rows -= (IMAGE_HEIGHT - 1) / 2.0
+    cols -= (IMAGE_WIDTH - 1) / 2.0
+    yaw = math.radians(pose.yaw_deg)
+    c, s = math.cos(yaw), math.sin(yaw)
+    centre_r = (height.shape[0] - 1) / 2.0 + pose.y_mm / MM_PER_PX
+    centre_c = (height.shape[1] - 1) / 2.0 + pose.x_mm / MM_PER_PX
+    src_r = c * rows - s * cols + centre_r
+    src_c = s * rows + c * cols + centre_c
+    return map_coordinates(height, [src_r, src_c], order=1, mode="nearest").astype(np.float32)
+
+
+BATCH = 8
+"""Touches rendered together by :meth:`SyntheticSensor.touch_many` (a fixed size,
+so JAX compiles the batched renderer once; short batches are padded)."""
+
+
+def _pressed_height(params: AnyFabric, pose: TouchPose) -> np.ndarray:
+    """taxim's height map (mm; smaller = nearer the camera) of ``params`` pressed at ``pose``."""
+    if math.hypot(pose.x_mm, pose.y_mm) > MAX_OFFSET_MM + 1e-9:
+        raise SensorError(f"touch pose: offset ({pose.x_mm:.2f}, {pose.y_mm:.2f}) mm is off "
+                          f"the {SWATCH_PX * MM_PER_PX:.1f} mm fabric sample "
+                          f"(at most {MAX_OFFSET_MM:.2f} mm from its centre)")
+    height = _field_of_view(swatch(params), pose)
+    # Cloth is compliant: the few highest points (slubs, stray fibres) are squashed
+    # rather than holding the whole gel off the rest of the field of view.
+    top = np.float32(np.percentile(height, COMPLIANCE_PERCENTILE))
+    height = np.where(height > top, top + COMPLIANCE_SLOPE * (height - top), height)
+    # taxim's convention: smaller = nearer the camera, 0 = the gel's furthest point.
+    # Pressing depth_mm puts the fabric's top depth_mm into the gel (what taxim's
+    # own press_depth does, done here so that a batch can mix depths).
+    return (height.max() - height - np.float32(pose.depth_mm)).astype(np.float32)
+
+
+def _sensor_noise(image: np.ndarray, *, noise_sd: float, gain_jitter: float,
+                  noise_seed: int) -> np.ndarray:
+    """The Mini's light gain and pixel noise on a [0, 1] float render; uint8 out."""
+    rng = np.random.default_rng(noise_seed)
+    gain = 1.0 + gain_jitter * rng.standard_normal()
+    out = image.astype(np.float32) * np.float32(255.0 * gain)
+    if noise_sd > 0:
+        out += rng.standard_normal(out.shape, dtype=np.float32) * np.float32(noise_sd)
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def render_touches(
+    touches: list[tuple[AnyFabric, TouchPose, int]], *, noise_sd: float = 1.5,
+    gain_jitter: float = 0.02, shadow: bool = False,
+) -> list[np.ndarray]:
+    """Render ``(params, pose, noise_seed)`` touches, :data:`BATCH` at a time.
+
+    Every image equals what :func:`render_touch` gives for the same touch: the
+    renderer maps each image of a batch independently (``jax.vmap``).
+    """
+    images: list[np.ndarray] = []
+    for start in range(0, len(touches), BATCH):
+        chunk = touches[start:start + BATCH]
+        heights = [_pressed_height(params, pose) for params, pose, _ in chunk]
+        if len(chunk) > 1:
+            heights += [heights[-1]] * (BATCH - len(chunk))
+            rendered = np.asarray(_taxim().render(np.stack(heights), with_shadow=shadow))
+        else:
+            rendered = np.asarray(_taxim().render(heights[0], with_shadow=shadow))[None]
+        for (_, _, seed), image in zip(chunk, rendered, strict=False):
+            images.append(_sensor_noise(image, noise_sd=noise_sd, gain_jitter=gain_jitter,
+                                        noise_seed=seed))
+    return images
+
+
+def render_touch(params: AnyFabric, pose: TouchPose, *, noise_sd: float = 1.5,
+                 gain_jitter: float = 0.02, shadow: bool = False,
+                 noise_seed: int = 0) -> np.ndarray:
+    """Render one GelSight Mini image (uint8, 240x320x3) of ``params`` at ``pose``.
+
+    Parameters
+    ----------
+    params
+        The fabric.
+    pose
+        Where and how deep to press; ``hypot(x_mm, y_mm)`` must not exceed
+        :data:`MAX_OFFSET_MM`.
+    noise_sd, gain_jitter
+        Pixel noise SD (grey levels) and SD of the per-touch light gain.
+    shadow
+        Use taxim's contact-boundary shadows.
+    noise_seed
+        Seed of the noise.
+    """
+    return render_touches([(params, pose, noise_seed)], noise_sd=noise_sd,
+                          gain_jitter=gain_jitter, shadow=shadow)[0]
+
+
+def no_contact_image(settings: Any = None) -> np.ndarray:
+    """The Mini's frame with nothing pressed into the gel (uint8, 240x320x3, no noise):
+    the background a touch is compared with when it is background-subtracted.
+
+    ``settings`` is the catalogue's render settings (only ``shadow`` matters here).
+    """
+    shadow = bool(getattr(settings, "shadow", False))
+    flat = np.full((IMAGE_HEIGHT, IMAGE_WIDTH), 1.0, dtype=np.float32)  # 1 mm clear of the gel
+    rendered = np.asarray(_taxim().render(flat, with_shadow=shadow))
+    return np.clip(np.rint(rendered * 255.0), 0, 255).astype(np.uint8)
+
+
+class SyntheticSensor(Sensor):
+    """GelSight Mini touches of the fabrics of a catalogue, rendered with taxim.
+
+    Parameters
+    ----------
+    catalogue
+        A :class:`~robot.fabrics.catalogue.Catalogue`, a path to a catalogue YAML, a
+        packaged catalogue's name (``"wovens"``, ``"families"``), or ``None``
+        for the packaged 25-fabric woven catalogue.
+    cache_dir
+        Where rendered touches are cached (default
+        :func:`robot.core.cache.default_cache_dir`).
+    use_cache
+        ``False`` renders every touch afresh and writes nothing.
+    dwell_s, press_speed_mm_s
+        The simulated touch duration is ``dwell_s + 2 * depth_mm / press_speed_mm_s``
+        (press, dwell, release), as an arm pressing at that speed would take.
+    """
+
+    name = "synthetic"
+
+    def __init__(self, catalogue: Catalogue | str | Path | None = None, *,
+                 cache_dir: str | Path | None = None, use_cache: bool = True,
+                 dwell_s: float = 1.0, press_speed_mm_s: float = 2.0):
+        if not isinstance(catalogue, Catalogue):
+            catalogue = load_catalogue(catalogue)
+        if dwell_s < 0 or press_speed_mm_s <= 0:
+            raise SensorError("synthetic sensor: dwell_s must be >= 0 and press_speed_mm_s > 0")
+        self.catalogue = catalogue
+        self.cache = TouchCache(cache_dir) if use_cache else None
+        self.dwell_s = float(dwell_s)
+        self.press_speed_mm_s = float(press_speed_mm_s)
+        self.hits = 0
+        self.misses = 0
+
+    @property
+    def fabrics(self) -> tuple[str, ...]:
+        return tuple(self.catalogue)
+
+    @staticmethod
+    def _rounded(pose: TouchPose) -> TouchPose:
+        """The pose as rendered and keyed: to 1e-6 deg / mm, so a key names one image."""
+        return TouchPose(yaw_deg=round(pose.yaw_deg, 6), x_mm=round(pose.x_mm, 6),
+                         y_mm=round(pose.y_mm, 6), depth_mm=round(pose.depth_mm, 6))
+
+    def key(self, fabric: str, pose: TouchPose) -> str:
+        """The cache key of a touch (renderer, fabric parameters, render settings, pose)."""
+        params = self._params(fabric)
+        r = self._rounded(pose)
+        return touch_key(
+            renderer=RENDERER_VERSION,
+            fabric=params.param_hash,
+            render=self.catalogue.render.model_dump(),
+            pose=[r.yaw_deg, r.x_mm, r.y_mm, r.depth_mm],
+        )
+
+    def _params(self, fabric: str) -> AnyFabric:
+        try:
+            return self.catalogue[fabric]
+        except KeyError:
+            known = ", ".join(self.catalogue)
+            where = self.catalogue.path or self.catalogue.name
+            raise SensorError(f"fabric {fabric!r} is not in the catalogue {where} "
+                              f"(known: {known})") from None
+
+    def no_contact_frame(self) -> np.ndarray:
+        """taxim's GelSight Mini frame with nothing pressed (see :func:`no_contact_image`)."""
+        return no_contact_image(self.catalogue.render)
+
+    def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
+        return self.touch_many([(fabric, pose)])[0]
+
+    def touch_many(self, requests: Sequence[tuple[str, TouchPose]]) -> list[TactileReading]:
+        """Touches of several ``(fabric, pose)`` pairs; the cache misses are rendered in
+        batches (about 3x faster per image than one at a time on a 2-core CPU)."""
+        requests = list(requests)
+        params = [self._params(fabric) for fabric, _ in requests]
+        keys = [self.key(fabric, pose) for fabric, pose in requests]
+        images: list[np.ndarray | None] = [
+            self.cache.get(key) if self.cache is not None else None for key in keys]
+        cached = [image is not None for image in images]
+        missing = [i for i, image in enumerate(images) if image is None]
+        if missing:
+            settings = self.catalogue.render
+            rendered = render_touches(
+                [(params[i], self._rounded(requests[i][1]), int(keys[i][:16], 16))
+                 for i in missing],
+                noise_sd=settings.noise_sd, gain_jitter=settings.gain_jitter,
+                shadow=settings.shadow)
+            for i, image in zip(missing, rendered, strict=True):
+                images[i] = image
+                if self.cache is not None:
+                    self.cache.put(keys[i], image)
+        self.misses += len(missing)
+        self.hits += len(requests) - len(missing)
+        readings = []
+        for (fabric, pose), p, image, hit in zip(requests, params, images, cached, strict=True):
+            assert image is not None
+            duration = simulated_duration(pose, dwell_s=self.dwell_s,
+                                          press_speed_mm_s=self.press_speed_mm_s)
+            metadata = {
+                "fabric": fabric,
+                "pose": pose.as_dict(),
+                "source": self.name,
+                "cached": hit,
+                "fabric_hash": p.param_hash,
+                "renderer": RENDERER_VERSION,
+            }
+            readings.append(TactileReading(image=image, duration=duration, metadata=metadata))
+        return readings

@@ -1,0 +1,3 @@
+"""Looking at a catalogue through a sensor: contact sheets and the texture-feature difficulty
+survey.
+"""
