@@ -65,8 +65,8 @@ def register_power(subparsers: argparse._SubParsersAction) -> None:
     power.add_argument("--trials", type=int, default=32, help="trials per participant")
     power.add_argument("--humans", type=float, default=0.669,
                        help="participants' mean accuracy (default: the paper's 0.669)")
-    power.add_argument("--humans-sd", type=float, default=0.075,
-                       help="SD of participants' accuracies (default: %(default)s)")
+    power.add_argument("--humans-sd", type=float, default=0.1693,
+                       help="SD of participants' accuracies (default: the paper's 0.1693)")
     power.add_argument("--robot", type=float, default=0.90,
                        help="the strategy's mean accuracy (default: Variance's 0.90)")
     power.add_argument("--robot-sd", type=float, default=0.0,

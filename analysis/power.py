@@ -26,6 +26,16 @@ with a one-sample t-test and a Wilcoxon test of ``d_i = 0``. ``js_sd`` is the
 between-participant SD of that difference — measure it on a pilot (or on
 simulated participants) and give it.
 
+**Defaults: the paper's human study** (section IV-C, its table of final
+accuracies, label ``table:experiment_acc``, the suite's Table II): 32 trials
+per participant, participants 66.88 % ± 16.93 % (``p_participants`` 0.669, the
+abstract's 66.9 %; ``sd_participants`` 0.1693), Variance 90.00 %
+(``p_robot`` 0.90). Of the participants' 16.93 %, the binomial floor of 32
+trials is ``sqrt(0.669 · 0.331 / 32)`` = 8.3 points, so the true spread
+between participants is ``sqrt(16.93² − 8.3²)`` = 14.7 points. The paper does
+not say what its robot columns' ± (Variance ± 15.24 %) are taken over, so
+``sd_robot`` defaults to 0: matched runs differ by the binomial spread alone.
+
 Power is the share of ``n_sim`` simulated studies with ``p < alpha``, with its
 Monte-Carlo standard error ``sqrt(power (1 − power) / n_sim)``. Same seed, same
 table: every ``n`` uses its own generator seeded from ``(seed, n)``.
@@ -142,7 +152,7 @@ def _summary(rejected: dict[str, np.ndarray], n: int, n_sim: int, **fields) -> l
 
 def power_accuracy(n_participants: Sequence[int] = tuple(range(4, 31)),
                    p_participants: float = 0.669, p_robot: float = 0.90,
-                   sd_participants: float = 0.075, sd_robot: float = 0.0,
+                   sd_participants: float = 0.1693, sd_robot: float = 0.0,
                    n_trials: int = 32, alpha: float = 0.05, n_sim: int = 2000,
                    seed: int = 0, tests: Sequence[str] = POWER_TESTS) -> pd.DataFrame:
     """Power to detect an accuracy difference between participants and a matched strategy.

@@ -1,5 +1,5 @@
 # The human study of "What Matters for Active Texture Recognition With
-# Vision-Based Tactile Sensors" (section IV-D): ten participants, 8 of 25
+# Vision-Based Tactile Sensors" (section IV-C): ten participants, 8 of 25
 # fabrics (those the network confused most), each the reference four times
 # with its match once in each of the four positions: 32 trials.
 kind: human-study

@@ -1,9 +1,13 @@
-# The paper's robot experiment (section IV-B/C), as it describes it:
-# Inception-S with dropout 0.25, trained on all layers at 240x320 input (each
-# copy is the rotation-safe 144x192 window of the GelSight Mini's 240x320
-# image, upsampled: not its corners), 10 rotated copies per sample, 10 epochs after the initial five
-# touches and 10 more per round, 20 rounds (25 touches), prediction over 10
-# rotated reference copies; 8 hard fabrics, 32 trials, four strategies.
+# The paper's robot experiment (section IV-B), as it describes it:
+# Inception-S (unpretrained, so every layer is trained) with dropout 0.25,
+# 10 rotated copies per sample, 10 epochs after the initial five touches and
+# 10 more per round, 20 rounds (25 touches), prediction over 10 rotated
+# reference copies, four strategies. The paper gives no training input size
+# (only that the GelSight Mini's image is 320x240); 240x320 here is the
+# sensor's size: each copy is the rotation-safe 144x192 window of the image,
+# upsampled (not its corners). Its layouts are not the paper's either: IV-B
+# averages "five subsets of fabrics", and the 8 hard fabrics and 32 trials
+# are the human study's (IV-C); here 32 random trials over 8 fabrics.
 # Slow on a CPU (minutes per round); robot-default.yaml is the fast default.
 kind: robot-run
 name: robot-paper

@@ -5,8 +5,10 @@
 # it. Here the sensor is the synthetic GelSight Mini on the study's 8 fabrics,
 # and the model the fast default (robot-default.yaml); add
 #   --set model.train_layers=all --set 'model.input_size=[240, 320]'
-# for the paper's training regime (slow). 32 random trials x 10 repetitions
-# per cell and strategy, as the paper's 320 trials per cell. Run it:
+# for every layer trained at the sensor's full size (slow; the paper gives no
+# input size). 32 random trials x 10 repetitions per cell and strategy: 320
+# trials (the paper's percentages are whole numbers of 320 trials, of 640 in
+# its No-DA row). Run it:
 #   tart robot sweep robot-sweep-ablation --out ablation
 #   tart analyze ablation --out ablation-report      # Table I + curves per cell
 kind: robot-sweep
@@ -16,7 +18,8 @@ base: robot-default.yaml
 set:
   strategies: [variance, entropy, random, yoto]
   budgets: [25]
-  seeds: 10          # 10 independent repetitions of the 32 trials: Table I's SD is over them
+  seeds: 10          # 10 independent repetitions of the 32 trials (Table I's ± are SDs
+                     # over the 320 pooled single trials, not over these repetitions)
 cells:
   - name: "DA, DR=0.25"
     label: da025

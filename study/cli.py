@@ -43,7 +43,7 @@ def register_simulate(subparsers: argparse._SubParsersAction) -> None:
     parts.add_argument("--accuracy", type=float, default=None,
                        help="mean accuracy across participants (default: 0.669)")
     parts.add_argument("--accuracy-sd", type=float, default=None,
-                       help="SD of the participants' accuracies (default: 0.075)")
+                       help="SD of the participants' accuracies (default: the paper's 0.1693)")
     parts.add_argument("--video-share", type=float, default=None,
                        help="share of trials that also carry video-coded touches (default: 0)")
     parts.add_argument("--force", action="store_true",

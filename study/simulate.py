@@ -11,12 +11,15 @@ their own group, "Simulated participants".
 
 The behavioural model
 ---------------------
-Its defaults come from the human study of the paper (Böhm et al. 2024, see
-``docs/architecture.md``): 10 participants, 32 trials each, accuracy
-66.9 % ± 7.5 across participants, 5–9 touches per trial with more on harder
-layouts, personal exploration strategies (inter-participant Jensen–Shannon
-distances around 0.2), the most-touched comparison is the chosen one in
-63.75 % of trials.
+Its defaults come from the human study of the paper (Böhm et al. 2024,
+section IV-C, see ``docs/architecture.md``): 10 participants, 32 trials each,
+accuracy 66.88 % ± 16.93 % across participants (the "Humans" column of the
+paper's table of final accuracies, label ``table:experiment_acc``: the table
+the suite's report calls Table II; the abstract rounds the mean to 66.9 %, the
+default ``accuracy_mean`` 0.669), 5–9 touches per trial with more on harder
+layouts (its touches-per-trial figure), personal exploration strategies
+(inter-participant Jensen–Shannon distances "around 0.2 and higher"), the
+most-touched comparison is the chosen one in 63.75 % of trials.
 
 For participant ``p`` and trial ``t`` (reference ``r``, distractors ``d_j``):
 
@@ -30,8 +33,11 @@ For participant ``p`` and trial ``t`` (reference ``r``, distractors ``d_j``):
    where ``s² = accuracy_sd² − v``: ``accuracy_sd`` is the SD of the
    participants' *observed* accuracies, and ``v`` the binomial variance that
    ``n_trials`` trials alone add (``mean(p_t (1 − p_t)) / n_trials``); ``s = 0``
-   when ``accuracy_sd`` is below that floor (as for the paper's 32 trials:
-   ±7.5 % is about what chance alone gives). ``theta_p`` solves
+   when ``accuracy_sd`` is below that floor. For the paper's 32 trials at
+   66.9 % the floor is ``sqrt(0.669 · 0.331 / 32)`` = 8.3 points, so of its
+   16.93 % about ``sqrt(16.93² − 8.3²)`` = 14.7 points are real differences
+   between participants (the clip to [0.3, 0.98] trims the observed SD to
+   about 16.5 %). ``theta_p`` solves
    ``mean_t sigmoid(theta_p − difficulty_slope · z_t) = a_p``.
 3. **Answer.** Correct with probability ``sigmoid(theta_p − difficulty_slope · z_t)``;
    a wrong answer picks distractor ``j`` with probability ``∝ S[r, d_j] + 0.05``
@@ -91,7 +97,7 @@ class SimulationModel:
     """Parameters of the behavioural model (see the module docstring); defaults: the paper."""
 
     accuracy_mean: float = 0.669
-    accuracy_sd: float = 0.075
+    accuracy_sd: float = 0.1693
     difficulty_slope: float = 0.8
     touches_mean: float = 6.9
     touches_sd: float = 0.45

@@ -9,7 +9,7 @@ from protocols import ProtocolError, load_protocol, packaged_protocol
 
 def test_paper_protocol_describes_the_paper_design():
     protocol = load_protocol(packaged_protocol("paper-human-study"))
-    # The paper (section IV-D): 10 participants, 8 fabrics, each the reference
+    # The paper (section IV-C): 10 participants, 8 fabrics, each the reference
     # four times with its match once in each position; two-point test at 2 mm.
     assert protocol.participants == 10
     assert len(protocol.fabrics.ids) == 8

@@ -78,10 +78,14 @@ def test_group_statistics_match_the_model(sample):
     trials, touches, _, _ = sample
     model = SimulationModel()
     acc = trials.groupby("agent")["correct"].mean()
-    # accuracy: mean within 3 SE of 120 participants (SE = SD / sqrt(120) ≈ 0.008)
-    assert abs(acc.mean() - model.accuracy_mean) < 0.025
-    # the SD across participants: at least the binomial floor of 32 trials, near the target
-    assert 0.06 < acc.std(ddof=1) < 0.10
+    # the paper's participants: 66.88 % ± 16.93 % (its table of final accuracies)
+    assert (model.accuracy_mean, model.accuracy_sd) == (0.669, 0.1693)
+    # accuracy: mean within 3 SE of 120 participants (SE = 0.1693 / sqrt(120) ≈ 0.015)
+    assert abs(acc.mean() - model.accuracy_mean) < 0.045
+    # the SD across participants: the target 0.1693, which the clip of the abilities to
+    # [0.3, 0.98] trims to ≈ 0.165 (sqrt(Var clip(N(0.669, 0.147)) + E a(1-a) / 32), by
+    # 2e6 draws); within 3 SE of an SD of 120 (0.165 / sqrt(2 · 119) ≈ 0.011)
+    assert abs(acc.std(ddof=1) - 0.165) < 0.033
     assert trials["n_touches"].between(5, 9).all()
     assert 6.5 < trials["n_touches"].mean() < 7.3
     dwell = dwell_distributions(trials, touches)
