@@ -1,8 +1,9 @@
-# Ablation of the paper's table III: data augmentation false, dropout rate 0.25.
+# One cell of the paper's ablation (the suite's Table I): data augmentation false, dropout rate 0.25.
 # The paper ran its ablations on the Active Clothing Perception data set: point
 # the sensor at it with  sensor: {kind: replay, path: ...}.  The model is the
-# fast default; set  model: {train_layers: all, input_size: [240, 320]}  for
-# the paper's training regime.
+# fast default; set  model: {train_layers: all, input_size: [240, 320]}  to
+# train every layer, as the paper does, at the sensor's full size (the paper
+# gives no input size).
 kind: robot-run
 name: robot-ablation-noda
 description: ablation, data augmentation false, dropout rate 0.25
