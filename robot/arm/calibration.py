@@ -40,6 +40,7 @@ from protocols import load_protocol, register_protocol_kind
 from protocols.atomic import atomic_write_text
 from protocols.errors import TartError
 from protocols.protocol import ProtocolModel
+from protocols.records import OBJECTS
 
 __all__ = ["Calibration", "CalibrationError", "PlatformPose", "Workspace", "calibrate_from_poses",
            "calibrate_interactive", "load_calibration", "write_calibration"]
@@ -114,8 +115,8 @@ class Calibration(ProtocolModel):
     @field_validator("platforms")
     @classmethod
     def _all_five(cls, platforms: dict[int, PlatformPose]) -> dict[int, PlatformPose]:
-        missing = [p for p in range(5) if p not in platforms]
-        extra = [p for p in platforms if p not in range(5)]
+        missing = [p for p in OBJECTS if p not in platforms]
+        extra = [p for p in platforms if p not in OBJECTS]
         if missing or extra:
             raise ValueError(f"need platforms 0-4 exactly (missing: {missing or 'none'}, "
                              f"unknown: {extra or 'none'})")
@@ -143,7 +144,7 @@ class Calibration(ProtocolModel):
     @property
     def safe_height(self) -> float:
         """The height of the highest hover position: what a lift returns to at least."""
-        return max(self.hover_position(p)[2] for p in range(5))
+        return max(self.hover_position(p)[2] for p in OBJECTS)
 
 
 register_protocol_kind("robot-calibration", Calibration)

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from protocols.records import OBJECTS
+
 __all__ = ["INITIAL_TOUCHES", "check_budgets", "matched_budget", "strategy_budgets"]
 
-INITIAL_TOUCHES = 5
+INITIAL_TOUCHES = len(OBJECTS)
 """The initial phase: one touch of each object 0-4; the smallest budget."""
 
 

@@ -40,8 +40,9 @@ from protocols import (
     robot_path,
     write_table,
 )
+from protocols.records import OBJECTS
 from robot.arm.interface import Arm, NoArm
-from robot.core.budget import check_budgets
+from robot.core.budget import INITIAL_TOUCHES, check_budgets
 from robot.core.seeds import TrialSeeds
 from robot.model.learner import Learner, LearnerSettings
 from robot.sensors.interface import PoseLimits, Sensor, sample_pose
@@ -190,14 +191,14 @@ def run_trial(
         touches.append((platform, clock, float(duration), *pressed))
         clock += float(duration)
 
-    for platform in range(5):
+    for platform in OBJECTS:  # the initial phase: every object once
         touch(platform)
     rounds: list[tuple[int | None, np.ndarray, float]] = []  # (touched, probs, compute_s)
     started = time.perf_counter()
     learner.update(settings.epochs_initial)
     probs = learner.predict()
     rounds.append((None, probs, time.perf_counter() - started))
-    for _ in range(5, top):
+    for _ in range(INITIAL_TOUCHES, top):
         started = time.perf_counter()
         choice = strategy.select(probs)
         chosen = time.perf_counter()
@@ -210,9 +211,9 @@ def run_trial(
     outcomes = []
     for agent, budget in zip(agents, budgets, strict=True):
         round_records = [
-            _round_record(agent, layout, r, 5 + r, rounds[r][0], rounds[r][1],
+            _round_record(agent, layout, r, INITIAL_TOUCHES + r, rounds[r][0], rounds[r][1],
                           rounds[r][1].var(axis=0).mean(axis=0), rounds[r][2])
-            for r in range(budget - 5 + 1)
+            for r in range(budget - INITIAL_TOUCHES + 1)
         ]
         final = round_records[-1]
         touch_records = [TouchRecord(agent=agent, session=agent, trial=layout.trial,
