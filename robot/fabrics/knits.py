@@ -33,6 +33,13 @@ from either side every wale is a face wale, but the wales of the second rib
 are knitted on the other feeder, so alternate wales are shifted by half a
 course. It is denser and smoother than jersey (give it a smaller ``dive``).
 
+Random knits (:func:`sample_jersey`, :func:`sample_rib`, :func:`sample_interlock`,
+for :func:`robot.fabrics.sampler.random_fabric`): 8–18 wales/cm (interlock
+12–20); courses = wales × U(1.2, 1.45) (Munden's k_c / k_w ≈ 1.3); loop length
+``ℓ = k_c / courses`` with k_c ~ U(4.5, 5.5) (interlock U(4.2, 5.0)); yarn
+0.25–0.40 × the wale spacing; spacing jitter 0.02–0.08; dive 0.5–1.0
+(interlock 0.2–0.6); ribs 1x1, 2x2, 2x1 or 3x1, 0.15–0.4 mm deep.
+
 Examples
 --------
 >>> k = KnitParams(id="K1", structure="jersey", wales_per_cm=14, courses_per_cm=18,
@@ -45,11 +52,12 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
+from robot.fabrics.structures import register_structure, uniform
 from robot.fabrics.textile import (
     MM_PER_PX,
     FamilyParams,
@@ -59,7 +67,16 @@ from robot.fabrics.textile import (
     splat_segments,
 )
 
-__all__ = ["InterlockParams", "KnitParams", "RibParams", "knit_swatch", "leg_geometry"]
+__all__ = [
+    "InterlockParams",
+    "KnitParams",
+    "RibParams",
+    "knit_swatch",
+    "leg_geometry",
+    "sample_interlock",
+    "sample_jersey",
+    "sample_rib",
+]
 
 _LEG_POINTS = 7  # polyline points along a leg (6 segments)
 
@@ -181,3 +198,37 @@ def knit_swatch(params: KnitParams, size: int) -> np.ndarray:
         splat_segments(height, *polyline_segments(xs, ys, zs), np.float64(r))
     height = finish_surface(height, rng, params.hairiness_mm, params.waviness_mm)
     return height.astype(np.float32)
+
+
+def _sample_knit(rng: np.random.Generator, wales: tuple[float, float],
+                 kc: tuple[float, float]) -> dict[str, Any]:
+    w = uniform(rng, *wales)
+    courses = w * uniform(rng, 1.2, 1.45)
+    return {"wales_per_cm": w, "courses_per_cm": courses,
+            "loop_length_mm": 10 * uniform(rng, *kc) / courses,
+            "yarn_diameter_mm": 10 / w * uniform(rng, 0.25, 0.40),
+            "spacing_jitter": uniform(rng, 0.02, 0.08)}
+
+
+def sample_jersey(rng: np.random.Generator) -> dict[str, Any]:
+    """A random jersey's own parameters (ranges in the module docstring)."""
+    return {**_sample_knit(rng, (8, 18), (4.5, 5.5)), "dive": uniform(rng, 0.5, 1.0)}
+
+
+def sample_rib(rng: np.random.Generator) -> dict[str, Any]:
+    """A random rib's own parameters: a jersey's, plus the rib."""
+    face, back = [(1, 1), (2, 2), (2, 1), (3, 1)][int(rng.integers(4))]
+    return {**sample_jersey(rng), "face_wales": face, "back_wales": back,
+            "rib_depth_mm": uniform(rng, 0.15, 0.4)}
+
+
+def sample_interlock(rng: np.random.Generator) -> dict[str, Any]:
+    """A random interlock's own parameters (denser than jersey, smaller dive)."""
+    return {**_sample_knit(rng, (12, 20), (4.2, 5.0)), "dive": uniform(rng, 0.2, 0.6)}
+
+
+register_structure("jersey", KnitParams, knit_swatch, family="knit", sample=sample_jersey,
+                   stream=1)
+register_structure("rib", RibParams, knit_swatch, family="knit", sample=sample_rib, stream=2)
+register_structure("interlock", InterlockParams, knit_swatch, family="knit",
+                   sample=sample_interlock, stream=3)

@@ -33,6 +33,12 @@ it half-way between picks; ``a`` = ``doup_offset`` × (``r_w + r_d``)).
 Cross-sections are circular (radii ``r = diameter / 2``); the open cells
 show the table beneath, at ``-2 max(r)``.
 
+Random ones (:func:`sample_felt`, :func:`sample_leno`, for
+:func:`robot.fabrics.sampler.random_fabric`): **felt** fibres 0.02–0.05 mm,
+runs 1–3.5 mm, coverage 2–5, curl 0.2–0.8 rad/mm, loft 0.05–0.25 mm;
+**leno** 4–12 pairs/cm, picks 0.8–1.3 × pairs, yarns 0.15–0.30 × the pair
+spacing. Felt is the ``nonwoven`` family, leno the ``mesh`` family.
+
 Examples
 --------
 >>> h = felt_swatch(FeltParams(id="N1", coverage=1.0), 48)
@@ -43,12 +49,13 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
 from scipy.ndimage import gaussian_filter
 
+from robot.fabrics.structures import register_structure, uniform
 from robot.fabrics.textile import (
     MM_PER_PX,
     FamilyParams,
@@ -58,7 +65,8 @@ from robot.fabrics.textile import (
     splat_segments,
 )
 
-__all__ = ["FeltParams", "LenoParams", "felt_swatch", "leno_swatch"]
+__all__ = ["FeltParams", "LenoParams", "felt_swatch", "leno_swatch", "sample_felt",
+           "sample_leno"]
 
 _STEP_PX = 0.5          # sampling step along a fibre run
 _RUNS_PER_CHUNK = 20_000
@@ -160,3 +168,26 @@ def leno_swatch(params: LenoParams, size: int) -> np.ndarray:
     splat_segments(height, *polyline_segments(px, py, pz), np.float64(rd))
     height = finish_surface(height, rng, params.hairiness_mm, params.waviness_mm)
     return height.astype(np.float32)
+
+
+def sample_felt(rng: np.random.Generator) -> dict[str, Any]:
+    """A random felt's own parameters (ranges in the module docstring)."""
+    return {"fibre_diameter_mm": uniform(rng, 0.02, 0.05),
+            "fibre_run_mm": uniform(rng, 1.0, 3.5), "coverage": uniform(rng, 2.0, 5.0),
+            "curl_per_mm": uniform(rng, 0.2, 0.8), "loft_mm": uniform(rng, 0.05, 0.25)}
+
+
+def sample_leno(rng: np.random.Generator) -> dict[str, Any]:
+    """A random leno's own parameters (ranges in the module docstring)."""
+    pairs = uniform(rng, 4, 12)
+    picks = pairs * uniform(rng, 0.8, 1.3)
+    pitch = 10 / pairs
+    return {"pairs_per_cm": pairs, "picks_per_cm": picks,
+            "warp_diameter_mm": pitch * uniform(rng, 0.15, 0.3),
+            "doup_diameter_mm": pitch * uniform(rng, 0.15, 0.3),
+            "weft_diameter_mm": 10 / picks * uniform(rng, 0.15, 0.3)}
+
+
+register_structure("felt", FeltParams, felt_swatch, family="nonwoven", sample=sample_felt,
+                   stream=7)
+register_structure("leno", LenoParams, leno_swatch, family="mesh", sample=sample_leno, stream=8)

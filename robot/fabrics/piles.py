@@ -18,7 +18,7 @@ feels is the field of tips: their size, density, level and lay.
 
 **Corduroy** (``structure: corduroy``): cut pile in ribs (*wales*) along the
 *y* axis, ``wales_per_cm`` of them, over a plain-woven ground (the woven model
-of :mod:`robot.fabrics.catalogue` with ``ground_ends_per_cm``, ``ground_picks_per_cm``
+of :mod:`robot.fabrics.woven` with ``ground_ends_per_cm``, ``ground_picks_per_cm``
 and ``ground_diameter_mm``). A rib of width ``w = cord_fill · p``
 (``p = 10 / wales_per_cm``) has a rounded cross-section
 ``H (1 - |2u / w|^2.5)^(1/2.5)`` (``u`` = distance from the rib's centre,
@@ -35,6 +35,13 @@ turned by θ ~ N(``loop_angle_deg``, ``angle_sd_deg``²) (loops flop); along it
 ``loop_sag_mm``, ``h`` = ``pile_height_mm`` + N(0, (``height_cv``
 ``pile_height_mm``)²)). Surface = maximum over loops, floored at the ground.
 
+Random piles (:func:`sample_velvet`, :func:`sample_corduroy`, :func:`sample_terry`,
+for :func:`robot.fabrics.sampler.random_fabric`): **velvet** 25–60 tufts/cm,
+tuft 0.7–1.1 × their spacing, pile 0.6–2.0 mm, lean 0–50°, any lay direction;
+**corduroy** 1.5–7 wales/cm, fill 0.7–0.9, rib 0.4–1.3 mm high; **terry** 7–13
+loops/cm, rows 0.8–1.1 × loops, yarn 0.3–0.55 mm, loop 0.7–1.3 mm wide, 1.5–3
+mm high.
+
 Examples
 --------
 >>> v = VelvetParams(id="P1")
@@ -46,11 +53,12 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
+from robot.fabrics.structures import register_structure, uniform
 from robot.fabrics.textile import (
     MM_PER_PX,
     FamilyParams,
@@ -60,8 +68,18 @@ from robot.fabrics.textile import (
     polyline_segments,
     splat_segments,
 )
+from robot.fabrics.woven import FabricParams, woven_height
 
-__all__ = ["CorduroyParams", "TerryParams", "VelvetParams", "pile_swatch", "rib_profile"]
+__all__ = [
+    "CorduroyParams",
+    "TerryParams",
+    "VelvetParams",
+    "pile_swatch",
+    "rib_profile",
+    "sample_corduroy",
+    "sample_terry",
+    "sample_velvet",
+]
 
 
 class VelvetParams(FamilyParams):
@@ -172,8 +190,6 @@ def _velvet(params: VelvetParams, size: int, rng: np.random.Generator) -> np.nda
 
 
 def _corduroy(params: CorduroyParams, size: int, rng: np.random.Generator) -> np.ndarray:
-    from robot.fabrics.catalogue import FabricParams, woven_height
-
     ground = woven_height(FabricParams(
         id="ground", weave="plain", ends_per_cm=params.ground_ends_per_cm,
         picks_per_cm=params.ground_picks_per_cm, warp_diameter_mm=params.ground_diameter_mm,
@@ -226,3 +242,36 @@ def pile_swatch(params: VelvetParams | CorduroyParams | TerryParams, size: int) 
         height = _terry(params, size, rng)
     height = finish_surface(height, rng, params.hairiness_mm, params.waviness_mm)
     return height.astype(np.float32)
+
+
+def sample_velvet(rng: np.random.Generator) -> dict[str, Any]:
+    """A random velvet's own parameters (ranges in the module docstring)."""
+    tufts = uniform(rng, 25, 60)
+    return {"tufts_per_cm": tufts, "tuft_diameter_mm": 10 / tufts * uniform(rng, 0.7, 1.1),
+            "pile_height_mm": uniform(rng, 0.6, 2.0), "lay_lean_deg": uniform(rng, 0.0, 50.0),
+            "lay_angle_deg": uniform(rng, 0.0, 360.0), "height_cv": uniform(rng, 0.02, 0.12),
+            "spacing_jitter": uniform(rng, 0.15, 0.35)}
+
+
+def sample_corduroy(rng: np.random.Generator) -> dict[str, Any]:
+    """A random corduroy's own parameters (ranges in the module docstring)."""
+    return {"wales_per_cm": uniform(rng, 1.5, 7.0), "cord_fill": uniform(rng, 0.7, 0.9),
+            "pile_height_mm": uniform(rng, 0.4, 1.3), "tufts_per_cm": uniform(rng, 30, 50),
+            "lay_lean_deg": uniform(rng, 5, 30), "height_cv": uniform(rng, 0.02, 0.08)}
+
+
+def sample_terry(rng: np.random.Generator) -> dict[str, Any]:
+    """A random terry's own parameters (ranges in the module docstring)."""
+    loops = uniform(rng, 7, 13)
+    return {"loops_per_cm": loops, "rows_per_cm": loops * uniform(rng, 0.8, 1.1),
+            "yarn_diameter_mm": uniform(rng, 0.3, 0.55), "loop_width_mm": uniform(rng, 0.7, 1.3),
+            "pile_height_mm": uniform(rng, 1.5, 3.0), "loop_sag_mm": uniform(rng, 0.1, 0.3),
+            "height_cv": uniform(rng, 0.02, 0.06), "angle_sd_deg": uniform(rng, 20, 50)}
+
+
+register_structure("velvet", VelvetParams, pile_swatch, family="pile", sample=sample_velvet,
+                   stream=4)
+register_structure("corduroy", CorduroyParams, pile_swatch, family="pile",
+                   sample=sample_corduroy, stream=5)
+register_structure("terry", TerryParams, pile_swatch, family="pile", sample=sample_terry,
+                   stream=6)

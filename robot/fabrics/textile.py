@@ -1,6 +1,6 @@
 """Geometry shared by the fabric families' height maps: scale, yarn spacing, yarn segments.
 
-Every family (:mod:`robot.fabrics.catalogue` for weaves, :mod:`robot.fabrics.knits`,
+Every family (:mod:`robot.fabrics.woven` for weaves, :mod:`robot.fabrics.knits`,
 :mod:`robot.fabrics.piles`, :mod:`robot.fabrics.nonwovens`) builds a height map
 (mm, larger = higher, i.e. nearer the gel) of a square sample at the GelSight
 Mini's scale :data:`MM_PER_PX`. The pieces they share live here:
@@ -23,7 +23,7 @@ Mini's scale :data:`MM_PER_PX`. The pieces they share live here:
 :class:`FamilyParams` is the base of every non-woven family's parameters: it
 carries the ``structure:`` name (the catalogue's key to the family), the
 sample's seed and the finish, and hashes its physical parameters like
-:class:`robot.fabrics.catalogue.FabricParams` does.
+:class:`robot.fabrics.woven.FabricParams` does.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
@@ -64,12 +64,17 @@ _ID = re.compile(r"[A-Za-z0-9]+")
 class FabricIdentity(BaseModel):
     """What every fabric model shares: a checked ``id`` and the hash of its physical parameters.
 
-    The base of :class:`robot.fabrics.catalogue.FabricParams` (wovens) and
+    The base of :class:`robot.fabrics.woven.FabricParams` (wovens) and
     :class:`FamilyParams` (every other family); it declares no field, so the
-    subclasses' field order, and hence their hashes, are their own.
+    subclasses' field order, and hence their hashes, are their own. (Every
+    subclass declares ``id`` and ``name``; type checkers are told so here.)
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+    if TYPE_CHECKING:
+        id: str
+        name: str
 
     @field_validator("id", check_fields=False)
     @classmethod
