@@ -20,8 +20,9 @@ def add_coding_parser(subparsers: argparse._SubParsersAction) -> None:
         description="Cut a video coding into the session's trials, check it, and write its "
                     "touches (source=video) and each trial's n_touches. Live touches stay. "
                     "Nothing is written if anything is wrong.")
-    imp.add_argument("file", type=Path, help="BORIS aggregated/tabular events TSV or CSV, "
-                                             "ELAN .eaf, or CSV with trial, object, start, stop")
+    imp.add_argument("file", type=Path, help="BORIS tabular or aggregated events (TSV, CSV or "
+                                             "XLSX, BORIS 7-9), ELAN .eaf, or a table with "
+                                             "trial, object, start, stop")
     imp.add_argument("--data", type=Path, required=True, help="data folder of the session")
     imp.add_argument("--participant", "-p", required=True, help="participant label")
     imp.add_argument("--session", "-s", default="01", help="session label (default: %(default)s)")
@@ -31,7 +32,7 @@ def add_coding_parser(subparsers: argparse._SubParsersAction) -> None:
                      help="file format (default: from the file)")
     imp.add_argument("--trials", choices=("markers", "log"), dest="trials_from",
                      help="cut trials by the mapping's trial markers or by the session log's "
-                          "trial times (default: markers when the mapping names one)")
+                          "trial times (default: markers when the mapping names them)")
     imp.add_argument("--offset", type=float, default=0.0,
                      help="video time (s) at which the session log began; --trials log")
     imp.add_argument("--tolerance", type=float, default=0.0,
@@ -50,7 +51,7 @@ def run_coding_import(args: argparse.Namespace) -> int:
         args.file, args.data, args.participant, args.session, mapping, fmt=args.fmt,
         offset=args.offset, trials_from=args.trials_from, tolerance=args.tolerance,
         dry_run=args.dry_run)
-    print(f"{args.file}: {result.format}, trials cut by {result.trials_from}: "
+    print(f"{args.file}: {result.layout or result.format}, trials cut by {result.trials_from}: "
           f"{len(result.touches)} video-coded touches in {len(result.n_touches)} trials")
     print("trial  video  live")
     for trial, n in result.n_touches.items():

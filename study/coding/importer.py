@@ -1,26 +1,33 @@
 """Cut video-coded touches into trials, validate them, and add them to a session's records.
 
-The coded stream is in media time. Trials are cut either by **marker** states
-(the mapping's ``trial`` code; the n-th marker is the n-th trial of the
-trials record) or by the **session log** (each confirmed trial runs from its
-start key to its answer key, in seconds since the session began; media time
-minus ``offset`` is session time). The plain CSV already names its trials and
-times touches from the trial start.
+The coded stream is in media time. Trials are cut either by **marker**
+states (the mapping's ``trial``: a code, or an ELAN tier; the n-th marker is
+the n-th trial of the trials record, or each numbered marker names its
+trial) or by the **session log** (each confirmed trial runs from its start
+key to its answer key, in seconds since the session began; media time minus
+``offset`` is session time); see :mod:`study.coding.windows`. The plain
+table already names its trials and times touches from the trial start.
 
-Everything is checked before anything is written, and every fault is reported
-with its place: unpaired states, overlapping touches (a fingertip is on one
-object at a time), touches outside every trial or across a trial's edge,
-codes the mapping does not know, point events coded as touches, and trials
-left with no touch. Then the touches record gets the touches with
-``source=video`` (replacing an earlier import; live touches stay) and each
-trial's ``n_touches`` becomes the count of its video-coded touches.
+Before that, the events of the file are narrowed to the participant's
+touches: the BORIS observation and subject to keep (``No focal subject`` is
+also an empty Subject cell), and, when objects are coded as modifiers of one
+behaviour, each such event's code becomes its modifier.
+
+Everything is checked before anything is written, and every fault is
+reported with its place (at most 20 lines, then "… and N more"): unpaired
+states, overlapping touches (a fingertip is on one object at a time),
+touches outside every trial or across a trial's edge, codes the mapping does
+not know, point events coded as touches, and trials left with no touch. Then
+the touches record gets the touches with ``source=video`` (replacing an
+earlier import; live touches stay) and each trial's ``n_touches`` becomes
+the count of its video-coded touches.
 """
 
 from __future__ import annotations
 
 import hashlib
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -29,24 +36,21 @@ import pandas as pd
 from protocols import (
     TOUCHES,
     TRIALS,
-    RecordError,
     TouchRecord,
-    read_event_log,
     read_sidecar,
     read_table,
     records_from_frame,
     write_table,
 )
 from protocols.records import OBJECTS
+from study.coding.errors import CodingError
+from study.coding.events import CodedEvent
 from study.coding.mapping import VideoCodingMapping
-from study.coding.readers import CodedEvent, read_coded
+from study.coding.readers import read_coded
+from study.coding.windows import log_trial_windows, log_windows, marker_windows
 from study.session.runner import session_paths
 
 __all__ = ["CodingError", "ImportResult", "import_video_coding", "log_trial_windows"]
-
-
-class CodingError(RecordError):
-    """A video coding cannot be imported; one located line per fault."""
 
 
 @dataclass(frozen=True)
@@ -59,31 +63,7 @@ class ImportResult:
     n_live: dict[int, int]  # trial -> live-coded touches (for comparison)
     trials_from: str
     paths: dict[str, Path]
-
-
-def log_trial_windows(log_path: str | Path) -> dict[int, tuple[float, float]]:
-    """Session-time windows ``trial -> (start, answer)`` of the confirmed attempts in a log.
-
-    Session time is seconds of wall clock since the log's ``session_start``;
-    aborted attempts are left out (a rerun trial has its last attempt's times).
-    """
-    events = list(read_event_log(log_path))
-    if not events or events[0].get("event") != "session_start":
-        raise CodingError([f"{log_path}: line 1: not a session log (no session_start)"])
-    zero = float(events[0]["wall"])
-    started: dict[int, float] = {}
-    answered: dict[int, float] = {}
-    windows: dict[int, tuple[float, float]] = {}
-    for event in events:
-        kind = event.get("event")
-        if kind == "trial_start":
-            started[event["trial"]] = float(event["wall"]) - zero
-            answered.pop(event["trial"], None)
-        elif kind == "answer":
-            answered[event["trial"]] = float(event["wall"]) - zero
-        elif kind == "confirm" and event["trial"] in answered:
-            windows[event["trial"]] = (started[event["trial"]], answered[event["trial"]])
-    return windows
+    layout: str = ""
 
 
 def _object_of(event: CodedEvent, mapping: VideoCodingMapping | None, fmt: str) -> int | None:
@@ -97,8 +77,44 @@ def _object_of(event: CodedEvent, mapping: VideoCodingMapping | None, fmt: str) 
 def _known(mapping: VideoCodingMapping | None) -> str:
     if mapping is None:
         return "objects are 0-4 (or give a mapping file)"
-    return f"the mapping knows: {', '.join(sorted(mapping.objects))}" + (
-        f", trial marker {mapping.trial!r}" if mapping.trial else "")
+    what = "modifiers" if mapping.modifier else "codes"
+    text = f"the mapping knows the {what}: {', '.join(sorted(mapping.objects))}"
+    return text + (f", {mapping.trial.describe()}" if mapping.trial else "")
+
+
+def _choose(events: list[CodedEvent], attribute: str, wanted: str | None, noun: str, key: str,
+            source: Path, faults: list[str]) -> list[CodedEvent]:
+    """Keep the events of one observation / subject, or report that one must be chosen."""
+    values = sorted({getattr(e, attribute) or "" for e in events})
+    if wanted is not None:
+        kept = [e for e in events if getattr(e, attribute) == wanted]
+        if not kept:
+            faults.append(f"{source}: no events of {noun} {wanted!r} ({noun}s: "
+                          f"{', '.join(values)})")
+        return kept
+    if len(values) > 1:
+        faults.append(f"{source}: events of several {noun}s ({', '.join(values)}); name the one "
+                      f"to import with '{key}:' in the mapping file")
+    return events
+
+
+def _modifier_codes(events: list[CodedEvent], mapping: VideoCodingMapping,
+                    faults: list[str]) -> list[CodedEvent]:
+    """Give each event of the touch behaviour its modifier as code."""
+    spec = mapping.modifier
+    assert spec is not None
+    out = []
+    for e in events:
+        if e.code != spec.behavior:
+            out.append(e)
+            continue
+        value = e.modifiers[spec.set - 1] if len(e.modifiers) >= spec.set else ""
+        if not value:
+            faults.append(f"{e.where}: {e.code!r} at {e.span()} has no modifier #{spec.set}; "
+                          "the object must be its modifier (see 'modifier:' in the mapping)")
+            continue
+        out.append(replace(e, code=value))
+    return out
 
 
 def import_video_coding(
@@ -119,7 +135,8 @@ def import_video_coding(
     Parameters
     ----------
     source
-        A BORIS export, an ELAN ``.eaf`` or a plain CSV.
+        A BORIS export (tabular or aggregated, TSV/CSV/XLSX), an ELAN ``.eaf``
+        or a plain table.
     data_root, participant, session
         Which session's records to update (they must exist: run the session first).
     mapping
@@ -129,7 +146,7 @@ def import_video_coding(
     offset
         Media time of session time zero (seconds), for ``trials_from="log"``.
     trials_from
-        ``"markers"`` (default when the mapping names a trial code) or ``"log"``.
+        ``"markers"`` (default when the mapping names a trial marker) or ``"log"``.
     tolerance
         Seconds a touch may reach past a trial's edge; it is clipped to the trial.
     dry_run
@@ -142,48 +159,53 @@ def import_video_coding(
     Raises
     ------
     CodingError
-        With one located line per fault; nothing is written then.
+        With one located line per fault (at most 20 shown); nothing is written then.
 
     Examples
     --------
     >>> # tart coding import coded.tsv --mapping map.yaml --data data -p 01 -s 01
-    >>> # (see tests/study/test_coding_import.py for complete runs)
+    >>> # (see tests/study/test_coding_import*.py for complete runs)
     """
     source = Path(source)
     paths = session_paths(data_root, participant, session)
     trials = read_table(paths["trials"], TRIALS)
     existing = read_table(paths["touches"], TOUCHES) if paths["touches"].exists() else None
-    fmt, events, faults = read_coded(source, fmt, mapping.tiers if mapping else None)
+    coding = read_coded(source, fmt, mapping.read_tiers() if mapping else None)
+    fmt, events, faults = coding.format, coding.events, list(coding.faults)
     if fmt != "csv" and mapping is None:
         raise CodingError([f"{source}: a {fmt.upper()} file needs a mapping file (--mapping)"])
 
-    # --- subjects --------------------------------------------------------------------------
+    # --- whose events -----------------------------------------------------------------------
     if fmt == "boris":
-        subjects = sorted({e.subject or "" for e in events})
-        wanted = mapping.subject if mapping else None
-        if wanted is not None:
-            events = [e for e in events if e.subject == wanted]
-            if not events:
-                faults.append(f"{source}: no events of subject {wanted!r} "
-                              f"(subjects: {', '.join(subjects)})")
-        elif len(subjects) > 1:
-            faults.append(f"{source}: events of several subjects ({', '.join(subjects)}); "
-                          "name the one to import with 'subject:' in the mapping file")
+        assert mapping is not None
+        chosen: list[str] = []  # a missing choice makes every later fault noise: stop here
+        events = _choose(events, "observation", mapping.observation, "observation",
+                         "observation", source, chosen)
+        if not chosen:
+            events = _choose(events, "subject", mapping.subject, "subject", "subject", source,
+                             chosen)
+        if chosen:
+            raise CodingError(chosen)
+        if mapping.modifier is not None:
+            events = _modifier_codes(events, mapping, faults)
 
     # --- classify -------------------------------------------------------------------------
+    marker = mapping.trial if mapping else None
     touches: list[tuple[CodedEvent, int]] = []
     markers: list[CodedEvent] = []
     unknown: dict[str, list[CodedEvent]] = defaultdict(list)
     ignored = set(mapping.ignore) if mapping else set()
     for event in events:
-        if event.code in ignored:
-            continue
-        if mapping is not None and mapping.trial is not None and event.code == mapping.trial:
+        is_marker = marker is not None and (
+            event.tier == marker.tier if marker.tier is not None else event.code == marker.code)
+        if is_marker:
             if event.stop is None:
                 faults.append(f"{event.where}: trial marker {event.code!r} at {event.span()} is "
                               "a point; a trial marker must be a state spanning the trial")
             else:
                 markers.append(event)
+            continue
+        if event.code in ignored:
             continue
         obj = _object_of(event, mapping, fmt)
         if obj is None:
@@ -222,26 +244,18 @@ def import_video_coding(
             rt = response_time[n]
             windows[n] = (0.0, float(rt) if pd.notna(rt) else float("inf"))
     else:
-        mode = trials_from or ("markers" if mapping and mapping.trial else "log")
+        mode = trials_from or ("markers" if marker else "log")
         if mode == "markers":
-            if mapping is None or mapping.trial is None:
+            if marker is None:
                 faults.append(f"{source}: cutting trials by markers needs 'trial:' in the "
                               "mapping file (or use the session log)")
-            markers.sort(key=lambda e: e.start)
-            if len(markers) != len(trial_numbers):
-                faults.append(f"{source}: {len(markers)} trial markers, but {paths['trials']} "
-                              f"has {len(trial_numbers)} trials")
-            for n, marker in zip(trial_numbers, markers, strict=False):
-                assert marker.stop is not None
-                windows[n] = (marker.start, marker.stop)
+            else:
+                windows, more = marker_windows(markers, marker, trial_numbers, source,
+                                               paths["trials"])
+                faults += more
         else:
-            logged = log_trial_windows(paths["log"])
-            for n in trial_numbers:
-                if n not in logged:
-                    faults.append(f"{paths['log']}: no confirmed attempt of trial {n}")
-                else:
-                    s0, s1 = logged[n]
-                    windows[n] = (s0 + offset, s1 + offset)
+            windows, more = log_windows(paths["log"], trial_numbers, offset)
+            faults += more
 
     # --- assign ---------------------------------------------------------------------------
     out: list[TouchRecord] = []
@@ -254,6 +268,8 @@ def import_video_coding(
             if not candidates:
                 faults.append(f"{event.where}: trial {event.trial} is not in {paths['trials']}")
                 continue
+        elif not windows:
+            continue  # no trial windows: that fault is reported already
         else:
             candidates = [n for n, (w0, w1) in windows.items()
                           if event.stop > w0 - tolerance and event.start < w1 + tolerance]
@@ -283,7 +299,7 @@ def import_video_coding(
                 faults.append(f"{source}: trial {n} ({w0:.3f}-{w1:.3f} s) has no video-coded "
                               "touches")
     if faults:
-        raise CodingError(faults, total=len(faults))
+        raise CodingError(faults)
 
     # --- write ----------------------------------------------------------------------------
     kept = [] if existing is None else [
@@ -292,12 +308,13 @@ def import_video_coding(
     all_touches = sorted(kept + out, key=lambda t: (t.trial, t.source != "live", t.onset))
     n_live = {n: sum(1 for t in kept if t.trial == n and t.source == "live")
               for n in trial_numbers}
-    result = ImportResult(fmt, out, counts, n_live, mode, paths)
+    result = ImportResult(fmt, out, counts, n_live, mode, paths, coding.layout)
     if dry_run:
         return result
     new_trials = trials.copy()
     new_trials["n_touches"] = [counts[int(n)] for n in new_trials["trial"]]
-    info: dict[str, Any] = {"format": fmt, "file": str(source.resolve()),
+    info: dict[str, Any] = {"format": fmt, "layout": coding.layout,
+                            "file": str(source.resolve()),
                             "sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
                             "trials_from": mode, "offset": offset, "tolerance": tolerance}
     side = read_sidecar(paths["trials"])

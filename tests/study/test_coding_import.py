@@ -1,4 +1,8 @@
-"""`tart coding import`: BORIS (both column styles, both export kinds), ELAN and plain CSV.
+"""`tart coding import`: the import's checks, and BORIS, ELAN and plain CSV made in code.
+
+The layouts of real BORIS and ELAN files, one fixture file each, are tested in
+``test_coding_import_boris.py`` and ``test_coding_import_elan.py``; refusals
+and sessions without a log in ``test_coding_import_refusals.py``.
 
 The fixtures follow the formats in /work/shared/reference/video-coding-formats.md
 (BORIS 8-10 ``export_events.py`` column order; the older column set of BORIS'
@@ -111,8 +115,7 @@ def eaf(tiers):
             'TIME_ALIGNABLE="true"/></ANNOTATION_DOCUMENT>\n')
 
 
-@pytest.fixture
-def session(tmp_path):
+def make_session(tmp_path):
     """A finished two-trial session: trials at session time 10-20 s and 30-40 s."""
     design = write_table(tmp_path / "design.tsv", ROWS, DESIGN)
     data = tmp_path / "data"
@@ -123,6 +126,12 @@ def session(tmp_path):
     r.close()
     (tmp_path / "map.yaml").write_text(MAPPING)
     return tmp_path, data, r.paths
+
+
+@pytest.fixture
+def session(tmp_path):
+    """A finished two-trial session: trials at session time 10-20 s and 30-40 s."""
+    return make_session(tmp_path)
 
 
 def video_rows(paths):
