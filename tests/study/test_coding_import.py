@@ -201,6 +201,21 @@ def test_plain_csv_with_digits_needs_no_mapping(session):
     assert video_rows(paths) == EXPECTED
 
 
+def test_plain_table_as_xlsx(session):
+    # the plain table in a workbook, numbers as numbers (1 -> trial 1, 0 -> object 0): EXPECTED
+    import openpyxl
+
+    tmp, data, paths = session
+    wb = openpyxl.Workbook()
+    for row in [("trial", "object", "start", "stop"), (1, 0, 0.5, 2.0), (1, 1, 2.0, 4.5),
+                (1, 2, 5, 9), (2, 3, 1, 3), (2, 0, 3.5, 4)]:
+        wb.active.append(row)
+    wb.save(tmp / "plain.xlsx")
+    result = import_video_coding(tmp / "plain.xlsx", data, "01", "01")
+    assert result.format == "csv"
+    assert video_rows(paths) == EXPECTED
+
+
 def test_reimport_replaces_the_earlier_video_touches(session):
     tmp, data, paths = session
     src = tmp / "plain.csv"

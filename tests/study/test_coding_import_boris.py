@@ -292,3 +292,21 @@ def test_a_workbook_with_events_on_two_sheets_is_refused(session):
     wb.save(tmp / "two.xlsx")
     with pytest.raises(Exception, match=r"events on several sheets \('sub01', 'copy'\)"):
         import_video_coding(tmp / "two.xlsx", data, "01", "01", mapping(tmp, MODIFIER_MAPPING))
+
+
+def test_boris_numbered_trial_markers_by_their_modifier(session):
+    # the trial state's modifier is the trial number: '2' on the marker at 15-25 s, '1' on the
+    # one at 35-45 s, so trial 1 is the second window: the touches of BORIS9_AGGREGATED with
+    # their trials swapped (onsets from their own marker's start, as before)
+    tmp, data, paths = session
+    text = (FIXTURES / "boris9_aggregated.tsv").read_text()
+    for start, number in (("15.000", "2"), ("35.000", "1")):
+        text = text.replace(f"\ttrial\tNot defined\t\tSTATE\t{start}",
+                            f"\ttrial\tNot defined\t{number}\tSTATE\t{start}", 1)
+    src = tmp / "numbered.tsv"
+    src.write_text(text)
+    extra = ("trial: {code: trial, numbered: true}\nmodifier: {behavior: touch}\n"
+             "subject: No focal subject\nobservation: sub01_ses01\n")
+    import_video_coding(src, data, "01", "01", mapping(tmp, extra))
+    assert video_rows(paths) == [(1, 0.25, 3.75, 3), (1, 5.0, 4.999, 0),
+                                 (2, 0.8, 1.5, 0), (2, 2.3, 0.75, 1), (2, 4.0, 5.5, 4)]

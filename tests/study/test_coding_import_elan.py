@@ -151,3 +151,15 @@ def test_a_subdivision_slot_without_a_bound_is_refused(tmp_path):
                       "slot after it within its parent annotation, so ELAN cannot place it "
                       "either; align it in ELAN (or leave the tier out with 'tiers:' in the "
                       "mapping file)"]
+
+
+def test_a_broken_symbolic_subdivision_chain_is_refused(tmp_path):
+    # a9 loses its PREVIOUS_ANNOTATION: the subdivision of a2 has two first annotations
+    src = tmp_path / "chain.eaf"
+    text = (FIXTURES / "elan_subdivisions.eaf").read_text()
+    src.write_text(text.replace('ANNOTATION_REF="a2" PREVIOUS_ANNOTATION="a8"',
+                                'ANNOTATION_REF="a2"'))
+    _, faults = read_elan(src, ["touch-sym"])
+    assert faults == [f"{src}: tier 'touch-sym' refused: the subdivision of a2 has 2 first "
+                      "annotations (no PREVIOUS_ANNOTATION); it needs one (or leave the tier out "
+                      "with 'tiers:' in the mapping file)"]

@@ -66,6 +66,10 @@ NOT_EXPORTS = {
     "events.pkl": (b"\x80\x04\x95", "BORIS's pandas export (a Python pickle), which is never "
                                     "read: unpickling runs code"),
     "project.boris.gz": (b"\x1f\x8b\x08\x00", "a BORIS project file"),
+    "events.rds": (b"X\n", "BORIS's R data frame export (.rds)"),
+    "events.sql": (b"BEGIN TRANSACTION;", "BORIS's SQL dump of aggregated events"),
+    "events.sds": (b"% SDIS file created by BORIS", "BORIS's SDIS export"),
+    "events.tbs": (b"# obs1", "BORIS's timed behavioural sequences"),
 }
 
 
@@ -91,6 +95,16 @@ def test_a_broken_workbook_is_one_line(session, capsys):
     src.write_bytes(b"PK\x03\x04 not a zip archive")
     err = refused(capsys, src, data, "01", "--mapping", str(tmp / "map.yaml"))
     assert len(err) == 1 and err[0].startswith(f"tart: error: {src}: not a readable XLSX workbook")
+
+
+def test_text_that_is_not_utf8_is_one_line(session, capsys):
+    tmp, data, _ = session
+    src = tmp / "latin1.tsv"
+    # 'Subject\tBehavior\n' is bytes 0-16, 'P' byte 17, the Latin-1 'é' byte 18
+    src.write_bytes("Subject\tBehavior\nP\xe9\tref\n".encode("latin-1"))
+    err = refused(capsys, src, data, "01", "--mapping", str(tmp / "map.yaml"))
+    assert err == [f"tart: error: {src}: not UTF-8 text (byte 18); BORIS writes TSV and CSV as "
+                   "UTF-8: export again, or save a spreadsheet as XLSX"]
 
 
 def test_a_table_that_is_no_export_says_what_a_boris_header_is(session, capsys):
