@@ -41,82 +41,66 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     register_power(subparsers)
 
 
-def _sizes(text: str) -> list[int]:
-    try:
-        if ":" in text:
-            low, high = (int(v) for v in text.split(":", 1))
-            return list(range(low, high + 1))
-        return [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give LOW:HIGH (e.g. 4:30) or a list "
-                                         "(e.g. 8,10,12)") from None
-
-
 def register_power(subparsers: argparse._SubParsersAction) -> None:
-    """``tart power``: participants needed, by simulation."""
+    """``tart power``: participants needed, by simulation.
+
+    Every option maps onto a field of :class:`analysis.power_settings.PowerSettings`
+    (``--humans-sd`` is ``humans_sd``), which holds its default and its check:
+    the parser keeps the text as given, and the model validates all of it
+    before any work.
+    """
+    from analysis.power_settings import PowerSettings
+
     power = subparsers.add_parser(
         "power", help="power vs number of participants, by simulation",
         description="By simulation: the power to detect an accuracy difference between "
                     "participants and a matched robot strategy (exact McNemar, paired t, "
                     "Wilcoxon: the report's tests) and a Jensen-Shannon difference, for each "
-                    "number of participants. Writes power.csv/.md and power.png/.pdf.")
-    power.add_argument("--participants", default="4:30", type=_sizes,
-                       help="study sizes: LOW:HIGH or a list (default: 4:30)")
-    power.add_argument("--trials", type=int, default=32, help="trials per participant")
-    power.add_argument("--humans", type=float, default=0.669,
-                       help="participants' mean accuracy (default: the paper's 0.669)")
-    power.add_argument("--humans-sd", type=float, default=0.1693,
-                       help="SD of participants' accuracies (default: the paper's 0.1693)")
-    power.add_argument("--robot", type=float, default=0.90,
-                       help="the strategy's mean accuracy (default: Variance's 0.90)")
-    power.add_argument("--robot-sd", type=float, default=0.0,
-                       help="SD of the matched runs' accuracies beyond chance (default: 0)")
-    power.add_argument("--js-difference", type=float, default=0.05,
-                       help="JS difference to detect (distance to the strategy minus "
-                            "distance to the other participants; default: %(default)s)")
-    power.add_argument("--js-sd", type=float, default=0.05,
-                       help="SD of that difference across participants (default: %(default)s)")
-    power.add_argument("--alpha", type=float, default=0.05)
-    power.add_argument("--sims", type=int, default=2000,
-                       help="simulated studies per size (default: %(default)s)")
-    power.add_argument("--seed", type=int, default=0)
-    power.add_argument("--out", default=None, metavar="DIR",
-                       help="write power.csv, power.md and the figure power.png/.pdf here")
+                    "number of participants. Writes power.csv/.md and power.png/.pdf. "
+                    "Defaults: the paper's human study (participants 66.88 % ± 16.93 %, "
+                    "32 trials) against Variance's 90.00 %.")
+    metavars = {"participants": "SIZES", "out": "DIR", "trials": "N", "sims": "N",
+                "seed": "N"}
+    for name, field in PowerSettings.model_fields.items():
+        default = field.default
+        if name == "participants":
+            default = f"{default[0]}:{default[-1]}"
+        shown = "" if default is None else f" (default: {default})"
+        power.add_argument(f"--{name.replace('_', '-')}", default=None,
+                           metavar=metavars.get(name, "X"),
+                           help=f"{field.description}{shown}".replace("%", "%%"))
     power.set_defaults(func=run_power)
 
 
 def run_power(args: argparse.Namespace) -> int:
-    from pathlib import Path
+    from analysis.power_settings import PowerSettings
 
-    from analysis.power import power_accuracy, power_js, power_table
+    settings = PowerSettings.from_options(  # every option checked before any work
+        {name: getattr(args, name) for name in PowerSettings.model_fields})
+
+    from analysis.power import power_study, power_table
     from analysis.tables import to_csv, to_markdown
     from protocols import atomic_write_text
 
     start = time.perf_counter()
-    accuracy = power_accuracy(args.participants, args.humans, args.robot, args.humans_sd,
-                              args.robot_sd, args.trials, args.alpha, args.sims, args.seed)
-    js = power_js(args.participants, args.js_difference, args.js_sd, args.alpha, args.sims,
-                  args.seed)
-    import pandas as pd
-
-    power = pd.concat([accuracy, js], ignore_index=True)
+    power = power_study(settings)
     table = power_table(power)
-    header = (f"Power (share of {args.sims} simulated studies with p < {args.alpha}; ± = "
-              f"Monte-Carlo SE). Accuracy: participants {args.humans:.3f} (SD "
-              f"{args.humans_sd}) vs robot {args.robot:.3f} (SD {args.robot_sd}), "
-              f"{args.trials} matched trials each; JS: difference {args.js_difference} "
-              f"(SD {args.js_sd}).")
+    s = settings
+    header = (f"Power (share of {s.sims} simulated studies with p < {s.alpha}; ± = "
+              f"Monte-Carlo SE). Accuracy: participants {s.humans:.3f} (SD "
+              f"{s.humans_sd}) vs robot {s.robot:.3f} (SD {s.robot_sd}), "
+              f"{s.trials} matched trials each; JS: difference {s.js_difference} "
+              f"(SD {s.js_sd}).")
     markdown = f"{header}\n\n{to_markdown(table, True)}"
     print(markdown)
-    if args.out:
+    if s.out:
         from analysis.figures import power_figure, save_figure
 
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "power.csv", to_csv(power))
-        atomic_write_text(out / "power.md", markdown)
-        save_figure(power_figure(power, args.alpha), out / "power")
-        print(f"wrote {out / 'power.csv'}, power.md, power.png, power.pdf")
+        s.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(s.out / "power.csv", to_csv(power))
+        atomic_write_text(s.out / "power.md", markdown)
+        save_figure(power_figure(power, s.alpha), s.out / "power")
+        print(f"wrote {s.out / 'power.csv'}, power.md, power.png, power.pdf")
     print(f"({time.perf_counter() - start:.1f} s)")
     return 0
 

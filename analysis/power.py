@@ -39,6 +39,10 @@ not say what its robot columns' ± (Variance ± 15.24 %) are taken over, so
 Power is the share of ``n_sim`` simulated studies with ``p < alpha``, with its
 Monte-Carlo standard error ``sqrt(power (1 − power) / n_sim)``. Same seed, same
 table: every ``n`` uses its own generator seeded from ``(seed, n)``.
+
+**The command's options** are one pydantic model,
+:class:`analysis.power_settings.PowerSettings` (each option's default and check
+declared once); :func:`power_study` runs it.
 """
 
 from __future__ import annotations
@@ -51,12 +55,38 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from analysis.power_settings import PowerSettings
 from protocols import TartError
 
-__all__ = ["POWER_TESTS", "mcnemar_exact_power", "power_accuracy", "power_js",
+__all__ = ["POWER_TESTS", "mcnemar_exact_power", "power_accuracy", "power_js", "power_study",
            "power_table"]
 
 POWER_TESTS: tuple[str, ...] = ("mcnemar", "ttest", "wilcoxon")
+
+def power_study(settings: PowerSettings) -> pd.DataFrame:
+    """Both comparisons of ``tart power`` for one option set.
+
+    Parameters
+    ----------
+    settings : PowerSettings
+        The validated options.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of :func:`power_accuracy` followed by those of :func:`power_js`.
+
+    Examples
+    --------
+    >>> r = power_study(PowerSettings(participants=(6,), sims=50))
+    >>> sorted(set(r["comparison"])), len(r)
+    (['accuracy', 'js'], 5)
+    """
+    s = settings
+    accuracy = power_accuracy(s.participants, s.humans, s.robot, s.humans_sd, s.robot_sd,
+                              s.trials, s.alpha, s.sims, s.seed)
+    js = power_js(s.participants, s.js_difference, s.js_sd, s.alpha, s.sims, s.seed)
+    return pd.concat([accuracy, js], ignore_index=True)
 
 
 def _true_sd(observed_sd: float, p: float, n_trials: int) -> float:

@@ -28,26 +28,35 @@ def register_simulate(subparsers: argparse._SubParsersAction) -> None:
         description="Simulate the first N participant orders of a design with the behavioural "
                     "model of study/simulate.py (defaults from the paper's human study) and "
                     "write trials and touches records under OUT/sub-sim<label>/.")
-    parts.add_argument("--design", type=Path, required=True,
-                       help="design folder (tart design --out) or *_design.tsv files' folder")
-    parts.add_argument("--n", type=int, default=10, help="participants (default: %(default)s)")
-    parts.add_argument("--seed", type=int, default=0)
-    parts.add_argument("--out", type=Path, required=True, help="data folder")
-    parts.add_argument("--similarity", type=Path, default=None,
-                       help="fabric-similarity matrix (CSV/TSV, rows = reference fabric): a "
-                            "confusion matrix as tart analyze writes (tables/confusion_*.csv) "
-                            "or a pair similarity; drives layout difficulty and errors")
-    parts.add_argument("--prefix", default="sim",
-                       help="prefix of the agent labels (default: %(default)s)")
-    parts.add_argument("--session", default="01")
-    parts.add_argument("--accuracy", type=float, default=None,
-                       help="mean accuracy across participants (default: 0.669)")
-    parts.add_argument("--accuracy-sd", type=float, default=None,
-                       help="SD of the participants' accuracies (default: the paper's 0.1693)")
-    parts.add_argument("--video-share", type=float, default=None,
-                       help="share of trials that also carry video-coded touches (default: 0)")
-    parts.add_argument("--force", action="store_true",
-                       help="overwrite records already there")
+    from study.simulate_settings import MODEL_OPTIONS, SimulateSettings, SimulationModel
+
+    # every option is a field of SimulateSettings (or of its behavioural model), which holds
+    # its default and its check: the parser keeps the text as given
+    fields = {name: field for name, field in SimulateSettings.model_fields.items()
+              if name != "model"}
+    model_help = {"accuracy": "mean accuracy across participants (the paper's 66.88 %)",
+                  "accuracy_sd": "SD of the participants' accuracies (the paper's 16.93 %)",
+                  "video_share": "share of trials that also carry video-coded touches"}
+    for name in ("design", "n", "seed", "out", "similarity", "prefix", "session",
+                 *MODEL_OPTIONS, "force"):
+        flag = f"--{name.replace('_', '-')}"
+        if name == "force":
+            parts.add_argument(flag, action="store_true", default=None,
+                               help=fields[name].description)
+            continue
+        if name in MODEL_OPTIONS:
+            text = model_help[name]
+            default = SimulationModel.model_fields[MODEL_OPTIONS[name]].default
+        else:
+            text = fields[name].description
+            default = fields[name].default
+        required = fields[name].is_required() if name in fields else False
+        shown = " (required)" if required else "" if default is None \
+            else f" (default: {default})"
+        metavar = {"design": "PATH", "out": "PATH", "similarity": "PATH", "n": "N",
+                   "seed": "N", "prefix": "LABEL", "session": "LABEL"}.get(name, "X")
+        parts.add_argument(flag, default=None, metavar=metavar,
+                           help=f"{text}{shown}".replace("%", "%%"))
     parts.set_defaults(func=run_simulate_participants)
     simulate.set_defaults(func=lambda args: (simulate.print_help(), 2)[1])
 
@@ -165,29 +174,27 @@ def run_design(args: argparse.Namespace) -> int:
 
 
 def run_simulate_participants(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
     from protocols import find_records
     from study.fabric_selection import read_confusion
-    from study.simulate import SimulationModel, simulate_participants
+    from study.simulate import simulate_participants
+    from study.simulate_settings import MODEL_OPTIONS, SimulateSettings
 
-    model = SimulationModel()
-    changes = {k: v for k, v in {"accuracy_mean": args.accuracy,
-                                 "accuracy_sd": args.accuracy_sd,
-                                 "video_share": args.video_share}.items() if v is not None}
-    model = replace(model, **changes)
-    similarity = read_confusion(args.similarity) if args.similarity else None
-    if not args.force and args.out.exists():
-        taken = [p for p in find_records(args.out)["trials"]
-                 if p.name.startswith(f"sub-{args.prefix}")]
+    names = [n for n in SimulateSettings.model_fields if n != "model"] + list(MODEL_OPTIONS)
+    options = SimulateSettings.from_options({name: getattr(args, name) for name in names})
+    similarity = read_confusion(options.similarity) if options.similarity else None
+    if not options.force and options.out.exists():
+        taken = [p for p in find_records(options.out)["trials"]
+                 if p.name.startswith(f"sub-{options.prefix}")]
         if taken:
             raise TartError(f"{taken[0]}: already exists; choose another --out or pass --force")
-    paths = simulate_participants(args.design, args.n, args.seed, args.out, model, similarity,
-                                  prefix=args.prefix, session=args.session,
-                                  provenance={"similarity": str(args.similarity)
-                                              if args.similarity else None})
+    paths = simulate_participants(options.design, options.n, options.seed, options.out,
+                                  options.model, similarity, prefix=options.prefix,
+                                  session=options.session,
+                                  provenance={"similarity": str(options.similarity)
+                                              if options.similarity else None},
+                                  similarity_source=f"--similarity {options.similarity}")
     print(f"wrote {len(paths)} simulated participant(s) (agent_kind = simulated, seed "
-          f"{args.seed}) under {args.out}")
+          f"{options.seed}) under {options.out}")
     return 0
 
 

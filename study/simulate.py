@@ -70,12 +70,16 @@ Every participant's draws come from ``numpy.random.default_rng([seed, index])``
 depend on how many others are simulated. The defaults reproduce the paper's
 figures on the demo's design (``tests/study/test_simulate.py`` checks a
 large sample against the parameters).
+
+The parameters are one pydantic model, :class:`SimulationModel`, and the
+command's options another, :class:`SimulateSettings`, both in
+:mod:`study.simulate_settings` (each range declared once, checked before any
+work).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -85,53 +89,12 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from protocols import TOUCHES, TRIALS, DesignError, TartError, human_path, write_table
+from study.simulate_settings import SimulateSettings, SimulationModel
 
-__all__ = ["SimulationModel", "layout_difficulty", "simulate_participant",
+__all__ = ["SimulateSettings", "SimulationModel", "layout_difficulty", "simulate_participant",
            "simulate_participants"]
 
 _COMPARISONS = [f"comparison_{i}" for i in range(1, 5)]
-
-
-@dataclass(frozen=True)
-class SimulationModel:
-    """Parameters of the behavioural model (see the module docstring); defaults: the paper."""
-
-    accuracy_mean: float = 0.669
-    accuracy_sd: float = 0.1693
-    difficulty_slope: float = 0.8
-    touches_mean: float = 6.9
-    touches_sd: float = 0.45
-    touches_slope: float = 0.6
-    touches_noise_sd: float = 1.0
-    right_to_left: float = 0.2
-    revisit_reference: float = 0.2
-    revisit_chosen: float = 0.82
-    style_concentration: float = 1.5
-    dwell_median: float = 1.8
-    dwell_person_sd: float = 0.25
-    dwell_object_sd: float = 0.2
-    dwell_noise_sd: float = 0.2
-    correction_rate: float = 0.03
-    video_share: float = 0.0
-
-    def __post_init__(self) -> None:
-        checks = {
-            "accuracy_mean": 0.25 < self.accuracy_mean < 1,
-            "accuracy_sd": self.accuracy_sd >= 0,
-            "touches_mean": 5 <= self.touches_mean <= 9,
-            **{name: 0 <= getattr(self, name) <= 1 for name in (
-                "right_to_left", "revisit_reference", "revisit_chosen", "correction_rate",
-                "video_share")},
-            **{name: getattr(self, name) >= 0 for name in (
-                "touches_sd", "touches_noise_sd", "dwell_person_sd", "dwell_object_sd",
-                "dwell_noise_sd")},
-            "style_concentration": self.style_concentration > 0,
-            "dwell_median": self.dwell_median > 0,
-        }
-        bad = [name for name, ok in checks.items() if not ok]
-        if bad:
-            raise TartError(f"simulation model: {bad[0]} = {getattr(self, bad[0])!r} is out "
-                            "of range")
 
 
 def layout_difficulty(design: pd.DataFrame, similarity: pd.DataFrame | None) -> np.ndarray:
@@ -337,8 +300,12 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
                           similarity: pd.DataFrame | None = None,
                           prefix: str = "sim", session: str = "01",
                           provenance: dict[str, Any] | None = None,
-                          trials: int | None = None) -> list[Path]:
+                          trials: int | None = None,
+                          similarity_source: str | None = None) -> list[Path]:
     """Simulate the first ``n`` participants of a design and write their session records.
+
+    Everything is checked before the first record is written: ``n`` against the
+    design's participant orders, the similarity matrix against its fabrics.
 
     Parameters
     ----------
@@ -363,6 +330,9 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
         Merged into the sidecars' ``Provenance``.
     trials : int, optional
         Simulate only each participant's first ``trials`` trials (a short session).
+    similarity_source : str, optional
+        Where the similarity matrix came from, to name in an error (e.g.
+        ``--similarity conf.csv``).
 
     Returns
     -------
@@ -388,6 +358,13 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
     if n > len(labels):
         raise TartError(f"{design_dir}: the design has {len(labels)} participant order(s), "
                         f"fewer than --n {n}; make one with tart design --participants {n}")
+    if similarity is not None:  # every fabric of the design has a row, before anything is written
+        try:
+            layout_difficulty(design, similarity)
+        except DesignError as exc:
+            if similarity_source is None:
+                raise
+            raise DesignError(f"{similarity_source}: {exc}") from None
     out = Path(out)
     written = []
     for index, label in enumerate(labels[:n]):
@@ -402,7 +379,7 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
         info = {"simulated": True, "seed": seed, "participant_index": index,
                 "design_participant": label, "design": str(design_dir),
                 **(provenance or {})}
-        description = {"Simulation": {"model": asdict(model),
+        description = {"Simulation": {"model": model.model_dump(),
                                       "similarity": None if similarity is None
                                       else "given (see Provenance)"},
                        "Responses": responses,

@@ -9,6 +9,7 @@ import pytest
 from scipy import stats
 
 from analysis.power import mcnemar_exact_power, power_accuracy, power_js
+from analysis.power_settings import PowerSettings
 from tart.cli import main
 
 
@@ -87,10 +88,71 @@ def test_power_command_writes_table_and_figure(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| n_participants |" in text and "accuracy: mcnemar" in text
     assert (out / "power.png").stat().st_size > 0 and (out / "power.csv").exists()
-    with pytest.raises(SystemExit) as exit_info:
-        main(["power", "--participants", "x"])
-    assert exit_info.value.code == 2
-    assert "give LOW:HIGH" in capsys.readouterr().err
+
+
+def test_the_defaults_are_the_papers_human_study():
+    # the paper's table of final accuracies (section IV-C): Humans 66.88 % ± 16.93 %,
+    # Variance 90.00 %; 32 trials per participant (8 fabrics x 4)
+    s = PowerSettings()
+    assert (s.humans, s.humans_sd, s.robot, s.trials) == (0.669, 0.1693, 0.90, 32)
+    # LOW:HIGH and lists; the bounds of a probability are accepted
+    assert PowerSettings.from_options({"participants": "4:6"}).participants == (4, 5, 6)
+    assert PowerSettings.from_options({"participants": "8, 10,12"}).participants == (8, 10, 12)
+    edge = PowerSettings.from_options({"humans": "0", "robot": "1", "humans_sd": "0.5"})
+    assert (edge.humans, edge.robot, edge.humans_sd) == (0.0, 1.0, 0.5)
+
+
+@pytest.mark.parametrize(("option", "value", "says"), [
+    ("--participants", "x", "give LOW:HIGH"),
+    ("--participants", "30:4", "LOW ≤ HIGH"),
+    ("--participants", "1,4", "2 to 1000 participants, not 1"),
+    ("--participants", "4,4", "appears twice"),
+    ("--participants", ",", "at least one study size"),
+    ("--participants", "5000", "2 to 1000 participants, not 5000"),
+    ("--trials", "0", "greater than or equal to 1"),
+    ("--trials", "1.5", "valid integer"),
+    ("--trials", "1001", "less than or equal to 1000"),
+    ("--humans", "1.5", "less than or equal to 1"),  # was: power for an accuracy of 150 %
+    ("--humans", "-0.1", "greater than or equal to 0"),
+    ("--humans", "abc", "valid number"),
+    ("--humans", "nan", "finite number"),
+    ("--humans-sd", "-0.01", "greater than or equal to 0"),
+    ("--humans-sd", "0.6", "less than or equal to 0.5"),  # an SD of shares is at most 0.5
+    ("--robot", "1.01", "less than or equal to 1"),
+    ("--robot-sd", "0.51", "less than or equal to 0.5"),
+    ("--js-difference", "1.5", "less than or equal to 1"),  # JS distances lie in [0, 1]
+    ("--js-difference", "-2", "greater than or equal to -1"),
+    ("--js-sd", "0", "greater than 0"),
+    ("--alpha", "0", "greater than 0"),
+    ("--alpha", "1", "less than 1"),
+    ("--sims", "5", "greater than or equal to 10"),
+    ("--sims", "ten", "valid integer"),
+    ("--seed", "-1", "greater than or equal to 0"),
+    ("--seed", "1.5", "valid integer"),
+    ("--out", "FILE", "is a file, not a folder"),
+    ("--out", "FILE/sub", "is a file, not a folder"),
+])
+def test_every_bad_option_is_refused_before_any_work(tmp_path, capsys, monkeypatch, option,
+                                                     value, says):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "FILE").write_text("not a folder")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert main(["power", "--sims", "20", "--participants", "4", option, value]
+                if option not in ("--sims", "--participants") else
+                ["power", option, value]) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"tart: error: {option} ")
+    assert says in lines[0]
+    assert out == ""  # no table: nothing was simulated
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_a_study_too_big_for_memory_is_refused_naming_the_options(capsys):
+    # 100000 studies x 1000 participants x 32 trials = 3.2e9 draws > 1e8
+    assert main(["power", "--sims", "100000", "--participants", "1000"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--sims 100000 × --participants 1000 × --trials 32" in err[0]
 
 
 def test_vectorised_wilcoxon_equals_scipy_row_by_row():

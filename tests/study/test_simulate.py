@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -116,7 +114,7 @@ def test_errors_follow_the_similarity():
                             "comparison_4": "D", "match_position": 1} for t in range(1, 401)])
     similarity = pd.DataFrame([[0, 8, 1, 1], [1, 0, 1, 1], [1, 1, 0, 1], [1, 1, 1, 0]],
                               index=list("ABCD"), columns=list("ABCD"), dtype=float)
-    model = replace(SimulationModel(), accuracy_mean=0.4)
+    model = SimulationModel(accuracy_mean=0.4)
     trials, _, _ = simulate_participant(design, "sim01", 0, 3, model, similarity)
     wrong = trials[trials["correct"] == 0]["response"].value_counts(normalize=True)
     # P(B | wrong) = (0.8 + 0.05) / (0.8 + 0.1 + 0.1 + 0.15) = 0.739
@@ -126,7 +124,80 @@ def test_errors_follow_the_similarity():
 def test_accuracy_sd_above_the_binomial_floor_is_reproduced():
     canonical = canonical_design(FABRICS, seed=7)
     order = participant_order(canonical, 0, "01", seed=7)
-    model = replace(SimulationModel(), accuracy_sd=0.15)
+    model = SimulationModel(accuracy_sd=0.15)
     acc = [simulate_participant(order, "s", i, 2, model)[0]["correct"].mean()
            for i in range(300)]
     assert abs(np.std(acc, ddof=1) - 0.15) < 0.02
+
+
+def _confusion(path, fabrics):
+    """A confusion matrix as tart analyze writes it (first column: the reference fabric)."""
+    rows = ["reference," + ",".join(fabrics)]
+    rows += [f"{a}," + ",".join("8" if a == b else "1" for b in fabrics) for a in fabrics]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+@pytest.fixture
+def three_orders(tmp_path, monkeypatch):
+    """A 3-participant design in tmp_path/design, a file and a partial matrix beside it."""
+    monkeypatch.chdir(tmp_path)
+    write_study_design(FABRICS, 3, 7, tmp_path / "design")
+    (tmp_path / "FILE").write_text("not a folder")
+    _confusion(tmp_path / "seven.csv", FABRICS[:7])  # F09 has no row
+    return tmp_path
+
+
+@pytest.mark.parametrize(("option", "value", "says"), [
+    ("--design", None, "--design is required"),
+    ("--design", "no/such/dir", "no such file or folder"),
+    ("--out", None, "--out is required"),
+    ("--out", "FILE", "FILE is a file, not a folder"),
+    ("--out", "FILE/data", "FILE is a file, not a folder"),
+    ("--n", "0", "greater than or equal to 1"),
+    ("--n", "1.5", "valid integer"),
+    ("--n", "4", "the design has 3 participant order(s), fewer than --n 4"),
+    ("--seed", "-1", "greater than or equal to 0"),  # numpy seeds are non-negative
+    ("--seed", "x", "valid integer"),
+    ("--similarity", "no-such.csv", "no such file"),
+    ("--similarity", "seven.csv", "no row for F09"),
+    ("--prefix", "s-x", "letters and digits"),
+    ("--prefix", "", "letters and digits"),
+    ("--session", "a_b", "letters and digits"),
+    ("--accuracy", "0.25", "greater than 0.25"),  # chance: no ability to model
+    ("--accuracy", "1", "less than 1"),
+    ("--accuracy", "abc", "valid number"),
+    ("--accuracy-sd", "-0.1", "greater than or equal to 0"),
+    ("--accuracy-sd", "0.6", "less than or equal to 0.5"),  # an SD of shares is at most 0.5
+    ("--video-share", "1.5", "less than or equal to 1"),
+    ("--video-share", "-0.1", "greater than or equal to 0"),
+    ("--video-share", "nan", "finite number"),
+])
+def test_every_bad_option_is_refused_before_anything_is_written(three_orders, capsys, option,
+                                                               value, says):
+    args = {"--design": "design", "--out": "data", "--n": "2"}
+    if value is None:
+        del args[option]
+    else:
+        args[option] = value
+    before = sorted(p.relative_to(three_orders) for p in three_orders.rglob("*"))
+    argv = ["simulate", "participants", *[x for kv in args.items() for x in kv]]
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("tart: error: ") and says in lines[0]
+    assert f"{option} {value}" in lines[0] if value else f"{option} " in lines[0]
+    assert out == ""
+    assert sorted(p.relative_to(three_orders) for p in three_orders.rglob("*")) == before
+
+
+def test_the_options_map_onto_the_behavioural_model(three_orders, capsys):
+    assert main(["simulate", "participants", "--design", "design", "--out", "data", "--n", "1",
+                 "--accuracy", "0.8", "--accuracy-sd", "0", "--video-share", "1",
+                 "--prefix", "pilot", "--session", "02", "--force"]) == 0
+    capsys.readouterr()
+    beh = three_orders / "data/sub-pilot01/ses-02/beh/sub-pilot01_ses-02_task-fabric4afc_beh.tsv"
+    model = read_sidecar(beh)["Simulation"]["model"]
+    assert (model["accuracy_mean"], model["accuracy_sd"], model["video_share"]) == (0.8, 0.0,
+                                                                                     1.0)
+    assert model["difficulty_slope"] == SimulationModel().difficulty_slope  # the rest: defaults
