@@ -1,0 +1,320 @@
+"""The README's figures, written by code: one function per README section this script owns.
+
+Run from the repository root::
+
+    PYTHONPATH=. python benchmarks/readme_figures.py               # measure and rewrite all
+    PYTHONPATH=. python benchmarks/readme_figures.py --only power  # one section
+    PYTHONPATH=. python benchmarks/readme_figures.py --render-only # rewrite from the results
+
+A section is one function registered with :func:`section`: ``fn(measure)`` runs
+what the README quotes when ``measure`` is true and writes its results to
+``benchmarks/results/readme-<name>.tsv`` (the committed record of the
+measurement), then renders the Markdown block from that file alone and returns
+it. The README holds the block between ``<!-- readme_figures:<name>:start -->``
+and ``<!-- readme_figures:<name>:end -->``; :func:`rewrite_readme` replaces what
+lies between them, nothing else. ``tests/test_readme_figures.py`` checks that
+every block equals what its function renders from the committed results file
+(without measuring), so a README figure cannot drift from its results.
+
+To add a section (the demo's Table II, timings): write one function here with
+``@section("<name>")``, put its two markers in the README, run it once with
+``--only <name>``, and commit the results file with the README.
+
+Sections:
+
+- ``power``: ``tart power --participants 4,5,6,8,10,12,15,20,30 --sims 4000``
+  at the defaults (the paper's participants, 66.88 % ± 16.93 % over 32 trials,
+  against Variance's 90.00 %), the same against YOTO's 80.63 %
+  (``--robot 0.806``) and against a robot no better than the participants
+  (``--robot 0.669``: each test's type I error); the table, the prose that
+  quotes the three runs, and ``docs/img/power.png`` (the Variance run's figure).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import re
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from analysis.power_settings import PowerSettings  # noqa: E402
+from protocols import atomic_write_text  # noqa: E402
+
+README = ROOT / "README.md"
+RESULTS = ROOT / "benchmarks" / "results"
+
+SECTIONS: dict[str, Callable[[bool], str]] = {}
+"""Section name → its function (measure: bool) -> the Markdown block."""
+
+
+def section(name: str) -> Callable[[Callable[[bool], str]], Callable[[bool], str]]:
+    """Register a README section's function under ``name`` (its markers' name)."""
+    def register(fn: Callable[[bool], str]) -> Callable[[bool], str]:
+        SECTIONS[name] = fn
+        return fn
+    return register
+
+
+def markers(name: str) -> tuple[str, str]:
+    """The start and end markers of a section's block in the README."""
+    return (f"<!-- readme_figures:{name}:start -->", f"<!-- readme_figures:{name}:end -->")
+
+
+def _span(text: str, name: str) -> tuple[int, int]:
+    start, end = markers(name)
+    if text.count(start) != 1 or text.count(end) != 1:
+        raise SystemExit(f"README.md: section {name!r} needs its two markers once each "
+                         f"({start} ... {end})")
+    a = text.index(start) + len(start)
+    b = text.index(end)
+    if b < a:
+        raise SystemExit(f"README.md: section {name!r}: the end marker comes before the start")
+    return a, b
+
+
+def readme_block(name: str, text: str | None = None) -> str:
+    """What the README holds between a section's markers (without the blank lines round it)."""
+    text = README.read_text(encoding="utf-8") if text is None else text
+    a, b = _span(text, name)
+    return text[a:b].strip("\n")
+
+
+def rewrite_readme(name: str, block: str) -> bool:
+    """Put ``block`` between the section's markers; True when the README changed."""
+    text = README.read_text(encoding="utf-8")
+    a, b = _span(text, name)
+    new = text[:a] + "\n" + block.strip("\n") + "\n" + text[b:]
+    if new == text:
+        return False
+    atomic_write_text(README, new)
+    return True
+
+
+def write_tsv(path: Path, fields: list[str], rows: list[dict]) -> None:
+    """Write a results file whole (atomically: the old one or the new one, never half)."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fields, delimiter="\t", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, buffer.getvalue())
+
+
+def read_tsv(path: Path) -> list[dict[str, str]]:
+    """The rows of a results file (the script's own format)."""
+    if not path.exists():
+        raise SystemExit(f"{path.relative_to(ROOT)}: no results yet; run "
+                         f"benchmarks/readme_figures.py --only {path.stem.removeprefix('readme-')}")
+    with open(path, newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle, delimiter="\t"))
+
+
+# --- power ------------------------------------------------------------------------------
+
+POWER_SIZES = "4,5,6,8,10,12,15,20,30"
+POWER_SIMS = 4000
+POWER_RUNS = {"variance": [], "yoto": ["--robot", "0.806"],
+              "null": ["--robot", f"{PowerSettings().humans:g}"]}
+"""The runs the power section quotes: the defaults (Variance 90.00 %), YOTO's 80.63 %, and
+no difference at all (the robot as accurate as the participants: each test's type I error)."""
+POWER_FIELDS = ["run", "command", "humans", "humans_sd", "robot", "robot_sd", "trials",
+                "alpha", "js_difference", "js_sd", "n_participants", "comparison", "test",
+                "power", "mc_se", "n_sim"]
+_TESTS = {("accuracy", "mcnemar"): "McNemar (exact)", ("accuracy", "ttest"): "paired t",
+          ("accuracy", "wilcoxon"): "Wilcoxon"}
+
+
+def _measure_power(results: Path, figure: Path) -> None:
+    """Run the README's ``tart power`` commands; write their rows and the Variance figure."""
+    import pandas as pd
+
+    from tart.cli import main
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for run, extra in POWER_RUNS.items():
+            argv = ["power", "--participants", POWER_SIZES, "--sims", str(POWER_SIMS), *extra]
+            out = Path(tmp) / run
+            if main([*argv, "--out", str(out)]) != 0:
+                raise SystemExit(f"tart {' '.join(argv)} failed")
+            given = {flag.removeprefix("--").replace("-", "_"): value
+                     for flag, value in zip(argv[1::2], argv[2::2], strict=True)}
+            settings = PowerSettings.from_options(given)  # what the command ran with
+            table = pd.read_csv(out / "power.csv")
+            for r in table.itertuples(index=False):
+                rows.append({"run": run, "command": "tart " + " ".join(argv),
+                             "humans": settings.humans, "humans_sd": settings.humans_sd,
+                             "robot": settings.robot, "robot_sd": settings.robot_sd,
+                             "trials": settings.trials, "alpha": settings.alpha,
+                             "js_difference": settings.js_difference, "js_sd": settings.js_sd,
+                             "n_participants": int(r.n_participants),
+                             "comparison": r.comparison, "test": r.test,
+                             "power": repr(float(r.power)), "mc_se": repr(float(r.mc_se)),
+                             "n_sim": int(r.n_sim)})
+            if run == "variance":
+                shutil.copyfile(out / "power.png", figure)
+    write_tsv(results, POWER_FIELDS, rows)
+
+
+def _first_reaching(powers: dict[int, float], target: float) -> int | None:
+    """The smallest study size from which the power stays at ``target`` or above."""
+    sizes = sorted(powers)
+    for i, n in enumerate(sizes):
+        if all(powers[m] >= target for m in sizes[i:]):
+            return n
+    return None
+
+
+def _percent(x: float) -> str:
+    return f"{100 * x:.1f} %"
+
+
+def _render_power(rows: list[dict[str, str]]) -> str:
+    """The power section's block: the parameters, the table and the prose quoting it."""
+    runs: dict[str, dict[tuple[str, str], dict[int, tuple[float, float]]]] = {}
+    for r in rows:
+        cells = runs.setdefault(r["run"], {}).setdefault((r["comparison"], r["test"]), {})
+        cells[int(r["n_participants"])] = (float(r["power"]), float(r["mc_se"]))
+    first = next(r for r in rows if r["run"] == "variance")
+    yoto_row = next(r for r in rows if r["run"] == "yoto")
+    humans, sd, robot = float(first["humans"]), float(first["humans_sd"]), float(first["robot"])
+    trials, alpha = int(first["trials"]), float(first["alpha"])
+    js_d, js_sd = float(first["js_difference"]), float(first["js_sd"])
+    paper = (" (the paper's 66.88 % ± 16.93 %, its table of final accuracies)"
+             if (humans, sd, trials) == (0.669, 0.1693, 32) else "")
+    variance = runs["variance"]
+    sizes = sorted(variance[("accuracy", "mcnemar")])
+    columns = [("accuracy", "mcnemar"), ("accuracy", "ttest"), ("accuracy", "wilcoxon"),
+               ("js", "ttest"), ("js", "wilcoxon")]
+    headers = {**_TESTS, ("js", "ttest"): f"JS {js_d:g} (SD {js_sd:g}): t",
+               ("js", "wilcoxon"): "JS: Wilcoxon"}
+    names = [headers[c] for c in columns]
+    lines = [
+        _wrap(f"For the paper's design ({trials} trials per participant; participants "
+              f"{_percent(humans)} ± {_percent(sd)}{paper} vs Variance {_percent(robot)}; "
+              f"α = {alpha:g}, {int(first['n_sim'])} simulated studies per size; "
+              f"`{first['command']}`):"),
+        "",
+        "| participants | " + " | ".join(names) + " |",
+        "| --- |" + " --- |" * len(columns),
+    ]
+    for n in sizes:
+        cells = [f"{variance[c][n][0]:.3f} ± {variance[c][n][1]:.3f}" for c in columns]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+
+    def at(run: str, test: str, n: int) -> str:
+        return f"{runs[run][('accuracy', test)][n][0]:.3f}"
+
+    def power_of(run: str, test: str) -> dict[int, float]:
+        return {n: v[0] for n, v in runs[run][("accuracy", test)].items()}
+
+    def reach(run: str, test: str) -> str:
+        """'8 participants (0.753 at 6, 0.917 at 8)': where a test reaches a power of 0.8."""
+        n = _first_reaching(power_of(run, test), 0.8)
+        if n is None:
+            return f"more than {sizes[-1]} participants ({at(run, test, sizes[-1])} at " \
+                   f"{sizes[-1]})"
+        if n == sizes[0]:
+            return f"{n} participants ({at(run, test, n)})"
+        before = sizes[sizes.index(n) - 1]
+        return f"{n} participants ({at(run, test, before)} at {before}, " \
+               f"{at(run, test, n)} at {n})"
+
+    def span(run: str, test: str) -> str:
+        values = sorted(power_of(run, test).values())
+        return f"{100 * values[0]:.1f}–{100 * values[-1]:.1f} %"
+
+    floor = (humans * (1 - humans) / trials) ** 0.5
+    spread = max(sd ** 2 - floor ** 2, 0.0) ** 0.5
+    small = [n for n in sizes if n < 6]
+    exact_note = (f": its power is {' and '.join(at('variance', 'wilcoxon', n) for n in small)} "
+                  f"at {' and '.join(str(n) for n in small)}" if small else "")
+    yoto = float(yoto_row["robot"])
+    null_robot = float(next(r for r in rows if r["run"] == "null")["robot"])
+    y_at = _first_reaching(power_of("yoto", "ttest"), 0.8) or sizes[-1]
+    prose = (
+        f"With participants as different from one another as the paper's (an SD of "
+        f"{_percent(sd)} over {trials} trials: the binomial spread of {trials} trials alone "
+        f"gives {100 * floor:.1f} points, so about {100 * spread:.1f} are real differences "
+        f"between people, SDs adding in squares), the per-participant tests reach a power "
+        f"of 0.8 against Variance at {reach('variance', 'ttest')} with the paired t-test "
+        f"and {reach('variance', 'wilcoxon')} with Wilcoxon. The exact Wilcoxon test "
+        f"cannot reach p < 0.05 below 6 participants (its smallest two-sided p with 4 or 5 "
+        f"pairs is 0.125 and 0.0625){exact_note}. McNemar pools all pairs "
+        f"({sizes[0] * trials} with {sizes[0]} participants) and shows "
+        f"{at('variance', 'mcnemar', sizes[0])} already at {sizes[0]}, but its column "
+        f"overstates: with no difference at all (`--robot {null_robot:g}`) it rejects in "
+        f"{span('null', 'mcnemar')} of the studies at these sizes instead of "
+        f"{100 * alpha:g} %, because one participant's trials are not independent pairs "
+        f"when participants differ; the paired t-test rejects in {span('null', 'ttest')} "
+        f"and Wilcoxon in {span('null', 'wilcoxon')}."
+    )
+    prose_yoto = (
+        f"YOTO's smaller gap ({_percent(yoto)}, `--robot {yoto:g}`) needs "
+        f"{reach('yoto', 'ttest')} with the paired t-test and {reach('yoto', 'wilcoxon')} "
+        f"with Wilcoxon (McNemar {at('yoto', 'mcnemar', y_at)} at {y_at})."
+    )
+    return "\n".join(lines) + "\n\n" + _wrap(prose) + "\n\n" + _wrap(prose_yoto)
+
+
+def _wrap(text: str, width: int = 80) -> str:
+    """Wrap prose at ``width`` without breaking inside backticks or before a ``%``."""
+    words = re.findall(r"`[^`]*`\S*|\S+ %\S*|\S+", text)
+    out, line = [], ""
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            out.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    out.append(line)
+    return "\n".join(out)
+
+
+@section("power")
+def power(measure: bool = True) -> str:
+    """README ``tart power`` section: the paper's design, Variance and YOTO.
+
+    Parameters
+    ----------
+    measure : bool
+        Run the commands (about half a minute) and write
+        ``benchmarks/results/readme-power.tsv`` and ``docs/img/power.png`` first;
+        otherwise render from the committed results file alone.
+
+    Returns
+    -------
+    str
+        The Markdown block between the README's power markers.
+    """
+    results = RESULTS / "readme-power.tsv"
+    if measure:
+        _measure_power(results, ROOT / "docs" / "img" / "power.png")
+    return _render_power(read_tsv(results))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--only", action="append", choices=sorted(SECTIONS),
+                        help="this section only (repeatable; default: every section)")
+    parser.add_argument("--render-only", action="store_true",
+                        help="rewrite the README from the committed results, measure nothing")
+    args = parser.parse_args(argv)
+    for name in args.only or list(SECTIONS):
+        block = SECTIONS[name](not args.render_only)
+        changed = rewrite_readme(name, block)
+        print(f"{name}: README {'rewritten' if changed else 'unchanged'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""The README's figures are what benchmarks/readme_figures.py renders from the committed results.
+
+Each section the script owns sits between ``<!-- readme_figures:<name>:start -->`` and
+``...:end -->`` markers; its block must equal what the section's function renders from
+its results file under benchmarks/results/ alone (nothing is measured here), so a
+README number cannot drift from the measurement it quotes.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("readme_figures",
+                                                  ROOT / "benchmarks" / "readme_figures.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+figures = _script()
+
+
+@pytest.mark.parametrize("name", sorted(figures.SECTIONS))
+def test_each_readme_block_is_what_the_script_renders_from_its_results(name):
+    rendered = figures.SECTIONS[name](False)  # False: render from the results file only
+    assert figures.readme_block(name) == rendered.strip("\n"), (
+        f"README.md's {name} block differs from benchmarks/results/readme-{name}.tsv: run "
+        f"PYTHONPATH=. python benchmarks/readme_figures.py --only {name} --render-only")
+
+
+def test_the_power_block_quotes_its_results_file():
+    # numbers read straight from the committed TSV, not through the renderer
+    rows = figures.read_tsv(ROOT / "benchmarks" / "results" / "readme-power.tsv")
+    cell = {(r["run"], r["comparison"], r["test"], int(r["n_participants"])): float(r["power"])
+            for r in rows}
+    block = figures.readme_block("power")
+    eight = next(line for line in block.splitlines() if line.startswith("| 8 |"))
+    expected = [f"{cell[('variance', c, t, 8)]:.3f}" for c, t in (
+        ("accuracy", "mcnemar"), ("accuracy", "ttest"), ("accuracy", "wilcoxon"),
+        ("js", "ttest"), ("js", "wilcoxon"))]
+    assert [part.split(" ± ")[0].strip() for part in eight.strip("|").split("|")[1:]] == expected
+    # the defaults it was run at: the paper's participants, 66.88 % ± 16.93 % over 32 trials
+    assert {(r["humans"], r["humans_sd"], r["trials"]) for r in rows} == {("0.669", "0.1693",
+                                                                          "32")}
+    assert {r["run"]: r["robot"] for r in rows} == {"variance": "0.9", "yoto": "0.806",
+                                                    "null": "0.669"}
+
+
+def test_rewriting_replaces_only_the_block_between_the_markers(tmp_path, monkeypatch):
+    readme = tmp_path / "README.md"
+    start, end = figures.markers("demo")
+    readme.write_text(f"# title\n\nbefore\n{start}\nold\n{end}\nafter\n", encoding="utf-8")
+    monkeypatch.setattr(figures, "README", readme)
+    assert figures.rewrite_readme("demo", "| a |\n| --- |\n") is True
+    assert readme.read_text() == f"# title\n\nbefore\n{start}\n| a |\n| --- |\n{end}\nafter\n"
+    assert figures.readme_block("demo") == "| a |\n| --- |"
+    assert figures.rewrite_readme("demo", "| a |\n| --- |") is False  # unchanged
+    readme.write_text(f"{start}\nno end marker\n", encoding="utf-8")
+    with pytest.raises(SystemExit, match="needs its two markers"):
+        figures.readme_block("demo")
