@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from robot.core.errors import SensorError
 
 if TYPE_CHECKING:
     import pandas as pd
+    from pydantic import BaseModel
+
+M = TypeVar("M", bound="BaseModel")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,13 +42,16 @@ def _fabric_list(text: str | None) -> list[str] | None:
     return [f.strip() for f in text.split(",") if f.strip()]
 
 
-def _add_catalogue_args(parser: argparse.ArgumentParser) -> None:
+def _add_catalogue_args(parser: argparse.ArgumentParser, *, typed: bool = True) -> None:
+    """The catalogue, fabrics, seed and cache options; ``typed=False`` leaves ``--seed`` as
+    text, for a command whose options model converts and checks it."""
     parser.add_argument("--catalogue", metavar="YAML",
                         help="fabric catalogue: a YAML file or a packaged name, wovens "
                         "(default: the 25 woven fabrics) or families (knits, piles, "
                         "felts, leno)")
     parser.add_argument("--fabrics", metavar="IDS", help="comma-separated subset, e.g. F01,F02")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the poses (default: 0)")
+    parser.add_argument("--seed", type=int if typed else str, default=0,
+                        help="seed of the poses (default: 0)")
     parser.add_argument("--cache-dir", metavar="DIR",
                         help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
     parser.add_argument("--no-cache", action="store_true", help="render afresh, write no cache")
@@ -88,11 +94,17 @@ def register_sensor_commands(robot_sub: argparse._SubParsersAction) -> None:
 
 
 def _sensor_and_fabrics(args: argparse.Namespace):
+    return _synthetic_sensor(args.catalogue, _fabric_list(args.fabrics),
+                             cache_dir=args.cache_dir, use_cache=not args.no_cache)
+
+
+def _synthetic_sensor(catalogue: str | None, fabrics: Any, *, cache_dir: Any,
+                      use_cache: bool):
+    """The synthetic sensor of a catalogue and the chosen fabrics (all by default)."""
     from robot.sensors.synthetic import SyntheticSensor
 
-    sensor = SyntheticSensor(args.catalogue, cache_dir=args.cache_dir,
-                             use_cache=not args.no_cache)
-    chosen = _fabric_list(args.fabrics) or list(sensor.fabrics)
+    sensor = SyntheticSensor(catalogue, cache_dir=cache_dir, use_cache=use_cache)
+    chosen = list(fabrics or ()) or list(sensor.fabrics)
     unknown = [f for f in chosen if f not in sensor.catalogue]
     if unknown:
         raise SensorError(f"--fabrics: not in the catalogue: {', '.join(unknown)} "
@@ -248,11 +260,63 @@ def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
         run.set_defaults(func=run_or_plan)
 
 
+# --------------------------------------------------------------------------- options
+
+
+def _validated(model: type[M], values: dict[str, Any], options: dict[str, str]) -> M:
+    """``model(**values)``, or one ``TartError`` line naming each refused option.
+
+    ``options`` maps a field of ``model`` (dotted for a nested settings model) to the
+    option that sets it. Values left ``None`` take the model's default.
+    """
+    from pydantic import ValidationError
+
+    from protocols import TartError
+
+    def drop_none(data: dict[str, Any]) -> dict[str, Any]:
+        return {k: drop_none(v) if isinstance(v, dict) else v for k, v in data.items()
+                if v is not None}
+
+    try:
+        return model(**drop_none(values))
+    except ValidationError as exc:
+        raise TartError("; ".join(_fault(e, options) for e in exc.errors())) from None
+
+
+def _fault(error: Any, options: dict[str, str]) -> str:
+    """One refused value, as ``--option: what is wrong`` (scikit-learn's one shape)."""
+    loc = ".".join(str(p) for p in error["loc"] if not isinstance(p, int))
+    option = options.get(loc, loc.replace("_", "-") or "options")
+    kind, ctx, got = error["type"], error.get("ctx", {}), error.get("input")
+    bounds = {"greater_than_equal": ("at least", "ge"), "greater_than": ("more than", "gt"),
+              "less_than_equal": ("at most", "le"), "less_than": ("less than", "lt")}
+    if kind in bounds:
+        words, key = bounds[kind]
+        return f"{option} must be {words} {ctx[key]} (got {got})"
+    if kind == "value_error":
+        return f"{option}: {ctx.get('error', error['msg'])}"
+    if kind == "literal_error":
+        return f"{option}: expected {ctx.get('expected')}, got {got!r}"
+    if kind.startswith("int_"):
+        return f"{option}: expected a whole number, got {got!r}"
+    if kind.startswith("float_"):
+        return f"{option}: expected a number, got {got!r}"
+    return f"{option}: {error['msg']} (got {got!r})"
+
+
 # --------------------------------------------------------------------------- sweeps
 
 
+_SWEEP_OPTIONS = {"sweep": "SWEEP.yaml", "out": "--out", "address": "--address",
+                  "workers": "--workers", "overrides": "--set", "progress": "--no-progress"}
+
+
 def register_sweep(robot_sub: argparse._SubParsersAction) -> None:
-    """``tart robot sweep SWEEP.yaml --out DIR [--address auto|HOST:PORT] [--workers N]``."""
+    """``tart robot sweep SWEEP.yaml --out DIR [--address auto|HOST:PORT] [--workers N]``.
+
+    The options are :class:`robot.execution.sweep.SweepOptions`, checked before the sweep
+    file is read (values are left as text here: the model converts and checks them).
+    """
     sweep = robot_sub.add_parser(
         "sweep", help="run every cell of a robot-sweep file (Ray; resumable)",
         description="Validate every cell of a robot-sweep file, then run every trial of every "
@@ -265,7 +329,7 @@ def register_sweep(robot_sub: argparse._SubParsersAction) -> None:
     sweep.add_argument("--out", required=True, metavar="DIR", help="data folder for the records")
     sweep.add_argument("--address", metavar="auto|HOST:PORT",
                        help="join a running Ray cluster (default: start a local Ray)")
-    sweep.add_argument("--workers", type=int, metavar="N",
+    sweep.add_argument("--workers", metavar="N",
                        help="trials at once: 1 runs in this process without Ray; N > 1 on a "
                             "local Ray with N CPUs (default: all CPUs), or at most N at once "
                             "on the --address cluster")
@@ -280,15 +344,19 @@ def register_sweep(robot_sub: argparse._SubParsersAction) -> None:
 def run_sweep_command(args: argparse.Namespace) -> int:
     import time
 
-    from robot.execution.sweep import run_sweep
+    from robot.execution.sweep import SweepOptions, run_sweep
 
+    options = _validated(SweepOptions, {
+        "sweep": args.sweep, "out": args.out, "address": args.address, "workers": args.workers,
+        "overrides": args.overrides, "progress": not args.no_progress}, _SWEEP_OPTIONS)
     started = time.perf_counter()
-    result = run_sweep(args.sweep, args.out, workers=args.workers, address=args.address,
-                       overrides=args.overrides, progress=not args.no_progress)
+    result = run_sweep(options.sweep, options.out, workers=options.workers,
+                       address=options.address, overrides=list(options.overrides),
+                       progress=options.progress)
     wall = time.perf_counter() - started
     run = sum(s.trials_run for s in result.summaries)
     done = sum(s.trials_skipped for s in result.summaries)
-    where = "in this process" if args.workers == 1 and not args.address else "on Ray"
+    where = "in this process" if options.workers == 1 and not options.address else "on Ray"
     nodes = {p.node for _, p in result.placements}
     if nodes:
         where += f" ({len(nodes)} node(s))"
@@ -301,13 +369,25 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- pretraining
 
+_PRETRAIN_OPTIONS = {
+    "out": "--out", "force": "--force", "replay": "--replay",
+    "fabrics_per_structure": "--fabrics-per-structure", "exclude_family": "--exclude-family",
+    "touches": "--touches", "threads": "--threads", "cache_dir": "--cache-dir",
+    "progress": "--no-progress", "settings.objective": "--objective",
+    "settings.background": "--no-background", "settings.steps": "--steps",
+    "settings.batch_fabrics": "--batch-fabrics", "settings.seed": "--seed"}
+
 
 def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
-    """``tart robot pretrain --out FILE [--objective simclr|supervised] ...``."""
-    from robot.fabrics.catalogue import FAMILIES
-    from robot.training.settings import PretrainSettings
+    """``tart robot pretrain --out FILE [--objective simclr|supervised] ...``.
 
-    d = PretrainSettings()
+    The options are :class:`robot.training.settings.PretrainOptions` (defaults and checks
+    there; values are left as text here: the model converts and checks them).
+    """
+    from robot.fabrics.catalogue import FAMILIES
+    from robot.training.settings import PretrainOptions, PretrainSettings
+
+    d, o = PretrainSettings(), PretrainOptions.model_fields
     pre = robot_sub.add_parser(
         "pretrain", help="pretrain a tactile trunk on synthetic touches (and a lab's recordings)",
         description="Render touches of many random fabrics of every family (minus any "
@@ -315,27 +395,27 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
                     "Inception-S's trunk on them and write the weights with a model card "
                     "(FILE and FILE.json). Same seed and thread count, same weights.")
     pre.add_argument("--out", required=True, metavar="FILE", help="weights file to write (.pt)")
-    pre.add_argument("--objective", choices=("simclr", "supervised"), default=d.objective,
+    pre.add_argument("--objective", default=d.objective, metavar="simclr|supervised",
                      help="contrastive (two touches of one fabric are positives) or fabric "
                           "identity (default: %(default)s)")
     pre.add_argument("--no-background", dest="background", action="store_false",
                      help="train on raw touches (default: subtract the no-contact frame)")
-    pre.add_argument("--exclude-family", action="append", default=[], choices=tuple(FAMILIES),
-                     metavar="FAMILY", help="leave a family out (repeatable): "
-                     + ", ".join(FAMILIES))
-    pre.add_argument("--fabrics-per-structure", type=int, default=24, metavar="N",
+    pre.add_argument("--exclude-family", action="append", default=[], metavar="FAMILY",
+                     help="leave a family out (repeatable): " + ", ".join(FAMILIES))
+    pre.add_argument("--fabrics-per-structure", default=o["fabrics_per_structure"].default,
+                     metavar="N",
                      help="random fabrics drawn per structure; 0 with --replay trains on the "
                           "recordings alone (default: %(default)s)")
-    pre.add_argument("--touches", type=int, default=8, metavar="N",
+    pre.add_argument("--touches", default=o["touches"].default, metavar="N",
                      help="touches per fabric (default: %(default)s)")
     pre.add_argument("--replay", metavar="DIR",
                      help="also train on a lab's recordings (a replay data set folder)")
-    pre.add_argument("--steps", type=int, default=d.steps, help="optimiser steps "
-                     "(default: %(default)s)")
-    pre.add_argument("--batch-fabrics", type=int, default=d.batch_fabrics, metavar="N",
+    pre.add_argument("--steps", default=d.steps, help="optimiser steps (default: %(default)s)")
+    pre.add_argument("--batch-fabrics", default=d.batch_fabrics, metavar="N",
                      help="fabrics per batch, two touches each (default: %(default)s)")
-    pre.add_argument("--seed", type=int, default=0, help="seed (default: %(default)s)")
-    pre.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+    pre.add_argument("--seed", default=d.seed, help="seed (default: %(default)s)")
+    pre.add_argument("--threads", default=o["threads"].default,
+                     help="torch threads (default: %(default)s)")
     pre.add_argument("--cache-dir", metavar="DIR",
                      help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
     pre.add_argument("--force", action="store_true", help="overwrite an existing FILE")
@@ -344,49 +424,58 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
 
 
 def run_pretrain(args: argparse.Namespace) -> int:
+    from robot.training.settings import PretrainOptions
+
+    options = _validated(PretrainOptions, {
+        "out": args.out, "force": args.force, "replay": args.replay,
+        "fabrics_per_structure": args.fabrics_per_structure,
+        "exclude_family": args.exclude_family, "touches": args.touches, "threads": args.threads,
+        "cache_dir": args.cache_dir, "progress": not args.no_progress,
+        "settings": {"objective": args.objective, "background": args.background,
+                     "steps": args.steps, "batch_fabrics": args.batch_fabrics,
+                     "seed": args.seed}}, _PRETRAIN_OPTIONS)
+    return pretrain_command(options, command=["tart", *getattr(args, "argv", [])])
+
+
+def pretrain_command(options: Any, *, command: list[str]) -> int:
+    """``tart robot pretrain`` on validated :class:`~robot.training.settings.PretrainOptions`:
+    the recordings are read first, then the synthetic fabrics rendered, then the trunk
+    trained and written."""
     import shlex
 
     import numpy as np
     import torch
     from tqdm import tqdm
 
+    from protocols import TartError
     from robot.fabrics.catalogue import FAMILIES
     from robot.fabrics.sampler import random_catalogue
-    from robot.model.inception import ModelError
-    from robot.training.pretrain import PretrainSettings, pretrain, save_trunk
+    from robot.training.pretrain import pretrain, save_trunk
     from robot.training.touchset import TouchSet, replay_touchset, synthetic_touchset
 
-    out = Path(args.out)
-    if out.exists() and not args.force:
-        raise ModelError(f"{out}: exists; pass --force to overwrite it")
-    for name, value, least in (("--fabrics-per-structure", args.fabrics_per_structure,
-                                 0 if args.replay else 1),
-                                ("--touches", args.touches, 2), ("--steps", args.steps, 1),
-                                ("--batch-fabrics", args.batch_fabrics, 2),
-                                ("--threads", args.threads, 1)):
-        if value < least:
-            raise ModelError(f"{name} must be at least {least}")
-    structures = [s for family, members in FAMILIES.items()
-                  if family not in args.exclude_family for s in members]
-    torch.set_num_threads(args.threads)
+    settings, out = options.settings, options.out
+    torch.set_num_threads(options.threads)
+    recorded = None
+    if options.replay is not None:  # the cheap input first: a bad data set stops here
+        try:
+            recorded = replay_touchset(options.replay)
+        except TartError as exc:
+            raise TartError(f"--replay: {exc}") from None
     parts = []
-    if args.fabrics_per_structure:
-        if not structures:
-            raise ModelError("--exclude-family left no family to pretrain on")
-        catalogue = random_catalogue(structures, args.fabrics_per_structure, args.seed)
-        print(f"pretrain: rendering {len(catalogue)} fabrics x {args.touches} touches "
+    if options.fabrics_per_structure:
+        structures = [s for family, members in FAMILIES.items()
+                      if family not in options.exclude_family for s in members]
+        catalogue = random_catalogue(structures, options.fabrics_per_structure, settings.seed)
+        print(f"pretrain: rendering {len(catalogue)} fabrics x {options.touches} touches "
               f"({', '.join(structures)})", flush=True)
-        parts.append(synthetic_touchset(catalogue, args.touches, args.seed,
-                                        cache_dir=args.cache_dir))
-    if args.replay:
-        parts.append(replay_touchset(args.replay))
+        parts.append(synthetic_touchset(catalogue, options.touches, settings.seed,
+                                        cache_dir=options.cache_dir))
+    if recorded is not None:
+        parts.append(recorded)
     touches = parts[0] if len(parts) == 1 else TouchSet(
         np.concatenate([p.images for p in parts]), parts[0].fabrics + parts[1].fabrics,
         parts[0].families + parts[1].families, parts[0].background)
-    settings = PretrainSettings(objective=args.objective, background=args.background,
-                                steps=args.steps, batch_fabrics=args.batch_fabrics,
-                                seed=args.seed)
-    bar = tqdm(total=args.steps, desc="pretrain", disable=args.no_progress, unit="step")
+    bar = tqdm(total=settings.steps, desc="pretrain", disable=not options.progress, unit="step")
 
     def progress(step: int, loss: float) -> None:
         bar.update(1)
@@ -394,10 +483,11 @@ def run_pretrain(args: argparse.Namespace) -> int:
 
     model = pretrain(touches, settings, progress=progress)
     bar.close()
-    model.card.update(excluded_families=sorted(args.exclude_family), threads=args.threads,
-                      fabrics_per_structure=args.fabrics_per_structure,
-                      touches_per_fabric=args.touches, replay=args.replay)
-    card = save_trunk(model, out, command=shlex.join(["tart", *getattr(args, "argv", [])]))
+    model.card.update(excluded_families=sorted(options.exclude_family), threads=options.threads,
+                      fabrics_per_structure=options.fabrics_per_structure,
+                      touches_per_fabric=options.touches,
+                      replay=str(options.replay) if options.replay is not None else None)
+    card = save_trunk(model, out, command=shlex.join(command))
     print(f"pretrain: {settings.objective}, {len(touches)} touches of {card['fabrics']} fabrics, "
           f"{settings.steps} steps, final loss {card['final_loss']:.3f} -> {out} "
           f"({card['bytes'] / 1e6:.1f} MB, sha256 {card['sha256'][:12]})")
@@ -406,12 +496,32 @@ def run_pretrain(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- supervised experiment
 
+_CLASSIFY_OPTIONS = {
+    "out": "--out", "models": "--models", "imagenet_weights": "--imagenet-weights",
+    "trunk": "--trunk", "replay": "--replay", "catalogue": "--catalogue",
+    "fabrics": "--fabrics", "threads": "--threads", "cache_dir": "--cache-dir",
+    "use_cache": "--no-cache", "progress": "--no-progress", "input_size": "--input-size",
+    "settings.runs": "--runs", "settings.train_per_fabric": "--train",
+    "settings.val_per_fabric": "--val", "settings.steps": "--steps",
+    "settings.eval_every": "--eval-every", "settings.input_size": "--input-size",
+    "settings.seed": "--seed", "settings.device": "--device"}
+
 
 def register_classify(robot_sub: argparse._SubParsersAction) -> None:
-    """``tart robot classify --out DATA_DIR [--models ...] [--runs N] ...``."""
-    from robot.training.settings import ClassifySettings
+    """``tart robot classify --out DATA_DIR [--models ...] [--runs N] ...``.
 
-    d = ClassifySettings()
+    The options are :class:`robot.training.settings.ClassifyOptions`; the models and
+    what each needs come from the registry (:mod:`robot.model.registry`).
+    """
+    from robot.model.registry import DEFAULT_INPUT_SIZE, WEIGHTS_KINDS, model_names, model_spec
+    from robot.training.settings import ClassifyOptions, ClassifySettings
+
+    d, o = ClassifySettings(), ClassifyOptions.model_fields
+    flag = {"imagenet": "--imagenet-weights", "trunk": "--trunk"}
+    specs = [model_spec(m) for m in model_names("classify")]
+    listed = ", ".join(s.name + (f" (needs {flag[s.weights]})" if s.weights_required and s.weights
+                                 else "") for s in specs)
+    bigger = sorted({(s.family, s.default_input) for s in specs if s.default_input})
     cls = robot_sub.add_parser(
         "classify", help="the paper's supervised experiment (Fig. 2): models trained on N "
                          "fabrics from 10 touches each",
@@ -420,43 +530,41 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
                     "for --runs runs, into DATA_DIR/robot/classify/fig2_classify.tsv; "
                     "tart analyze DATA_DIR draws the paper's two panels.")
     cls.add_argument("--out", required=True, metavar="DATA_DIR", help="data folder")
-    cls.add_argument("--models", default="inception-s,inception-ri",
-                     help="comma-separated: inception-s, inception-ri, inception-pt (needs "
-                          "--imagenet-weights), inception-tactile (needs --trunk) "
-                          "(default: %(default)s)")
+    cls.add_argument("--models", default=",".join(o["models"].default),
+                     help=f"comma-separated: {listed} (default: %(default)s)")
     cls.add_argument("--imagenet-weights", metavar="FILE",
-                     help="torchvision inception_v3 ImageNet weights (for inception-pt)")
-    cls.add_argument("--trunk", metavar="FILE", default="tactile-v1",
-                     help="a trunk from tart robot pretrain, or a packaged trunk's name, for "
-                          "inception-tactile (default: %(default)s)")
+                     help=f"{WEIGHTS_KINDS['imagenet']}, for the models that need one")
+    cls.add_argument("--trunk", metavar="FILE", default=o["trunk"].default,
+                     help=f"{WEIGHTS_KINDS['trunk']}, for the models that need one "
+                          "(default: %(default)s)")
     cls.add_argument("--replay", metavar="DIR", help="a recorded data set instead of the "
                      "synthetic fabrics")
-    cls.add_argument("--runs", type=int, default=d.runs, help="runs per model (default: "
-                     "%(default)s)")
-    cls.add_argument("--train", type=int, default=d.train_per_fabric, metavar="N",
+    cls.add_argument("--runs", default=d.runs, help="runs per model (default: %(default)s)")
+    cls.add_argument("--train", default=d.train_per_fabric, metavar="N",
                      help="training touches per fabric (default: %(default)s)")
-    cls.add_argument("--val", type=int, default=d.val_per_fabric, metavar="N",
+    cls.add_argument("--val", default=d.val_per_fabric, metavar="N",
                      help="validation touches per fabric (default: %(default)s)")
-    cls.add_argument("--steps", type=int, default=d.steps, help="training steps (default: "
-                     "%(default)s)")
-    cls.add_argument("--eval-every", type=int, default=d.eval_every, metavar="N",
+    cls.add_argument("--steps", default=d.steps, help="training steps (default: %(default)s)")
+    cls.add_argument("--eval-every", default=d.eval_every, metavar="N",
                      help="steps between two evaluations (default: %(default)s)")
     cls.add_argument("--input-size", metavar="RxC",
                      help="model input, rows x columns (default: "
-                          f"{'x'.join(map(str, d.input_size))}, or 96x128 when an Inception-v3 "
-                          "model is asked for; the paper: 240x320, on a GPU)")
-    cls.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
-    cls.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
+                          f"{'x'.join(map(str, DEFAULT_INPUT_SIZE))}, or "
+                          + ", ".join(f"{'x'.join(map(str, size))} when an {family} model is "
+                                      "asked for" for family, size in bigger)
+                          + "; the paper: 240x320, on a GPU)")
+    cls.add_argument("--device", default=d.device, metavar="cpu|cuda",
+                     help="(default: %(default)s)")
+    cls.add_argument("--threads", default=o["threads"].default,
+                     help="torch threads (default: %(default)s)")
     cls.add_argument("--no-progress", action="store_true", help="no progress bar")
-    _add_catalogue_args(cls)
+    _add_catalogue_args(cls, typed=False)
     cls.set_defaults(func=run_classify)
 
 
 def _classify_key(args: argparse.Namespace, settings, fabrics: list[str]) -> dict:
     """What makes two classify calls' runs comparable (the runs and models may differ)."""
-    from dataclasses import asdict
-
-    key = {k: v for k, v in asdict(settings).items() if k != "runs"}
+    key = {k: v for k, v in settings.model_dump().items() if k != "runs"}
     key["input_size"] = list(key["input_size"])
     return {"settings": key, "fabrics": list(fabrics),
             "touches": str(Path(args.replay).resolve()) if args.replay
@@ -514,62 +622,59 @@ def _final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_classify(args: argparse.Namespace) -> int:
+    from robot.training.settings import ClassifyOptions
+
+    options = _validated(ClassifyOptions, {
+        "out": args.out, "models": args.models, "imagenet_weights": args.imagenet_weights,
+        "trunk": args.trunk, "replay": args.replay, "catalogue": args.catalogue,
+        "fabrics": args.fabrics, "threads": args.threads, "cache_dir": args.cache_dir,
+        "use_cache": not args.no_cache, "progress": not args.no_progress,
+        "input_size": args.input_size,
+        "settings": {"runs": args.runs, "train_per_fabric": args.train,
+                     "val_per_fabric": args.val, "steps": args.steps,
+                     "eval_every": args.eval_every, "seed": args.seed,
+                     "device": args.device}}, _CLASSIFY_OPTIONS)
+    return classify_command(options, args)
+
+
+def classify_command(options: Any, args: argparse.Namespace) -> int:
+    """``tart robot classify`` on validated :class:`~robot.training.settings.ClassifyOptions`:
+    the device and the touches are opened (a data set too small for the touches asked is
+    refused here), then the record's folder is written, run by run."""
     import pandas as pd
     import torch
     from tqdm import tqdm
 
+    from protocols import TartError
     from protocols.atomic import atomic_write_text
-    from robot.model.inception import ModelError
-    from robot.model.learner import resolve_device
-    from robot.training.classify_experiment import (
-        CLASSIFY_MODELS,
-        ClassifySettings,
-        run_classification,
-    )
+    from robot.training.classify_experiment import run_classification
 
-    models = [m.strip() for m in args.models.split(",") if m.strip()]
-    unknown = [m for m in models if m not in CLASSIFY_MODELS]
-    if unknown or not models:
-        raise ModelError(f"--models: unknown {', '.join(unknown) or '(none given)'} "
-                         f"(known: {', '.join(CLASSIFY_MODELS)})")
-    v3 = any(m in ("inception-ri", "inception-pt") for m in models)
-    default = "96x128" if v3 else "x".join(map(str, ClassifySettings().input_size))
-    size = args.input_size or default
-    try:
-        rows, cols = (int(v) for v in size.lower().split("x"))
-    except ValueError:
-        raise ModelError(f"--input-size: expected ROWSxCOLS, got {size!r}") from None
-    for name, value, least in (("--runs", args.runs, 1), ("--train", args.train, 1),
-                               ("--val", args.val, 1), ("--steps", args.steps, 1),
-                               ("--eval-every", args.eval_every, 1),
-                               ("--input-size", min(rows, cols), 48),
-                               ("--threads", args.threads, 1)):
-        if value < least:
-            raise ModelError(f"{name} must be at least {least}")
-    small = [m for m in models if m in ("inception-ri", "inception-pt") and min(rows, cols) < 75]
-    if small:
-        raise ModelError(f"--input-size {rows}x{cols}: {', '.join(small)} (Inception-v3) needs "
-                         "at least 75x75")
-    resolve_device(args.device)
-    if args.replay:
+    settings, models = options.settings, list(options.models)
+    if settings.device == "cuda" and not torch.cuda.is_available():
+        raise TartError("--device cuda: PyTorch sees no CUDA device (use --device cpu)")
+    if options.replay is not None:
         from robot.sensors.replay import ReplaySensor
 
-        sensor = ReplaySensor(args.replay, min_samples=args.train + args.val)
-        fabrics = _fabric_list(args.fabrics) or list(sensor.fabrics)
+        sensor = ReplaySensor(options.replay,
+                              min_samples=settings.train_per_fabric + settings.val_per_fabric)
+        fabrics = list(options.fabrics or sensor.fabrics)
+        unknown = [f for f in fabrics if f not in sensor.fabrics]
+        if unknown:
+            raise TartError(f"--fabrics: not in the data set {options.replay}: "
+                            f"{', '.join(unknown)} (known: {', '.join(sensor.fabrics)})")
     else:
-        sensor, fabrics = _sensor_and_fabrics(args)
-    torch.set_num_threads(args.threads)
-    settings = ClassifySettings(train_per_fabric=args.train, val_per_fabric=args.val,
-                                steps=args.steps, eval_every=args.eval_every,
-                                input_size=(rows, cols), runs=args.runs, seed=args.seed,
-                                device=args.device)
-    target = Path(args.out) / "robot" / "classify" / "fig2_classify.tsv"
+        sensor, fabrics = _synthetic_sensor(options.catalogue, options.fabrics,
+                                            cache_dir=options.cache_dir,
+                                            use_cache=options.use_cache)
+    torch.set_num_threads(options.threads)
+    rows, cols = settings.input_size
+    target = Path(options.out) / "robot" / "classify" / "fig2_classify.tsv"
     record = _earlier_classify_runs(target, _classify_key(args, settings, fabrics))
     done = set(zip(record["model"], record["run"].astype(int), strict=True))
-    todo = sum((m, r) not in done for m in models for r in range(args.runs))
+    todo = sum((m, r) not in done for m in models for r in range(settings.runs))
     if done:
         print(f"classify: {len(done)} runs already in {target}; {todo} to go")
-    bar = tqdm(total=todo, desc="classify", unit="run", disable=args.no_progress)
+    bar = tqdm(total=todo, desc="classify", unit="run", disable=not options.progress)
 
     def write(part: pd.DataFrame) -> None:  # every finished run is on disk before the next
         nonlocal record
@@ -577,13 +682,15 @@ def run_classify(args: argparse.Namespace) -> int:
         atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
         bar.update(1)
 
-    run_classification(sensor, fabrics, models, settings, imagenet_weights=args.imagenet_weights,
-                       trunk=args.trunk, skip=done, on_run=write)
+    weights = str(options.imagenet_weights) if options.imagenet_weights is not None else None
+    run_classification(sensor, fabrics, models, settings, imagenet_weights=weights,
+                       trunk=options.trunk, skip=done, on_run=write)
     bar.close()
-    record = record[record["model"].isin(models) & (record["run"] < args.runs)]
+    record = record[record["model"].isin(models) & (record["run"] < settings.runs)]
     final = _final_accuracy(record)
-    print(f"classify: {len(fabrics)} fabrics, {args.train} training and {args.val} validation "
-          f"touches each, {args.steps} steps, input {rows}x{cols} -> {target}")
+    print(f"classify: {len(fabrics)} fabrics, {settings.train_per_fabric} training and "
+          f"{settings.val_per_fabric} validation touches each, {settings.steps} steps, "
+          f"input {rows}x{cols} -> {target}")
     for row in final.itertuples(index=False):
         print(f"  {row.model:18s} validation {100 * row.val_mean:5.1f}% ± {100 * row.val_sd:4.1f} "
               f"(training {100 * row.train_mean:5.1f}%), {row.runs} runs")

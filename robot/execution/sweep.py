@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, cast
 
-from pydantic import Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from protocols import ProtocolError, TartError, packaged_protocol, register_protocol_kind
 from protocols.protocol import (
@@ -70,8 +70,8 @@ from robot.runs.plan import RunPlan, plan_protocol
 from robot.runs.run_protocol import RobotRunProtocol
 from robot.sensors.interface import Sensor
 
-__all__ = ["RobotSweep", "Sweep", "SweepCell", "SweepCellSpec", "SweepSummary", "load_sweep",
-           "run_sweep"]
+__all__ = ["RobotSweep", "Sweep", "SweepCell", "SweepCellSpec", "SweepOptions", "SweepSummary",
+           "load_sweep", "run_sweep"]
 
 _LABEL = re.compile(r"^[0-9a-zA-Z]+$")
 
@@ -164,24 +164,28 @@ def _base_source(sweep: Sweep, raw: dict[str, Any]) -> tuple[dict[str, Any], Pat
     return read_protocol_data(candidate), candidate, candidate.resolve().parent
 
 
-def _check_weights(cell: SweepCell, sweep_path: Path) -> None:
-    from robot.model.trunks import trunk_path
+def _check_model(cell: SweepCell, sweep_path: Path) -> None:
+    """The cell's model against the registry: its weights file (given if needed, taken at
+    all, present) and its input size."""
+    from robot.model.registry import WEIGHTS_KINDS, ModelError, model_spec, weights_file
 
     settings = resolve_settings(cell.protocol, cell.base_dir)
     where = f"{sweep_path}: line {cell.line}: cell {cell.name!r}" if cell.line else (
         f"{sweep_path}: cell {cell.name!r}")
-    if settings.name != "inception-pt":
-        if settings.weights and not trunk_path(settings.weights).is_file():
-            raise ProtocolError(f"{where}: model.weights: {settings.weights}: no such file "
-                                "(inception-s takes a trunk written by tart robot pretrain)")
-        return
-    if not settings.weights:
-        raise ProtocolError(f"{where}: model.weights: inception-pt needs a local file of "
-                            "torchvision's inception_v3 ImageNet weights (nothing is downloaded)")
-    if not Path(settings.weights).is_file():
+    spec = model_spec(settings.name)
+    try:
+        spec.check_weights(settings.weights)
+    except ModelError as exc:
+        raise ProtocolError(f"{where}: model.weights: {exc}") from None
+    if settings.weights and spec.weights and not weights_file(spec, settings.weights).is_file():
         raise ProtocolError(f"{where}: model.weights: {settings.weights}: no such file "
-                            "(inception-pt loads torchvision's inception_v3 ImageNet weights "
-                            "from a local file; see docs/robot-runs.md, 'Sweeps')")
+                            f"({spec.name} takes {WEIGHTS_KINDS[spec.weights]}; see "
+                            "docs/robot-runs.md, 'Sweeps')")
+    try:
+        spec.check_input(settings.input_size)
+    except ModelError as exc:
+        rows, cols = settings.input_size
+        raise ProtocolError(f"{where}: model.input_size: {rows}x{cols}: {exc}") from None
 
 
 def load_sweep(path: str | Path, overrides: list[str] | None = None) -> Sweep:
@@ -278,7 +282,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None) -> Sweep:
             raise ProtocolError(f"{path}: line {cell_line}: cell {name!r}: arm.kind: a sweep "
                                 "runs simulated or replayed touches only (arm: none); run a "
                                 "hardware configuration with `tart robot run`")
-        _check_weights(sweep_cell, path)
+        _check_model(sweep_cell, path)
         sweep.cells.append(sweep_cell)
     return sweep
 
@@ -305,6 +309,50 @@ class SweepSummary:
                          f"{summary.trials_skipped:>5} {median:>9} {mean:>8} "
                          f"{sum(values):>9.1f}")
         return "\n".join(lines)
+
+
+class SweepOptions(BaseModel):
+    """The options of :func:`run_sweep` (``tart robot sweep``), checked before the sweep file
+    is read; the file itself is checked by :func:`load_sweep`, every cell before any trial.
+
+    Parameters
+    ----------
+    sweep : str
+        The sweep file, or a shipped sweep's name.
+    out : Path
+        The data folder (not a file).
+    workers : int or None
+        Trials at once, at least 1 (``None``: all CPUs, on Ray).
+    address : str or None
+        ``auto``, ``HOST:PORT`` or ``ray://HOST:PORT`` of a running Ray cluster.
+    overrides : tuple of str
+        ``KEY=VALUE`` fields set in every cell.
+    progress : bool
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    sweep: str = Field(min_length=1)
+    out: Path
+    workers: int | None = Field(None, ge=1)
+    address: str | None = Field(None, pattern=r"^(auto|(ray://)?[^\s:/]+:[0-9]{1,5})$")
+    overrides: tuple[str, ...] = ()
+    progress: bool = True
+
+    @field_validator("out")
+    @classmethod
+    def _a_folder(cls, out: Path) -> Path:
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"{out}: is a file, not a folder")
+        return out
+
+    @field_validator("overrides")
+    @classmethod
+    def _key_value(cls, overrides: tuple[str, ...]) -> tuple[str, ...]:
+        bad = [o for o in overrides if not re.match(r"^[^=\s]+=", o)]
+        if bad:
+            raise ValueError(f"expected KEY=VALUE, got {bad[0]!r}")
+        return overrides
 
 
 def _sensor_key(cell: SweepCell) -> tuple[str, str]:
@@ -340,9 +388,13 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int | None = None,
     -------
     SweepSummary
     """
+    try:
+        SweepOptions(sweep=str(path), out=Path(out), workers=workers, address=address,
+                     overrides=tuple(overrides or ()), progress=progress)
+    except ValidationError as exc:
+        raise TartError("; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}"
+                                  for e in exc.errors())) from None
     sweep = load_sweep(path, overrides)
-    if workers is not None and workers < 1:
-        raise TartError("--workers must be at least 1")
     in_process = workers == 1 and address is None
     if not in_process:
         from robot.execution.ray_cluster import import_ray

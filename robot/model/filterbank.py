@@ -30,14 +30,16 @@ torch.Size([2, 40])
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
 from robot.model.inception import MCDropout
+from robot.model.registry import BuiltModel, ModelSpec
 
-__all__ = ["ORIENTATIONS", "SCALES", "FilterBankNet", "gabor_bank"]
+__all__ = ["ORIENTATIONS", "SCALES", "FilterBankNet", "build_filterbank", "gabor_bank"]
 
 SCALES = (2.5, 4.0, 6.5, 10.5)
 """Wavelengths (pixels of the learner's input) of the Gabor filters."""
@@ -124,3 +126,10 @@ class FilterBankNet(nn.Module):
 
     def forward(self, x: Tensor) -> Tensor:
         return self.stochastic(self.features(x))
+
+
+def build_filterbank(spec: ModelSpec, *, num_classes: int, dropout: float,
+                     dropout_after: tuple[str, ...], weights: str | Path | None) -> BuiltModel:
+    """The registry's builder of ``filterbank`` (:mod:`robot.model.registry`): fixed filters,
+    dropout before ``fc`` whatever ``dropout_after`` says, no weights file."""
+    return BuiltModel(FilterBankNet(num_classes=num_classes, dropout=dropout))

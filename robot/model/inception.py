@@ -41,10 +41,15 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
-from protocols.errors import TartError
+from robot.model.registry import (
+    DEFAULT_DROPOUT_AFTER,
+    BuiltModel,
+    ModelError,
+    ModelSpec,
+)
+from robot.model.registry import build as build_registered
 
 __all__ = [
-    "MODEL_NAMES",
     "BasicConv2d",
     "InceptionA",
     "InceptionAux",
@@ -55,16 +60,10 @@ __all__ = [
     "InceptionNet",
     "MCDropout",
     "ModelError",
+    "build_inception",
     "build_model",
     "load_pretrained",
 ]
-
-MODEL_NAMES = ("inception-ri", "inception-pt", "inception-s")
-
-
-class ModelError(TartError):
-    """A model cannot be built or its weights cannot be loaded as asked."""
-
 
 # --------------------------------------------------------------------------- blocks
 
@@ -301,7 +300,8 @@ class InceptionNet(nn.Module):
     """
 
     def __init__(self, variant: str = "s", num_classes: int = 4, *, dropout: float,
-                 dropout_after: Sequence[str] = ("avgpool",), aux_logits: bool = False) -> None:
+                 dropout_after: Sequence[str] = DEFAULT_DROPOUT_AFTER,
+                 aux_logits: bool = False) -> None:
         super().__init__()
         if variant not in ("v3", "s"):
             raise ModelError(f"unknown Inception variant {variant!r} (v3 or s)")
@@ -387,22 +387,23 @@ class InceptionNet(nn.Module):
 
 
 def build_model(name: str = "inception-s", num_classes: int = 4, *, dropout: float,
-                dropout_after: Sequence[str] = ("avgpool",),
+                dropout_after: Sequence[str] = DEFAULT_DROPOUT_AFTER,
                 weights: str | Path | None = None) -> InceptionNet:
-    """Build one of :data:`MODEL_NAMES`.
+    """The network of a registered model (:mod:`robot.model.registry`), weights loaded.
 
     Parameters
     ----------
     name
-        ``inception-ri``, ``inception-pt`` or ``inception-s``.
+        A registered model: ``inception-s``, ``inception-ri``, ``inception-pt`` ...
     num_classes
         Outputs (4 platforms).
     dropout, dropout_after
         Dropout rate and placement (see :class:`InceptionNet`).
     weights
         For ``inception-pt``: the local file of torchvision ``inception_v3``
-        ImageNet weights (a state dict saved with ``torch.save``). Required for
-        ``inception-pt``, refused for the others.
+        ImageNet weights (a state dict saved with ``torch.save``), required; for
+        ``inception-s``: a trunk file (:func:`robot.model.trunk_file.load_trunk`),
+        optional; refused by models that take none.
 
     Returns
     -------
@@ -415,19 +416,21 @@ def build_model(name: str = "inception-s", num_classes: int = 4, *, dropout: flo
     >>> build_model("inception-ri", dropout=0.25).fc.in_features
     2048
     """
-    if name not in MODEL_NAMES:
-        raise ModelError(f"unknown model {name!r} (one of {', '.join(MODEL_NAMES)})")
-    if name == "inception-pt" and weights is None:
-        raise ModelError("inception-pt needs a local ImageNet weights file "
-                         "(model.weights: path to torchvision's inception_v3 state dict)")
-    if name != "inception-pt" and weights is not None:
-        raise ModelError(f"{name} takes no weights file (only inception-pt does)")
-    variant = "s" if name == "inception-s" else "v3"
-    net = InceptionNet(variant, num_classes=num_classes, dropout=dropout,
+    return build_registered(name, num_classes=num_classes, dropout=dropout,
+                            dropout_after=tuple(dropout_after), weights=weights).net
+
+
+def build_inception(spec: ModelSpec, *, num_classes: int, dropout: float,
+                    dropout_after: tuple[str, ...],
+                    weights: str | Path | None) -> BuiltModel:
+    """The registry's builder of the Inception-v3 kinds (:mod:`robot.model.registry`):
+    Inception-v3, with the ImageNet ``weights`` loaded if given (:func:`load_pretrained`).
+    (Inception-S and its trunks: :func:`robot.model.trunk_file.build_with_trunk`.)"""
+    net = InceptionNet("v3", num_classes=num_classes, dropout=dropout,
                        dropout_after=dropout_after)
     if weights is not None:
         load_pretrained(net, weights)
-    return net
+    return BuiltModel(net)
 
 
 def load_pretrained(net: InceptionNet, path: str | Path) -> InceptionNet:

@@ -47,16 +47,21 @@ from pydantic import Field, field_validator, model_validator
 from torch import Tensor, nn
 
 from protocols.protocol import ProtocolModel
-from robot.model.filterbank import FilterBankNet
-from robot.model.inception import ModelError, build_model, check_dropout_rate
+from robot.model.inception import check_dropout_rate
 from robot.model.mc_dropout import mc_dropout, stochastic_head
+from robot.model.registry import (
+    DEFAULT_DROPOUT,
+    DEFAULT_DROPOUT_AFTER,
+    DEFAULT_INPUT_SIZE,
+    DEFAULT_TRUNK,
+    MIN_INPUT_SIZE,
+    ModelError,
+    model_names,
+    model_spec,
+)
 
 __all__ = ["DEFAULT_TRUNK", "Learner", "LearnerSettings", "resolve_device", "rotated_crops",
            "to_tensor"]
-
-
-DEFAULT_TRUNK = "tactile-v1"
-"""The packaged trunk (:mod:`robot.model.trunks`) of ``inception-s`` in head mode by default."""
 
 
 class LearnerSettings(ProtocolModel):
@@ -69,6 +74,7 @@ class LearnerSettings(ProtocolModel):
     Parameters
     ----------
     name
+        A model of the registry (:mod:`robot.model.registry`) offered to the learner:
         ``inception-s`` (default), ``inception-ri``, ``inception-pt``, or
         ``filterbank``: the fixed Gabor-energy statistics of :mod:`robot.model.filterbank`
         (no trained trunk: only batch norm, set from the trial's touches, and the head).
@@ -76,8 +82,9 @@ class LearnerSettings(ProtocolModel):
         ``inception-pt``: the local file of torchvision ``inception_v3``
         ImageNet weights; ``inception-s``: a trunk written by ``tart robot
         pretrain``, or the name of a packaged one (:mod:`robot.model.trunks`); by default
-        the packaged :data:`DEFAULT_TRUNK` when the model is ``inception-s`` trained in
-        ``head`` mode, and none otherwise (``weights: null``: the random trunk)
+        the model's ``head_weights`` in the registry when it is trained in ``head`` mode
+        (``inception-s``: the packaged :data:`DEFAULT_TRUNK`), and none otherwise
+        (``weights: null``: the random trunk)
         (frozen in head mode, its batch-norm statistics kept; if it was
         trained on background-subtracted touches, the sensor's no-contact frame is
         subtracted from every touch). Relative paths are resolved against the
@@ -112,12 +119,12 @@ class LearnerSettings(ProtocolModel):
     True
     """
 
-    name: Literal["inception-ri", "inception-pt", "inception-s", "filterbank"] = "inception-s"
+    name: str = "inception-s"
     weights: str | None = None
-    dropout: float = 0.25
-    dropout_after: tuple[str, ...] = ("avgpool",)
+    dropout: float = DEFAULT_DROPOUT
+    dropout_after: tuple[str, ...] = DEFAULT_DROPOUT_AFTER
     train_layers: Literal["all", "head"] = "head"
-    input_size: tuple[int, int] = (72, 96)
+    input_size: tuple[int, int] = DEFAULT_INPUT_SIZE
     augment: bool = True
     rotations: int = Field(10, ge=1)
     reference_copies: int = Field(10, ge=1)
@@ -132,14 +139,23 @@ class LearnerSettings(ProtocolModel):
 
     @model_validator(mode="after")
     def _default_trunk(self) -> LearnerSettings:
-        # The packaged trunk is the default of the default model in the default (head)
-        # regime; the paper's regime (every layer trained) and the other models start from
-        # their own initialisation unless weights are given. An explicit null keeps the
-        # random trunk.
-        if ("weights" not in self.model_fields_set and self.name == "inception-s"
+        # A model's head weights (inception-s: the packaged trunk) are its default in the
+        # default (head) regime; the paper's regime (every layer trained) and the other
+        # models start from their own initialisation unless weights are given. An explicit
+        # null keeps the random trunk.
+        default = model_spec(self.name).head_weights
+        if ("weights" not in self.model_fields_set and default is not None
                 and self.train_layers == "head"):
-            object.__setattr__(self, "weights", DEFAULT_TRUNK)
+            object.__setattr__(self, "weights", default)
         return self
+
+    @field_validator("name")
+    @classmethod
+    def _registered(cls, name: str) -> str:
+        known = model_names("learner")
+        if name not in known:
+            raise ValueError(f"unknown model {name!r} (one of {', '.join(known)})")
+        return name
 
     @field_validator("dropout")
     @classmethod
@@ -150,8 +166,9 @@ class LearnerSettings(ProtocolModel):
     @field_validator("input_size")
     @classmethod
     def _big_enough(cls, size: tuple[int, int]) -> tuple[int, int]:
-        if min(size) < 48:
-            raise ValueError("input_size must be at least 48 x 48 (Inception's stem)")
+        if size[0] < MIN_INPUT_SIZE[0] or size[1] < MIN_INPUT_SIZE[1]:
+            raise ValueError(f"input_size must be at least {MIN_INPUT_SIZE[0]} x "
+                             f"{MIN_INPUT_SIZE[1]} (Inception's stem)")
         return size
 
 
@@ -234,30 +251,22 @@ class Learner:
         init_seed, rng_seed, torch_seed = sequence.generate_state(3)
         self.rng = np.random.default_rng(int(rng_seed))
         self.generator = torch.Generator(device=self.device).manual_seed(int(torch_seed))
-        trunk_file = settings.weights if settings.name == "inception-s" else None
+        spec = model_spec(settings.name)
+        spec.check_input(settings.input_size)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(int(init_seed))
-            if settings.name == "filterbank":
-                if settings.weights:
-                    raise ModelError("the filterbank model takes no weights file")
-                self.net = FilterBankNet(num_classes=4, dropout=settings.dropout)
-            else:
-                self.net = build_model(
-                    settings.name, num_classes=4, dropout=settings.dropout,
-                    dropout_after=settings.dropout_after,
-                    weights=None if trunk_file else settings.weights)
+            built = spec.build(num_classes=4, dropout=settings.dropout,
+                               dropout_after=settings.dropout_after, weights=settings.weights)
+        self.net = built.net
+        self.trunk_card = built.card
         self.background: Tensor | None = None
-        if trunk_file:
-            from robot.model.trunk_file import load_trunk
-
-            self.trunk_card = load_trunk(self.net, trunk_file)
-            if self.trunk_card.get("settings", {}).get("background"):
-                frame = background() if background is not None else None
-                if frame is None:
-                    raise ModelError(f"{trunk_file}: this trunk was trained on background-"
-                                     "subtracted touches, and the sensor has no no-contact "
-                                     "frame (its no_contact_frame() returned None)")
-                self.background = to_tensor(frame).to(self.device)
+        if built.background:
+            frame = background() if background is not None else None
+            if frame is None:
+                raise ModelError(f"{settings.weights}: this trunk was trained on background-"
+                                 "subtracted touches, and the sensor has no no-contact "
+                                 "frame (its no_contact_frame() returned None)")
+            self.background = to_tensor(frame).to(self.device)
         self.net.to(self.device)
         if settings.train_layers == "all" and settings.batch_norm != "running":
             for bn in self._batch_norms():

@@ -1,5 +1,9 @@
 """Reading a trunk file written by ``tart robot pretrain`` into an Inception-S network.
 
+:func:`build_with_trunk` is the registry's builder of the Inception-S kinds
+(:mod:`robot.model.registry`): ``inception-s`` (a trunk optional) and
+``inception-tactile`` (a trunk required).
+
 The writer is :func:`robot.training.pretrain.save_trunk`; the reader lives here, in the
 model layer, because the trial's learner loads trunks and must not depend on training.
 """
@@ -14,8 +18,9 @@ import torch
 from torch import Tensor
 
 from robot.model.inception import InceptionNet, ModelError
+from robot.model.registry import BuiltModel, ModelSpec
 
-__all__ = ["load_trunk"]
+__all__ = ["build_with_trunk", "load_trunk"]
 
 
 @functools.lru_cache(maxsize=8)
@@ -53,3 +58,15 @@ def load_trunk(net: InceptionNet, path: str | Path) -> dict[str, Any]:
     net.load_state_dict({k: v.float() if v.is_floating_point() else v
                          for k, v in state.items()}, strict=False)
     return dict(card)
+
+
+def build_with_trunk(spec: ModelSpec, *, num_classes: int, dropout: float,
+                     dropout_after: tuple[str, ...], weights: str | Path | None) -> BuiltModel:
+    """Inception-S, with the trunk ``weights`` loaded if given; the card says whether the
+    trunk expects background-subtracted touches."""
+    net = InceptionNet("s", num_classes=num_classes, dropout=dropout,
+                       dropout_after=dropout_after)
+    if weights is None:
+        return BuiltModel(net)
+    card = load_trunk(net, weights)
+    return BuiltModel(net, bool(card.get("settings", {}).get("background")), card)

@@ -9,7 +9,12 @@ of each model:
 - ``inception-s``, ``inception-ri``: random initialisation (Inception-S, Inception-v3);
 - ``inception-pt``: Inception-v3 from a local ImageNet weights file;
 - ``inception-tactile``: Inception-S from a trunk written by ``tart robot pretrain``
-  (the question the suite adds: does a tactile trunk learn faster from 10 touches?).
+  (the question the suite adds: does a tactile trunk learn faster from 10 touches?);
+
+or any model the registry (:mod:`robot.model.registry`) offers for ``classify``
+(``model_names("classify")``, read when asked: a model registered later is in it).
+A model that needs a weights file gets ``imagenet_weights`` or ``trunk``, by the kind
+of file it reads; the others start from their own initialisation.
 
 Each step trains on a batch of random rotate-then-crop copies of the training
 touches (the learner's augmentation); evaluation uses one fixed rotation per touch,
@@ -31,17 +36,15 @@ import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
 from protocols.records import CLASSIFY_COLUMNS as COLUMNS
-from robot.model.inception import InceptionNet, ModelError, build_model
 from robot.model.learner import rotated_crops
+from robot.model.registry import ModelError, model_names, model_spec
 from robot.sensors.interface import PoseLimits, Sensor, sample_pose
-from robot.training.pretrain import images_to_tensor, load_trunk
+from robot.training.pretrain import images_to_tensor
 from robot.training.settings import ClassifySettings
 from robot.training.touchset import TouchSet, pooled
 
-__all__ = ["CLASSIFY_MODELS", "ClassifySettings", "classification_touches",
-           "run_classification", "train_classifier"]
-
-CLASSIFY_MODELS = ("inception-s", "inception-ri", "inception-pt", "inception-tactile")
+__all__ = ["ClassifySettings", "classification_touches", "run_classification",
+           "train_classifier"]
 
 
 def classification_touches(sensor: Sensor, fabrics: Sequence[str], n_train: int, n_val: int,
@@ -63,29 +66,25 @@ def classification_touches(sensor: Sensor, fabrics: Sequence[str], n_train: int,
             parts[split][0].extend(pooled(r.image) for r in chunk)
             parts[split][1].extend([fabric] * len(chunk))
     frame = sensor.no_contact_frame()
-    background = pooled(frame) if frame is not None else np.zeros((120, 160, 3), np.float32)
+    background = pooled(frame) if frame is not None else np.zeros_like(  # a pooled touch's shape
+        parts["train"][0][0], dtype=np.float32)
     train, val = (TouchSet(np.stack(images), tuple(names), ("",) * len(names), background)
                   for images, names in parts.values())
     return train, val
 
 
 def _model(name: str, classes: int, *, imagenet_weights: str | None,
-           trunk: str | None) -> tuple[InceptionNet, bool]:
-    """The network and whether it subtracts the no-contact frame."""
-    if name == "inception-tactile":
-        if trunk is None:
-            raise ModelError("inception-tactile needs a trunk file (tart robot pretrain)")
-        net = build_model("inception-s", num_classes=classes, dropout=0.0)
-        card = load_trunk(net, trunk)
-        return net, bool(card.get("settings", {}).get("background"))
-    if name == "inception-pt":
-        if imagenet_weights is None:
-            raise ModelError("inception-pt needs a local ImageNet weights file")
-        return build_model(name, num_classes=classes, dropout=0.0,
-                           weights=imagenet_weights), False
-    if name not in CLASSIFY_MODELS:
-        raise ModelError(f"unknown model {name!r} (one of {', '.join(CLASSIFY_MODELS)})")
-    return build_model(name, num_classes=classes, dropout=0.0), False
+           trunk: str | None) -> tuple[nn.Module, bool]:
+    """The network and whether it subtracts the no-contact frame.
+
+    Every layer is trained and nothing is dropped, so dropout is 0; a model gets a
+    weights file only if it needs one (the file of its kind).
+    """
+    spec = model_spec(name, "classify")
+    files = {"imagenet": imagenet_weights, "trunk": trunk}
+    weights = files[spec.weights] if spec.weights and spec.weights_required else None
+    built = spec.build(num_classes=classes, dropout=0.0, weights=weights)
+    return built.net, built.background
 
 
 def _accuracy(net: nn.Module, x: Tensor, y: Tensor, chunk: int = 128) -> float:
@@ -117,7 +116,9 @@ def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: Classi
     labels, names = train.labels()
     index = {n: i for i, n in enumerate(names)}
     val_y = torch.as_tensor([index[f] for f in val.fabrics])
-    sequence = np.random.SeedSequence([int(settings.seed), run, CLASSIFY_MODELS.index(name)])
+    # the model's place among the experiment's models (registration order) keeps its seeds
+    slot = model_names("classify").index(model_spec(name, "classify").name)
+    sequence = np.random.SeedSequence([int(settings.seed), run, slot])
     init_seed, rng_seed = sequence.generate_state(2)
     rng = np.random.default_rng(int(rng_seed))
     with torch.random.fork_rng(devices=[]):
@@ -178,6 +179,12 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
     settings = settings or ClassifySettings()
     if len(set(fabrics)) < 2:
         raise ModelError("classification needs at least two fabrics")
+    files = {"imagenet": imagenet_weights, "trunk": trunk}
+    for name in models:  # every model's needs, before any touch is drawn
+        spec = model_spec(name, "classify")
+        spec.check_input(settings.input_size)
+        if spec.weights and spec.weights_required:
+            spec.check_weights(files[spec.weights])
     done = set(skip)
     todo = [(name, run) for name in models for run in range(settings.runs)
             if (name, run) not in done]

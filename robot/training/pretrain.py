@@ -35,7 +35,7 @@ import io
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -155,7 +155,7 @@ def pretrain(touches: TouchSet, settings: PretrainSettings | None = None, *,
             progress(step, losses[-1])
     net.eval()
     families = sorted({str(f) for f in touches.families})
-    card = {"objective": settings.objective, "settings": asdict(settings),
+    card = {"objective": settings.objective, "settings": settings.model_dump(),
             "fabrics": len(names), "touches": len(touches), "families": families,
             "final_loss": float(np.mean(losses[-20:])) if losses else None}
     return Pretrained(net, settings, card, losses)

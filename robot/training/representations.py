@@ -28,6 +28,7 @@ from torch import nn
 from robot.model.filterbank import FilterBankNet
 from robot.model.inception import InceptionNet
 from robot.model.learner import rotated_crops
+from robot.model.registry import DEFAULT_INPUT_SIZE
 from robot.training.pretrain import images_to_tensor, load_trunk
 from robot.training.touchset import TouchSet
 
@@ -47,7 +48,7 @@ def make_trunk(name: str | Path, *, seed: int = 0) -> nn.Module:
 
 
 def embed(net: nn.Module, touches: TouchSet, *, background: bool = False,
-          input_size: tuple[int, int] = (72, 96), rotations: int = 4, seed: int = 0,
+          input_size: tuple[int, int] = DEFAULT_INPUT_SIZE, rotations: int = 4, seed: int = 0,
           calibrate: bool = False, chunk: int = 64) -> np.ndarray:
     """Mean trunk features of ``rotations`` random rotated copies per touch: ``[n, d]``.
 

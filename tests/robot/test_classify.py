@@ -191,3 +191,82 @@ def test_a_model_keeps_its_colour_whichever_models_the_figure_holds():
     alone = colours(classify_figure(curves(["inception-tactile"])))
     assert both["inception-tactile"] == alone["inception-tactile"]
     assert both["inception-tactile"] != both["inception-s"]
+
+
+# --------------------------------------------------------------------------- refused options
+
+
+@pytest.mark.parametrize(("option", "argv", "message"), [
+    ("--models", ["--models", "inception-x"], "unknown inception-x (known: inception-s,"),
+    ("--models", ["--models", ","], "no model given"),
+    ("--models", ["--models", "inception-s,inception-s"], "inception-s given more than once"),
+    ("--imagenet-weights", ["--models", "inception-pt"],
+     "inception-pt needs a local ImageNet weights file"),
+    ("--imagenet-weights", ["--imagenet-weights", "{tmp}/missing.pth"],
+     "missing.pth: no such file"),
+    ("--trunk", ["--models", "inception-tactile", "--trunk", "{tmp}/missing.pt"],
+     "missing.pt: no such file (packaged trunks: tactile-v1"),
+    ("--replay", ["--replay", "{tmp}/no/such/dir"], "no/such/dir: no such folder"),
+    ("--catalogue", ["--catalogue", "{tmp}/fabrics.yaml"], "no such catalogue file"),
+    ("--fabrics", ["--fabrics", "F01,F99"], "not in the catalogue: F99"),
+    ("--runs", ["--runs", "0"], "--runs must be at least 1 (got 0)"),
+    ("--train", ["--train", "0"], "--train must be at least 1 (got 0)"),
+    ("--val", ["--val", "-2"], "--val must be at least 1 (got -2)"),
+    ("--steps", ["--steps", "1.5"], "expected a whole number, got '1.5'"),
+    ("--eval-every", ["--eval-every", "0"], "--eval-every must be at least 1"),
+    ("--input-size", ["--input-size", "96"], "expected ROWSxCOLS, e.g. 96x128, got '96'"),
+    ("--input-size", ["--models", "inception-s", "--input-size", "40x64"],
+     "must be at least 48x48 (Inception's stem), got 40x64"),
+    ("--input-size", ["--input-size", "64x96"], "inception-ri (Inception-v3) needs at least 75x75"),
+    ("--device", ["--device", "tpu"], "expected 'cpu' or 'cuda', got 'tpu'"),
+    ("--threads", ["--threads", "0"], "--threads must be at least 1 (got 0)"),
+    ("--seed", ["--seed", "-1"], "--seed must be at least 0 (got -1)"),
+    ("--seed", ["--seed", "x"], "expected a whole number, got 'x'"),
+    ("--cache-dir", ["--cache-dir", "{file}"], "a-file.txt: is a file, not a folder"),
+])
+def test_every_bad_classify_option_is_one_line_before_any_work(tmp_path, capsys, monkeypatch,
+                                                                option, argv, message):
+    import robot.training.classify_experiment
+    from tart.cli import main
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the experiment started before the options were checked")
+
+    monkeypatch.setattr(robot.training.classify_experiment, "run_classification", no_work)
+    file = tmp_path / "a-file.txt"
+    file.write_text("not a folder\n")
+    argv = [a.format(tmp=tmp_path, file=file) for a in argv]
+    out = tmp_path / "data"
+    assert main(["robot", "classify", "--out", str(out), "--no-progress", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"tart: error: {option}") and message in err[0], err[0]
+    assert captured.out == "" and not out.exists()
+
+
+def test_inception_pt_without_its_weights_is_refused_at_once(tmp_path, capsys):
+    # the case: it was still running after 120 s and had made the folder
+    import time
+
+    from tart.cli import main
+
+    out = tmp_path / "data"
+    started = time.perf_counter()
+    assert main(["robot", "classify", "--out", str(out), "--models", "inception-pt"]) == 2
+    assert time.perf_counter() - started < 10
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["tart: error: --imagenet-weights: inception-pt needs a local ImageNet weights "
+                   "file (torchvision's inception_v3 state dict; nothing is downloaded)"]
+    assert not out.exists()
+
+
+def test_classify_refuses_a_file_as_its_data_folder(tmp_path, capsys):
+    from tart.cli import main
+
+    out = tmp_path / "data"
+    out.write_text("a file\n")
+    assert main(["robot", "classify", "--out", str(out), "--models", "inception-s"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"tart: error: --out: {out}: is a file, not a folder"]
+    assert out.read_text() == "a file\n"

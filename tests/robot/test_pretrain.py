@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import math
@@ -118,8 +117,8 @@ def test_pretraining_learns_and_is_reproducible():
     model = pretrain(touches, settings)
     chance = math.log(2 * 6 - 1)  # NT-Xent of embeddings that say nothing: log(2n - 1)
     assert np.mean(model.losses[-5:]) < 0.7 * chance, model.losses
-    again = pretrain(touches, dataclasses.replace(settings, steps=3))
-    same = pretrain(touches, dataclasses.replace(settings, steps=3))
+    again = pretrain(touches, settings.model_copy(update={"steps": 3}))
+    same = pretrain(touches, settings.model_copy(update={"steps": 3}))
     for (name, a), b in zip(again.net.state_dict().items(), same.net.state_dict().values(),
                             strict=True):
         assert torch.equal(a, b), name
@@ -240,3 +239,77 @@ def test_a_pretrained_trunk_is_the_frozen_trunk_of_a_trial(tmp_path):
     # a background-subtracted trunk on a sensor without a no-contact frame: one clear error
     with pytest.raises(ModelError, match="background-subtracted touches"):
         Learner(settings, seed=0, background=lambda: None)
+
+
+# --------------------------------------------------------------------------- refused options
+
+ALL_FAMILIES = "ALL"  # stands for --exclude-family given for every family
+
+
+@pytest.mark.parametrize(("option", "argv", "message"), [
+    ("--objective", ["--objective", "byol"], "expected 'simclr' or 'supervised', got 'byol'"),
+    ("--exclude-family", ["--exclude-family", "tartan"], "unknown family tartan"),
+    ("--exclude-family", [ALL_FAMILIES], "leaves no family to pretrain on"),
+    ("--fabrics-per-structure", ["--fabrics-per-structure", "-1"], "must be at least 0"),
+    ("--fabrics-per-structure", ["--fabrics-per-structure", "0"], "give recordings (--replay)"),
+    ("--touches", ["--touches", "1"], "must be at least 2 (got 1)"),
+    ("--replay", ["--replay", "{tmp}/no/such/dir"], "no/such/dir: no such folder"),
+    ("--replay", ["--replay", "{file}"], "a-file.txt: not a folder"),
+    ("--steps", ["--steps", "0"], "--steps must be at least 1 (got 0)"),
+    ("--steps", ["--steps", "ten"], "expected a whole number, got 'ten'"),
+    ("--batch-fabrics", ["--batch-fabrics", "1"], "must be at least 2 (got 1)"),
+    ("--seed", ["--seed", "-1"], "must be at least 0 (got -1)"),
+    ("--threads", ["--threads", "0"], "must be at least 1 (got 0)"),
+    ("--cache-dir", ["--cache-dir", "{file}"], "a-file.txt: is a file, not a folder"),
+])
+def test_every_bad_pretrain_option_is_one_line_before_any_work(tmp_path, capsys, monkeypatch,
+                                                                option, argv, message):
+    import robot.training.touchset
+    from robot.fabrics.catalogue import FAMILIES
+    from tart.cli import main
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("touches were read or rendered before the options were checked")
+
+    for name in ("synthetic_touchset", "replay_touchset"):
+        monkeypatch.setattr(robot.training.touchset, name, no_work)
+    file = tmp_path / "a-file.txt"
+    file.write_text("not a folder\n")
+    if argv == [ALL_FAMILIES]:
+        argv = [a for family in FAMILIES for a in ("--exclude-family", family)]
+    argv = [a.format(tmp=tmp_path, file=file) for a in argv]
+    out = tmp_path / "trunk.pt"
+    assert main(["robot", "pretrain", "--out", str(out), "--no-progress", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"tart: error: {option}") and message in err[0], err[0]
+    assert captured.out == ""  # nothing rendered, nothing announced
+    assert not out.exists() and not out.with_suffix(".json").exists()
+
+
+def test_pretrain_refuses_a_missing_replay_folder_before_rendering_a_fabric(tmp_path, capsys):
+    # the case: with 24 fabrics per structure it rendered 216 fabrics first
+    import time
+
+    from tart.cli import main
+
+    out = tmp_path / "trunk.pt"
+    started = time.perf_counter()
+    assert main(["robot", "pretrain", "--out", str(out), "--replay", "no/such/dir",
+                 "--no-progress"]) == 2
+    assert time.perf_counter() - started < 10  # rendering alone took minutes
+    captured = capsys.readouterr()
+    assert captured.err == "tart: error: --replay: no/such/dir: no such folder\n"
+    assert "rendering" not in captured.out and not out.exists()
+
+
+def test_pretrain_refuses_a_folder_as_its_output_file(tmp_path, capsys):
+    from tart.cli import main
+
+    folder = tmp_path / "trunks"
+    folder.mkdir()
+    assert main(["robot", "pretrain", "--out", str(folder), "--force", "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"tart: error: --out: {folder}: is a folder")
+    assert list(folder.iterdir()) == []

@@ -212,6 +212,58 @@ def test_an_inline_base_is_located_in_the_sweep_file(tmp_path, gratings):
 def test_tart_robot_run_on_a_sweep_file_points_at_tart_robot_sweep(tmp_path, capsys):
     assert main(["robot", "run", "robot-sweep-ablation", "--out", str(tmp_path / "o")]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
-    assert ("robot-sweep-ablation.yaml: line 12: kind: a robot-sweep file: run it with "
+    assert ("robot-sweep-ablation.yaml: line 14: kind: a robot-sweep file: run it with "
             "`tart robot sweep " in line)
     assert not (tmp_path / "o").exists()
+
+
+# --------------------------------------------------------------------------- refused options
+
+
+@pytest.mark.parametrize(("option", "argv", "message"), [
+    ("no-such-sweep.yaml", ["{tmp}/no-such-sweep.yaml"], "no-such-sweep.yaml"),  # SWEEP.yaml
+    ("--out", ["{sweep}", "--out", "{file}"], "a-file.txt: is a file, not a folder"),
+    ("--workers", ["{sweep}", "--workers", "0"], "--workers must be at least 1 (got 0)"),
+    ("--workers", ["{sweep}", "--workers", "two"], "expected a whole number, got 'two'"),
+    ("--address", ["{sweep}", "--address", "my cluster"], "should match pattern"),
+    ("--set", ["{sweep}", "--set", "seed"], "expected KEY=VALUE, got 'seed'"),
+    ("--set", ["{sweep}", "--set", "model.dropout=2"], "(--set model.dropout=2)"),
+])
+def test_every_bad_sweep_option_is_one_line_before_any_work(folder, capsys, option, argv,
+                                                             message):
+    file = folder / "a-file.txt"
+    file.write_text("not a folder\n")
+    sweep = write_sweep(folder, TWO_CELLS)
+    argv = [a.format(tmp=folder, file=file, sweep=sweep) for a in argv]
+    out = folder / "out"
+    if "--out" not in argv:
+        argv += ["--out", str(out)]
+    assert main(["robot", "sweep", "--no-progress", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith("tart: error: ") and option in err[0] and message in err[0], err[0]
+    assert captured.out == "" and not out.exists()
+    assert file.read_text() == "not a folder\n"
+
+
+@pytest.mark.parametrize(("cell", "message"), [
+    # Inception-v3 cannot run on the tiny model's 48 x 64 input
+    ("{model.name: inception-ri}", "model.input_size: 48x64: inception-ri (Inception-v3) needs "
+                                   "at least 75x75"),
+    ("{model.name: filterbank, model.weights: trunk.pt}",
+     "model.weights: the filterbank model takes no weights file"),
+    ("{model.weights: missing.pt}", "model.weights: {folder}/missing.pt: no such file "
+                                    "(inception-s takes a trunk written by tart robot pretrain"),
+    ("{model.name: inception-pt, model.input_size: [75, 100]}",
+     "model.weights: inception-pt needs a local ImageNet weights file"),
+])
+def test_a_cell_whose_model_cannot_run_is_refused_with_its_line(folder, capsys, cell, message):
+    path = write_sweep(folder, f"cells:\n  - name: a\n    set: {cell}\n")
+    out = folder / "out"
+    assert main(["robot", "sweep", str(path), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    message = message.format(folder=folder)
+    assert err[0].startswith(f"tart: error: {path}: line 5: cell 'a': {message}"), err[0]
+    assert not out.exists()
