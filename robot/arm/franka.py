@@ -79,13 +79,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from pydantic import Field, model_validator
+
 from robot.arm.calibration import Calibration, load_calibration
-from robot.arm.interface import Arm, TouchSettings
+from robot.arm.interface import Arm, ArmSettings, TouchSettings, register_arm
 from robot.core.errors import ArmError, ArmLimitError, SensorError, TouchAbortedError
 from robot.sensors.interface import TactileReading, TouchPose
 
-__all__ = ["FrankaArm", "PlannedMotion", "TouchSettings", "check_motions", "force_threshold",
-           "franky_module", "plan_touch", "yaw_quaternion"]
+__all__ = ["FrankaArm", "FrankaSettings", "PlannedMotion", "TouchSettings", "check_motions",
+           "force_threshold", "franky_module", "plan_touch", "yaw_quaternion"]
 
 DEPTH_RANGE_MM = (0.2, 0.8)
 """The press depths of :class:`robot.sensors.interface.PoseLimits`, mapped onto the force range."""
@@ -534,3 +536,27 @@ class FrankaArm(Arm):
             self.park()
         finally:
             self._robot = None
+
+
+class FrankaSettings(ArmSettings):
+    """``arm: {kind: franka, calibration: FILE, ...}``: a Franka Panda (or FR3) via franky,
+    with the touch fields of :class:`~robot.arm.interface.TouchSettings`."""
+
+    calibration: str | None = Field(
+        None, description="The file `tart robot calibrate` wrote (relative to the YAML)")
+    host: str | None = Field(None, description="Robot address (default: the calibration's)")
+
+    @model_validator(mode="after")
+    def _needs_calibration(self) -> FrankaSettings:
+        if not self.calibration:
+            raise ValueError("a franka arm needs 'calibration' (run `tart robot calibrate`)")
+        return self
+
+    def build(self, base_dir: Path, *, dry_run: bool = False) -> Arm:
+        """The arm, its calibration file relative to ``base_dir``."""
+        calibration = Path(self.calibration or "")
+        return FrankaArm(calibration if calibration.is_absolute() else base_dir / calibration,
+                         host=self.host, settings=self.touch_settings(), dry_run=dry_run)
+
+
+register_arm("franka", FrankaArm, settings=FrankaSettings)

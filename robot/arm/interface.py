@@ -12,23 +12,28 @@ and the duration is the sensor's own (simulated or recorded) one.
 from __future__ import annotations
 
 import importlib
+import pkgutil
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from protocols.protocol import ProtocolModel
 from robot.sensors.interface import TactileReading, TouchPose
 
-__all__ = ["ARMS", "Arm", "NoArm", "TouchSettings", "make_arm", "mark_aborted", "register_arm"]
+__all__ = ["ARMS", "Arm", "ArmKind", "ArmSettings", "NoArm", "TouchSettings", "arm_kind",
+           "arm_kinds", "arm_settings", "make_arm", "mark_aborted", "register_arm"]
 
 
 class TouchSettings(ProtocolModel):
     """How an arm touches, and the limits it checks (the protocol's ``arm:`` fields).
 
     One model serves the protocol file (``arm:`` in a ``robot-run`` YAML, which
-    adds ``kind``, ``calibration`` and ``host``: :class:`robot.runs.run_protocol.ArmSettings`)
+    adds ``kind`` and the kind's own fields: :class:`ArmSettings`)
     and the arm itself, so every field has one name, one default and one check.
 
     Parameters
@@ -117,16 +122,117 @@ class NoArm(Arm):
 
 # --------------------------------------------------------------------------- registry
 
-ARMS: dict[str, str | Callable[..., Arm]] = {
-    "none": "robot.arm.interface:NoArm",
-    "franka": "robot.arm.franka:FrankaArm",
-}
-"""Arm kinds by name: a factory, or ``"module:attribute"`` imported on first use."""
+
+class ArmSettings(TouchSettings):
+    """A protocol's ``arm:`` block: its ``kind`` and the fields of that kind's model.
+
+    The touch fields (force range, limits, dynamics, dwell, retries) are
+    :class:`TouchSettings`'s, inherited by every kind: one name, default and
+    check each. A kind with more fields (the Franka's calibration) subclasses
+    this in its own module and registers it with :func:`register_arm`; a
+    protocol's block is validated by the model of the kind it names.
+    """
+
+    kind: str = "none"
+
+    def touch_settings(self) -> TouchSettings:
+        """The touch fields alone (this block without ``kind`` and the kind's own fields)."""
+        return TouchSettings(**{name: getattr(self, name) for name in TouchSettings.model_fields})
+
+    def build(self, base_dir: Path, *, dry_run: bool = False) -> Arm:
+        """The arm these settings describe; relative paths resolve against ``base_dir``
+        (the protocol file's folder). ``dry_run``: plan and check, never connect.
+
+        By default the kind's factory, with no options.
+        """
+        return make_arm(self.kind)
 
 
-def register_arm(kind: str, factory: str | Callable[..., Arm]) -> None:
-    """Make ``make_arm(kind, ...)`` build arms with ``factory``."""
-    ARMS[kind] = factory
+@dataclass(frozen=True)
+class ArmKind:
+    """One registered arm kind: the factory :func:`make_arm` calls (a callable, or
+    ``"module:attribute"`` imported on first use) and the protocol's settings model."""
+
+    factory: str | Callable[..., Arm]
+    settings: type[ArmSettings] = ArmSettings
+
+
+ARMS: dict[str, ArmKind] = {}
+"""Arm kinds by name. ``none`` registers below; the others register themselves when
+their modules are imported, and :func:`arm_kind` imports every module of :mod:`robot.arm`
+(``pkgutil``) the first time a kind is missing, so no list names them."""
+
+
+def register_arm(kind: str, factory: str | Callable[..., Arm], *,
+                 settings: type[ArmSettings] = ArmSettings) -> None:
+    """Register an arm kind: ``make_arm(kind, **options)`` calls ``factory(**options)``; a
+    protocol's ``arm: {kind: <kind>, ...}`` is validated by ``settings`` and built by its
+    :meth:`ArmSettings.build`.
+
+    A test that registers a kind and restores :data:`ARMS` afterwards takes its copy after
+    :func:`arm_kinds` (which registers the built-ins)."""
+    if not (isinstance(settings, type) and issubclass(settings, ArmSettings)):
+        raise TypeError(f"arm {kind!r}: settings must subclass ArmSettings")
+    ARMS[kind] = ArmKind(factory, settings)
+
+
+_DISCOVERED = False
+
+
+def _discover() -> None:
+    global _DISCOVERED
+    if not _DISCOVERED:
+        _DISCOVERED = True
+        package = importlib.import_module(__name__.rpartition(".")[0])
+        for module in pkgutil.iter_modules(package.__path__):
+            importlib.import_module(f"{package.__name__}.{module.name}")
+
+
+def arm_kinds() -> tuple[str, ...]:
+    """Every registered arm kind, sorted (the built-ins found first)."""
+    _discover()
+    return tuple(sorted(ARMS))
+
+
+def arm_kind(kind: str) -> ArmKind:
+    """The registered kind ``kind`` (:class:`~robot.core.errors.ArmError` naming the known
+    kinds if none)."""
+    from robot.core.errors import ArmError
+
+    if kind not in ARMS:
+        _discover()
+    try:
+        return ARMS[kind]
+    except (KeyError, TypeError):
+        raise ArmError(f"unknown arm {kind!r} (known: {', '.join(arm_kinds())})") from None
+
+
+def arm_settings(data: Any) -> ArmSettings:
+    """Validate a protocol's ``arm:`` block with the model of the kind it names.
+
+    Raises ``pydantic.ValidationError`` located at the field (``kind`` for an
+    unknown kind, listing the known ones), so a protocol's error names the line.
+
+    Examples
+    --------
+    >>> arm_settings({"kind": "none", "dwell_s": 0.2}).touch_settings().dwell_s
+    0.2
+    """
+    from robot.core.errors import ArmError
+
+    if isinstance(data, ArmSettings):
+        return data
+    if not isinstance(data, Mapping):
+        raise ValueError(f"an arm is a mapping with a 'kind' (one of {', '.join(arm_kinds())}),"
+                         f" got {data!r}")
+    kind = data.get("kind", "none")
+    try:
+        settings = arm_kind(kind).settings
+    except ArmError as exc:
+        raise ValidationError.from_exception_data("ArmSettings", [InitErrorDetails(
+            type=PydanticCustomError("unknown_kind", str(exc).replace("{", "{{").replace(
+                "}", "}}")), loc=("kind",), input=kind)]) from None
+    return settings.model_validate(data)
 
 
 def make_arm(kind: str = "none", **options: Any) -> Arm:
@@ -138,16 +244,14 @@ def make_arm(kind: str = "none", **options: Any) -> Arm:
     >>> type(make_arm("none")).__name__
     'NoArm'
     """
-    from robot.core.errors import ArmError
-
-    try:
-        factory = ARMS[kind]
-    except KeyError:
-        raise ArmError(f"unknown arm {kind!r} (known: {', '.join(sorted(ARMS))})") from None
+    factory = arm_kind(kind).factory
     if isinstance(factory, str):
         module, _, attribute = factory.partition(":")
         factory = getattr(importlib.import_module(module), attribute)
     return factory(**options)
+
+
+register_arm("none", NoArm)
 
 
 def mark_aborted(root: Any, run: str, trial: int, reason: str,
@@ -160,7 +264,6 @@ def mark_aborted(root: Any, run: str, trial: int, reason: str,
     """
     import datetime
     import json
-    from pathlib import Path
 
     from protocols.atomic import atomic_write_text
     from protocols.paths import robot_path

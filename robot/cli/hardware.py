@@ -21,12 +21,25 @@ __all__ = ["dry_run", "dry_run_plan", "run_calibrate", "run_sensor"]
 
 
 def _open_sensor(args: argparse.Namespace):
-    from robot.sensors.gelsight import GelSightSensor
+    """The GelSight Mini of ``tart robot sensor``: the options checked by the settings model a
+    protocol's ``sensor: {kind: gelsight}`` uses (its defaults are the options' defaults)."""
+    from pydantic import ValidationError
+
+    from robot.sensors.gelsight import GelSightSettings
 
     device = args.device
     if device is not None and device.isdigit():
         device = int(device)
-    return GelSightSensor(device, crop=args.crop, timeout_s=args.timeout)
+    option = {"crop": "--crop", "timeout_s": "--timeout", "device": "--device"}
+    try:
+        settings = GelSightSettings(kind="gelsight", device=device, crop=args.crop,
+                                    timeout_s=args.timeout)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        name = str(error["loc"][0]) if error["loc"] else ""
+        raise SensorError(f"{option.get(name, name)} {error['input']!r}: {error['msg']}") \
+            from None
+    return settings.build(Path.cwd())
 
 
 def run_sensor(args: argparse.Namespace) -> int:

@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from robot.arm.interface import Arm, make_arm
+from robot.arm.interface import Arm
 from robot.model.learner import LearnerSettings
 from robot.runs.plan import PlannedTrial, RunPlan
 from robot.runs.run_protocol import RobotRunProtocol
 from robot.runs.trial import TrialOutcome, run_trial
-from robot.sensors.interface import Sensor, make_sensor
+from robot.sensors.interface import Sensor
 from robot.strategies import make_strategy
 
 __all__ = [
@@ -42,33 +42,15 @@ _SENSORS: dict[tuple[str, str], Sensor] = {}  # per worker process: (sensor sett
 
 
 def make_protocol_sensor(protocol: RobotRunProtocol, base: Path) -> Sensor:
-    """The sensor a protocol names (paths relative to ``base``, the YAML's folder)."""
-    settings = protocol.sensor
-    if settings.kind == "synthetic":
-        from robot.fabrics.catalogue import PACKAGED_CATALOGUES
-
-        catalogue = settings.catalogue
-        if catalogue and catalogue not in PACKAGED_CATALOGUES \
-                and not Path(catalogue).is_absolute():
-            catalogue = str(base / catalogue)
-        return make_sensor("synthetic", catalogue=catalogue, cache_dir=settings.cache_dir)
-    if settings.kind == "gelsight":
-        return make_sensor("gelsight", device=settings.device, crop=settings.crop,
-                           timeout_s=settings.timeout_s)
-    root = Path(settings.path or "")
-    return make_sensor("replay", root=root if root.is_absolute() else base / root,
-                       pattern=settings.pattern, resize=settings.resize)
+    """The sensor a protocol names, built by its kind's settings model (paths relative to
+    ``base``, the YAML's folder; :meth:`robot.sensors.interface.SensorSettings.build`)."""
+    return protocol.sensor.build(base)
 
 
 def make_protocol_arm(protocol: RobotRunProtocol, base: Path, dry_run: bool = False) -> Arm:
-    """The arm a protocol names (``none``, or a Franka with its calibration file)."""
-    settings = protocol.arm
-    if settings.kind == "none":
-        return make_arm("none")
-    calibration = Path(settings.calibration or "")
-    return make_arm("franka", calibration=calibration if calibration.is_absolute()
-                    else base / calibration, host=settings.host,
-                    settings=settings.touch_settings(), dry_run=dry_run)
+    """The arm a protocol names, built by its kind's settings model (a calibration file
+    relative to ``base``; :meth:`robot.arm.interface.ArmSettings.build`)."""
+    return protocol.arm.build(base, dry_run=dry_run)
 
 
 @dataclass(frozen=True)

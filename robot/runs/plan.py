@@ -26,8 +26,17 @@ Examples
 >>> spec = RobotRunProtocol(kind="robot-run", name="x", strategies=["variance", "yoto"],
 ...                         budgets=[7, 9], layouts={"random": {"trials": 2}})
 >>> plan = plan_protocol(spec, fabrics=["A", "B", "C", "D"])
->>> [(t.strategy, t.runs) for t in plan.trials if t.layout.trial == 1]
+>>> [(str(t.strategy), t.runs) for t in plan.trials if t.layout.trial == 1]
 [('variance', (('variance07s0', 7), ('variance09s0', 9))), ('yoto', (('yoto05s0', 5),))]
+
+A strategy with parameters other than its defaults gets a suffix in its run labels
+(:attr:`robot.strategies.StrategySpec.label`), so two settings never share a folder:
+
+>>> spec = RobotRunProtocol(kind="robot-run", name="x", budgets=[7],
+...                         layouts={"random": {"trials": 1}},
+...                         strategies=["toptwo", {"name": "toptwo", "beta": 0.6}])
+>>> sorted(plan_protocol(spec, fabrics=["A", "B", "C", "D"]).runs)
+['toptwo07s0', 'toptwop44e96207s0']
 """
 
 from __future__ import annotations
@@ -47,7 +56,7 @@ from robot.core.seeds import TrialSeeds, trial_seeds
 from robot.runs.run_protocol import RobotRunProtocol
 from robot.runs.trial import Layout
 from robot.sensors.interface import PoseLimits, TouchPose, sample_pose
-from robot.strategies import make_strategy
+from robot.strategies import StrategySpec, make_strategy
 
 __all__ = ["PARTICIPANT_KINDS", "PlannedRun", "PlannedTrial", "RunPlan", "design_layouts",
            "initial_poses", "plan_matched", "plan_protocol", "random_layouts", "run_label"]
@@ -60,7 +69,9 @@ def run_label(strategy: str, *, budget: int | None = None, participant: str | No
               seed: int = 0, repetition: int | None = None, prefix: str = "") -> str:
     """``<prefix><strategy><budget:02d>s<seed>`` or ``<prefix><strategy>m<participant>s<seed>``.
 
-    ``r<repetition>`` is appended when the protocol repeats its runs (``seeds > 1``).
+    ``strategy`` is the strategy's label (its name, with a suffix when its parameters
+    are not the defaults). ``r<repetition>`` is appended when the protocol repeats its
+    runs (``seeds > 1``).
 
     Examples
     --------
@@ -79,16 +90,19 @@ class PlannedRun:
     """One run (one records folder) and what its sidecar says about it."""
 
     label: str
-    strategy: str
+    strategy: str  # the name, as the records' strategy column has it
     seed: int
     repetition: int
     budget: int | None = None  # fixed-budget runs; matched runs vary per trial
     matched_to: str | None = None
+    strategy_params: dict[str, Any] = field(default_factory=dict)  # those not at the default
 
     def provenance(self) -> dict[str, Any]:
         """The run's keys for its records' JSON sidecars."""
         info: dict[str, Any] = {"strategy": self.strategy, "seed": self.seed,
                                 "repetition": self.repetition}
+        if self.strategy_params:
+            info["strategy_params"] = dict(self.strategy_params)
         if self.budget is not None:
             info["budget"] = self.budget
         if self.matched_to is not None:
@@ -101,7 +115,7 @@ class PlannedTrial:
     """One trajectory: a layout touched by one strategy, feeding one or more runs."""
 
     layout: Layout
-    strategy: str
+    strategy: StrategySpec  # its name and parameters (make_strategy builds it)
     runs: tuple[tuple[str, int], ...]  # (run label, budget), smallest budget first
     seeds: TrialSeeds
     repetition: int = 0
@@ -232,10 +246,11 @@ def plan_protocol(protocol: RobotRunProtocol, base: Path | None = None,
             budgets = strategy_budgets(make_strategy(strategy).touches, protocol.budgets)
             runs = []
             for budget in budgets:
-                label = run_label(strategy, budget=budget, seed=protocol.seed,
+                label = run_label(strategy.label, budget=budget, seed=protocol.seed,
                                   repetition=repetition if repeated else None,
                                   prefix=protocol.label or "")
-                plan.add(PlannedRun(label, strategy, protocol.seed, repetition, budget=budget))
+                plan.add(PlannedRun(label, strategy.name, protocol.seed, repetition,
+                                    budget=budget, strategy_params=strategy.params))
                 runs.append((label, budget))
             for layout in layouts:
                 seeds = trial_seeds(protocol.seed, repetition, None, _key(layout))
@@ -286,11 +301,11 @@ def plan_matched(protocol: RobotRunProtocol, data_dir: str | Path) -> RunPlan:
         for repetition in range(protocol.seeds):
             for strategy in protocol.strategies:
                 touches = make_strategy(strategy).touches
-                label = run_label(strategy, participant=participant, seed=protocol.seed,
+                label = run_label(strategy.label, participant=participant, seed=protocol.seed,
                                   repetition=repetition if repeated else None,
                                   prefix=protocol.label or "")
-                plan.add(PlannedRun(label, strategy, protocol.seed, repetition,
-                                    matched_to=participant))
+                plan.add(PlannedRun(label, strategy.name, protocol.seed, repetition,
+                                    matched_to=participant, strategy_params=strategy.params))
                 for layout, budget, raised in trials:
                     seeds = trial_seeds(protocol.seed, repetition, participant, _key(layout))
                     (chosen,) = strategy_budgets(touches, [budget])

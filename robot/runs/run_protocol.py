@@ -12,28 +12,57 @@ Example file::
     name: paper-robot
     seed: 0
     layouts: {design: design/canonical_design.tsv}
-    strategies: [variance, entropy, random, yoto]
+    strategies: [variance, entropy, random, yoto, {name: toptwo, beta: 0.6}]
     budgets: [25]
     model: {name: inception-s, train_layers: all, input_size: [240, 320]}
+
+The ``sensor:`` and ``arm:`` blocks are validated by the settings model of the
+kind they name (:func:`robot.sensors.interface.sensor_settings`,
+:func:`robot.arm.interface.arm_settings`), the strategies by their registry
+(:class:`robot.strategies.StrategySpec`): a kind or strategy added in its own
+module is accepted here without a change to this file.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, SerializeAsAny, ValidationError, field_validator, model_validator
+from pydantic_core import InitErrorDetails
 
 from protocols import ProtocolError, register_protocol_kind
 from protocols.protocol import ProtocolModel, read_protocol_data, validate_protocol
-from robot.arm.interface import TouchSettings
+from robot.arm.interface import ArmSettings, arm_settings
 from robot.core.budget import check_budgets
 from robot.model.learner import LearnerSettings
-from robot.strategies import STRATEGIES
+from robot.sensors.interface import SensorSettings, sensor_settings
+from robot.strategies import StrategySpec, default_strategies
 
-__all__ = ["ArmSettings", "LayoutSource", "RandomLayouts", "RobotRunProtocol",
-           "SensorSettings", "load_robot_protocol"]
+__all__ = ["DEFAULT_ARM", "DEFAULT_SENSOR", "ArmSettings", "LayoutSource", "RandomLayouts",
+           "RobotRunProtocol", "SensorSettings", "load_robot_protocol"]
+
+DEFAULT_SENSOR = "synthetic"
+"""The sensor of a protocol that names none (or a ``sensor:`` block without ``kind``)."""
+
+DEFAULT_ARM = "none"
+"""The arm of a protocol that names none: touches are the sensor's own."""
+
+
+def _strategy_or_error(index: int, item: Any) -> StrategySpec:
+    """Item ``index`` of ``strategies:``; an unknown name is an error of the list (its line),
+    a refused parameter an error of that parameter (``strategies.1.beta``)."""
+    try:
+        return StrategySpec.model_validate(item)
+    except ValidationError as exc:
+        errors = exc.errors()
+        if not any(error["loc"] for error in errors):
+            raise ValueError(str(errors[0].get("ctx", {}).get("error", exc))) from None
+        raise ValidationError.from_exception_data("StrategySpec", [InitErrorDetails(
+            type=error["type"], loc=(index, *error["loc"]), input=error["input"],
+            **({"ctx": error["ctx"]} if "ctx" in error else {}))  # type: ignore[typeddict-item]
+            for error in errors]) from None
 
 
 class RandomLayouts(ProtocolModel):
@@ -59,54 +88,6 @@ class LayoutSource(ProtocolModel):
         return self
 
 
-class SensorSettings(ProtocolModel):
-    """The tactile data source."""
-
-    kind: Literal["synthetic", "replay", "gelsight"] = "synthetic"
-    catalogue: str | None = Field(None, description="Synthetic: catalogue YAML, or a packaged name "
-                                     "(wovens, families; default: wovens)")
-    path: str | None = Field(None, description="Replay: the dataset folder")
-    pattern: str = Field("{fabric}/{sample}.{ext}",
-                         description="Replay: relative path of an image (robot.sensors.replay)")
-    resize: bool = Field(False, description="Replay: resample images of another size to "
-                                            "320x240")
-    cache_dir: str | None = None
-    device: str | int | None = Field(
-        None, description="GelSight: camera index or path (default: found by name)")
-    crop: float = Field(0.15, ge=0, lt=0.5, description="GelSight: border fraction cropped")
-    timeout_s: float = Field(2.0, gt=0, description="GelSight: longest wait for a frame")
-
-    @model_validator(mode="after")
-    def _replay_needs_path(self) -> SensorSettings:
-        if self.kind == "replay" and not self.path:
-            raise ValueError("a replay sensor needs 'path'")
-        return self
-
-
-class ArmSettings(TouchSettings):
-    """What moves the sensor: nothing (simulated and replayed touches) or a Franka.
-
-    The touch fields (force range, limits, dynamics, dwell, retries) are
-    :class:`robot.arm.interface.TouchSettings`'s, inherited: one name, default and check each.
-    """
-
-    kind: Literal["none", "franka"] = "none"
-    calibration: str | None = Field(
-        None, description="Franka: the file `tart robot calibrate` wrote (relative to the YAML)")
-    host: str | None = Field(None, description="Franka: robot address (default: the "
-                                               "calibration's)")
-
-    @model_validator(mode="after")
-    def _franka_needs_calibration(self) -> ArmSettings:
-        if self.kind == "franka" and not self.calibration:
-            raise ValueError("a franka arm needs 'calibration' (run `tart robot calibrate`)")
-        return self
-
-    def touch_settings(self) -> TouchSettings:
-        """The arm's own settings (this block without ``kind``, ``calibration``, ``host``)."""
-        return TouchSettings(**self.model_dump(exclude={"kind", "calibration", "host"}))
-
-
 class RobotRunProtocol(ProtocolModel):
     """A robot experiment: layouts, strategies, budgets, seeds, sensor and model."""
 
@@ -119,22 +100,44 @@ class RobotRunProtocol(ProtocolModel):
     seeds: int = Field(1, ge=1, description="Independent repetitions of every trial (and of "
                                             "every matched run)")
     layouts: LayoutSource
-    strategies: list[str] = Field(
-        default_factory=lambda: ["variance", "entropy", "random", "yoto"])
+    strategies: list[StrategySpec] = Field(
+        default_factory=lambda: [StrategySpec.model_validate(n) for n in default_strategies()],
+        description="Names, or mappings of a name and parameters: "
+                    "[variance, {name: toptwo, beta: 0.6}] (default: the paper's)")
     budgets: list[int] = Field(default_factory=lambda: [25])
-    sensor: SensorSettings = SensorSettings()
-    arm: ArmSettings = ArmSettings()
+    sensor: SerializeAsAny[SensorSettings] = Field(
+        default_factory=lambda: sensor_settings({"kind": DEFAULT_SENSOR}),
+        description="The tactile data source: {kind: ..., <that kind's fields>}")
+    arm: SerializeAsAny[ArmSettings] = Field(
+        default_factory=lambda: arm_settings({"kind": DEFAULT_ARM}),
+        description="What moves the sensor: {kind: ..., <that kind's fields>}")
     model: LearnerSettings = LearnerSettings()
 
-    @field_validator("strategies")
+    @field_validator("strategies", mode="before")
     @classmethod
-    def _known_strategies(cls, names: list[str]) -> list[str]:
-        unknown = [n for n in names if n not in STRATEGIES]
-        if unknown:
-            raise ValueError(f"unknown strategy {unknown[0]!r} (one of {', '.join(STRATEGIES)})")
-        if not names:
+    def _strategies_by_registry(cls, items: Any) -> Any:
+        if not isinstance(items, list):
+            return items
+        specs = [_strategy_or_error(i, item) for i, item in enumerate(items)]
+        if not specs:
             raise ValueError("at least one strategy")
-        return names
+        labels = [spec.label for spec in specs]
+        twice = sorted({label for label in labels if labels.count(label) > 1})
+        if twice:
+            raise ValueError(f"strategy {twice[0]!r} is named twice (same name and parameters)")
+        return specs
+
+    @field_validator("sensor", mode="before")
+    @classmethod
+    def _sensor_by_registry(cls, data: Any) -> SensorSettings:
+        if isinstance(data, dict) and "kind" not in data:
+            data = {**data, "kind": DEFAULT_SENSOR}
+        return sensor_settings(data)
+
+    @field_validator("arm", mode="before")
+    @classmethod
+    def _arm_by_registry(cls, data: Any) -> ArmSettings:
+        return arm_settings(data)
 
     @field_validator("budgets")
     @classmethod

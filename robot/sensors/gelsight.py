@@ -39,14 +39,47 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field, ValidationError
 
 from robot.core.errors import SensorError
-from robot.sensors.interface import IMAGE_HEIGHT, IMAGE_WIDTH, Sensor, TactileReading, TouchPose
+from robot.sensors.interface import (
+    IMAGE_HEIGHT,
+    IMAGE_WIDTH,
+    Sensor,
+    SensorSettings,
+    TactileReading,
+    TouchPose,
+    register_sensor,
+)
 
-__all__ = ["DEFAULT_CROP", "GelSightSensor", "crop_resize", "find_gelsight", "open_capture"]
+__all__ = ["DEFAULT_CROP", "DEFAULT_TIMEOUT_S", "GelSightSensor", "GelSightSettings",
+           "crop_resize", "find_gelsight", "open_capture"]
 
-DEFAULT_CROP = 0.15
+
+class GelSightSettings(SensorSettings):
+    """``sensor: {kind: gelsight, ...}``: the live GelSight Mini.
+
+    The one place its defaults and limits are declared: the sensor's own
+    arguments and ``tart robot sensor``'s options take them from here.
+    """
+
+    device: str | int | None = Field(
+        None, description="Camera index or path (default: found by name)")
+    crop: float = Field(0.15, ge=0, lt=0.5,
+                        description="Fraction of the frame cropped from each border (the "
+                                    "GelSight SDK's border_fraction)")
+    timeout_s: float = Field(2.0, gt=0, description="Longest wait for a frame (s)")
+
+    def build(self, base_dir: Path) -> Sensor:
+        """The sensor (a device path is taken as given, not relative to the protocol)."""
+        return GelSightSensor(self.device, crop=self.crop, timeout_s=self.timeout_s)
+
+
+DEFAULT_CROP: float = GelSightSettings.model_fields["crop"].default
 """Fraction of the frame cropped from each border (the GelSight SDK's ``border_fraction``)."""
+
+DEFAULT_TIMEOUT_S: float = GelSightSettings.model_fields["timeout_s"].default
+"""Longest wait for a frame before the device counts as stalled (s)."""
 
 DEVICE_NAME = "gelsight"
 
@@ -204,16 +237,19 @@ class GelSightSensor(Sensor):
     name = "gelsight"
 
     def __init__(self, device: str | int | None = None, *, crop: float = DEFAULT_CROP,
-                 flush: int = 2, timeout_s: float = 2.0, fabrics: Sequence[str] | None = None,
+                 flush: int = 2, timeout_s: float = DEFAULT_TIMEOUT_S,
+                 fabrics: Sequence[str] | None = None,
                  opener: Callable[[str | int], Any] | None = None,
                  sysfs: str | Path = "/sys/class/video4linux",
                  by_id: str | Path = "/dev/v4l/by-id"):
-        if not 0 <= crop < 0.5:
-            raise SensorError(f"gelsight: crop must be in [0, 0.5), got {crop}")
+        try:  # the limits of GelSightSettings, stated there once
+            GelSightSettings(kind=self.name, crop=crop, timeout_s=timeout_s)
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            raise SensorError(f"gelsight: {error['loc'][0]} must satisfy: {error['msg']}, "
+                              f"got {error['input']!r}") from None
         if flush < 0:
             raise SensorError(f"gelsight: flush must be >= 0, got {flush}")
-        if not timeout_s > 0:
-            raise SensorError(f"gelsight: timeout_s must be positive, got {timeout_s}")
         self.device = find_gelsight(sysfs, by_id) if device is None else device
         self.crop = crop
         self.flush = flush
@@ -290,3 +326,6 @@ class GelSightSensor(Sensor):
         cap, self._cap = self._cap, None
         if cap is not None and not self._stalled:
             cap.release()
+
+
+register_sensor("gelsight", GelSightSensor, settings=GelSightSettings)

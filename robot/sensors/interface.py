@@ -34,21 +34,29 @@ from __future__ import annotations
 
 import importlib
 import math
+import pkgutil
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from protocols.protocol import ProtocolModel
 from robot.core.errors import SensorCheckError, SensorError
 
 __all__ = [
     "IMAGE_HEIGHT",
     "IMAGE_SHAPE",
     "IMAGE_WIDTH",
+    "SENSORS",
     "PoseLimits",
     "Sensor",
+    "SensorKind",
+    "SensorSettings",
     "TactileReading",
     "TouchPose",
     "check_image",
@@ -56,6 +64,9 @@ __all__ = [
     "make_sensor",
     "register_sensor",
     "sample_pose",
+    "sensor_kind",
+    "sensor_kinds",
+    "sensor_settings",
     "simulated_duration",
 ]
 
@@ -393,17 +404,109 @@ def check_sensor(
 
 # --------------------------------------------------------------------------- registry
 
-SENSORS: dict[str, str | Callable[..., Sensor]] = {
-    "synthetic": "robot.sensors.synthetic:SyntheticSensor",
-    "replay": "robot.sensors.replay:ReplaySensor",
-    "gelsight": "robot.sensors.gelsight:GelSightSensor",
-}
-"""Sensor kinds by name: a factory, or ``"module:attribute"`` imported on first use."""
+
+class SensorSettings(ProtocolModel):
+    """A protocol's ``sensor:`` block: its ``kind`` and the fields of that kind's model.
+
+    Each sensor kind subclasses this in its own module and registers it with
+    :func:`register_sensor`, so a protocol's block is validated by the model of
+    the kind it names (unknown keys and refused values are located errors) and
+    the sensor is built by :meth:`build`. The defaults of a kind's settings
+    are declared on its model, once.
+    """
+
+    kind: str
+
+    def build(self, base_dir: Path) -> Sensor:
+        """The sensor these settings describe; relative paths resolve against ``base_dir``
+        (the protocol file's folder).
+
+        By default the kind's factory with the fields (``kind`` left out) as options.
+        """
+        return make_sensor(self.kind, **self.model_dump(exclude={"kind"}))
 
 
-def register_sensor(kind: str, factory: str | Callable[..., Sensor]) -> None:
-    """Make ``make_sensor(kind, ...)`` build sensors with ``factory`` (e.g. a live GelSight)."""
-    SENSORS[kind] = factory
+@dataclass(frozen=True)
+class SensorKind:
+    """One registered sensor kind: the factory :func:`make_sensor` calls (a callable, or
+    ``"module:attribute"`` imported on first use) and the protocol's settings model."""
+
+    factory: str | Callable[..., Sensor]
+    settings: type[SensorSettings] = SensorSettings
+
+
+SENSORS: dict[str, SensorKind] = {}
+"""Sensor kinds by name. The built-ins (``synthetic``, ``replay``, ``gelsight``) register
+themselves when their modules are imported; :func:`sensor_kind` imports every module of
+:mod:`robot.sensors` (``pkgutil``) the first time a kind is missing, so no list names them."""
+
+
+def register_sensor(kind: str, factory: str | Callable[..., Sensor], *,
+                    settings: type[SensorSettings] = SensorSettings) -> None:
+    """Register a sensor kind: ``make_sensor(kind, **options)`` calls ``factory(**options)``;
+    a protocol's ``sensor: {kind: <kind>, ...}`` is validated by ``settings`` and built by its
+    :meth:`SensorSettings.build`.
+
+    A test that registers a kind and restores :data:`SENSORS` afterwards takes its copy
+    after :func:`sensor_kinds` (which registers the built-ins)."""
+    if not (isinstance(settings, type) and issubclass(settings, SensorSettings)):
+        raise TypeError(f"sensor {kind!r}: settings must subclass SensorSettings")
+    SENSORS[kind] = SensorKind(factory, settings)
+
+
+_DISCOVERED = False
+
+
+def _discover() -> None:
+    global _DISCOVERED
+    if not _DISCOVERED:
+        _DISCOVERED = True
+        package = importlib.import_module(__name__.rpartition(".")[0])
+        for module in pkgutil.iter_modules(package.__path__):
+            importlib.import_module(f"{package.__name__}.{module.name}")
+
+
+def sensor_kinds() -> tuple[str, ...]:
+    """Every registered sensor kind, sorted (the built-ins found first)."""
+    _discover()
+    return tuple(sorted(SENSORS))
+
+
+def sensor_kind(kind: str) -> SensorKind:
+    """The registered kind ``kind`` (:class:`SensorError` naming the known kinds if none)."""
+    if kind not in SENSORS:
+        _discover()
+    try:
+        return SENSORS[kind]
+    except (KeyError, TypeError):
+        raise SensorError(f"unknown sensor {kind!r} (known: {', '.join(sensor_kinds())})") \
+            from None
+
+
+def sensor_settings(data: Any) -> SensorSettings:
+    """Validate a protocol's ``sensor:`` block with the model of the kind it names.
+
+    Raises ``pydantic.ValidationError`` located at the field (``kind`` for an
+    unknown kind, listing the known ones), so a protocol's error names the line.
+
+    Examples
+    --------
+    >>> sensor_settings({"kind": "replay", "path": "ds"}).pattern
+    '{fabric}/{sample}.{ext}'
+    """
+    if isinstance(data, SensorSettings):
+        return data
+    if not isinstance(data, Mapping):
+        raise ValueError(f"a sensor is a mapping with a 'kind' (one of "
+                         f"{', '.join(sensor_kinds())}), got {data!r}")
+    kind = data.get("kind")
+    try:
+        settings = sensor_kind(kind).settings
+    except SensorError as exc:
+        raise ValidationError.from_exception_data("SensorSettings", [InitErrorDetails(
+            type=PydanticCustomError("unknown_kind", str(exc).replace("{", "{{").replace(
+                "}", "}}")), loc=("kind",), input=kind)]) from None
+    return settings.model_validate(data)
 
 
 def make_sensor(kind: str = "synthetic", **options: Any) -> Sensor:
@@ -426,11 +529,7 @@ def make_sensor(kind: str = "synthetic", **options: Any) -> Sensor:
     ...
     robot.core.errors.SensorError: /no/such/folder: replay data set folder not found
     """
-    try:
-        factory = SENSORS[kind]
-    except KeyError:
-        raise SensorError(f"unknown sensor {kind!r} (known: {', '.join(sorted(SENSORS))})") \
-            from None
+    factory = sensor_kind(kind).factory
     if isinstance(factory, str):
         module, _, attribute = factory.partition(":")
         factory = getattr(importlib.import_module(module), attribute)

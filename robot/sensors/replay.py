@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image, UnidentifiedImageError
+from pydantic import Field
 
 from robot.core.errors import SensorError
 from robot.sensors.interface import (
@@ -47,12 +48,15 @@ from robot.sensors.interface import (
     IMAGE_SHAPE,
     IMAGE_WIDTH,
     Sensor,
+    SensorSettings,
     TactileReading,
     TouchPose,
+    register_sensor,
     simulated_duration,
 )
 
-__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "ReplaySensor", "pattern_regex"]
+__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "ReplaySensor", "ReplaySettings",
+           "pattern_regex"]
 
 DEFAULT_PATTERN = "{fabric}/{sample}.{ext}"
 BACKGROUND_SAMPLES = 64
@@ -223,3 +227,21 @@ class ReplaySensor(Sensor):
         duration = simulated_duration(pose, dwell_s=self.dwell_s,
                                       press_speed_mm_s=self.press_speed_mm_s)
         return TactileReading(image=image, duration=duration, metadata=metadata)
+
+
+class ReplaySettings(SensorSettings):
+    """``sensor: {kind: replay, path: ...}``: a recorded data set, replayed."""
+
+    path: str = Field(min_length=1, description="The data set folder (relative to the YAML)")
+    pattern: str = Field(DEFAULT_PATTERN, description="Relative path of an image (see "
+                                                      ":mod:`robot.sensors.replay`)")
+    resize: bool = Field(False, description="Resample images of another size to 320x240")
+
+    def build(self, base_dir: Path) -> Sensor:
+        """The replay sensor of the data set at ``path`` (relative to ``base_dir``)."""
+        root = Path(self.path)
+        return ReplaySensor(root if root.is_absolute() else base_dir / root,
+                            pattern=self.pattern, resize=self.resize)
+
+
+register_sensor("replay", ReplaySensor, settings=ReplaySettings)

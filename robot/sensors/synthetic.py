@@ -40,12 +40,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 from scipy.ndimage import map_coordinates
 
 from robot.core.cache import TouchCache, touch_key
 from robot.core.errors import SensorError
 from robot.fabrics.catalogue import (
     MM_PER_PX,
+    PACKAGED_CATALOGUES,
     SWATCH_PX,
     AnyFabric,
     Catalogue,
@@ -56,8 +58,10 @@ from robot.sensors.interface import (
     IMAGE_HEIGHT,
     IMAGE_WIDTH,
     Sensor,
+    SensorSettings,
     TactileReading,
     TouchPose,
+    register_sensor,
     simulated_duration,
 )
 
@@ -66,6 +70,7 @@ __all__ = [
     "MAX_OFFSET_MM",
     "RENDERER_VERSION",
     "SyntheticSensor",
+    "SyntheticSettings",
     "no_contact_image",
     "render_touch",
     "render_touches",
@@ -319,3 +324,23 @@ class SyntheticSensor(Sensor):
             }
             readings.append(TactileReading(image=image, duration=duration, metadata=metadata))
         return readings
+
+
+class SyntheticSettings(SensorSettings):
+    """``sensor: {kind: synthetic, ...}``: rendered touches of a fabric catalogue."""
+
+    catalogue: str | None = Field(None, description="Catalogue YAML (relative to the protocol), "
+                                                    "or a packaged name (wovens, families; "
+                                                    "default: wovens)")
+    cache_dir: str | None = Field(None, description="Where rendered touches are cached")
+
+    def build(self, base_dir: Path) -> Sensor:
+        """The synthetic sensor of the catalogue (a file relative to ``base_dir``)."""
+        catalogue = self.catalogue
+        if catalogue and catalogue not in PACKAGED_CATALOGUES \
+                and not Path(catalogue).is_absolute():
+            catalogue = str(base_dir / catalogue)
+        return SyntheticSensor(catalogue, cache_dir=self.cache_dir)
+
+
+register_sensor("synthetic", SyntheticSensor, settings=SyntheticSettings)

@@ -1,57 +1,66 @@
-"""Acquisition strategies: which comparison platform to touch next.
+"""Acquisition strategies: the interface, the registry, and a strategy as a protocol names it.
 
 Each strategy is a small class with one scoring method, as baal's heuristics
-are. The input everywhere is the MC-dropout prediction for the reference:
+are, in a module of its own in this package (``variance.py``, ``entropy.py``,
+``random_choice.py``, ``yoto.py``, ``toptwo.py``), which registers it with
+:func:`register_strategy` under its :attr:`Strategy.name`, together with its
+parameter model (:attr:`Strategy.Params`, a pydantic model). The package finds
+its modules itself (:func:`discover_strategies`, ``pkgutil`` over the folder),
+so adding a strategy is adding one file: no list, ``Literal`` or if-chain
+elsewhere names the strategies.
+
+The input everywhere is the MC-dropout prediction for the reference:
 
 ``probs``: array ``[n_mc, n_ref, 4]``: ``probs[m, k, i - 1] = p(i | o_k, m)``,
 the probability of platform ``i`` for reference copy ``k`` under dropout
 mask ``m``.
 
-The paper's strategies (section III-C):
-
-- :class:`Variance`: ``argmax_i mean_k Var_m[p(i | o_k, m)]``;
-- :class:`Entropy`: ``argmax_i mean_k E_m[-p_i^k ln p_i^k]``;
-- :class:`RandomChoice`: uniform over 1-4;
-- :class:`YOTO`: no touch after the initial five.
-
-And one of this suite's own, :class:`TopTwo`: top-two Thompson sampling (Russo
-2016, "Simple Bayesian algorithms for best-arm identification"). The task is
-to identify the one platform that matches; each MC sample is a posterior
-sample of the model, whose argmax is that sample's guess. TTTS touches the
-sample's guess (the *leader*) with probability ``beta``, otherwise a
-*challenger*: the guess of another sample that disagrees. Its touches go to
-the contenders, not to a platform whose probability is merely noisy.
+A protocol names a strategy by name, or by name and parameters
+(:class:`StrategySpec`): ``strategies: [variance, {name: toptwo, beta: 0.6}]``.
+The records' ``strategy`` column is the name; a run label carries a short
+suffix when the parameters differ from the defaults (:attr:`StrategySpec.label`).
 
 Examples
 --------
 >>> import numpy as np
 >>> probs = np.array([[[0.7, 0.1, 0.1, 0.1]], [[0.1, 0.1, 0.7, 0.1]]])  # 2 masks, 1 copy
->>> Variance().score(probs).round(2).tolist()
+>>> make_strategy("variance").score(probs).round(2).tolist()
 [0.09, 0.0, 0.09, 0.0]
 """
 
 from __future__ import annotations
 
+import hashlib
+import importlib
+import json
+import math
+import pkgutil
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, model_serializer, model_validator
 
 from protocols.errors import TartError
 
 __all__ = [
     "STRATEGIES",
-    "YOTO",
-    "Entropy",
-    "RandomChoice",
     "Strategy",
-    "TopTwo",
-    "Variance",
+    "StrategyParams",
+    "StrategySpec",
+    "check_probs",
+    "default_strategies",
+    "discover_strategies",
     "make_strategy",
     "mean_entropy",
+    "register_strategy",
+    "strategy_names",
 ]
 
 
-def _check(probs: np.ndarray) -> np.ndarray:
+def check_probs(probs: np.ndarray) -> np.ndarray:
+    """``probs`` as float64 ``[n_mc, n_ref, n_platforms]``, all finite (else ``ValueError``)."""
     probs = np.asarray(probs, dtype=np.float64)
     if probs.ndim != 3:
         raise ValueError(f"probs must be [n_mc, n_ref, n_platforms], got shape {probs.shape}")
@@ -62,23 +71,46 @@ def _check(probs: np.ndarray) -> np.ndarray:
 
 def mean_entropy(probs: np.ndarray) -> float:
     """Entropy (nats) of the mean prediction ``mean_{m,k} p``; ``probs`` ``[n_mc, n_ref, C]``."""
-    p = _check(probs).mean(axis=(0, 1))
+    p = check_probs(probs).mean(axis=(0, 1))
     p = p[p > 0]
     return float(-(p * np.log(p)).sum())
+
+
+class StrategyParams(BaseModel):
+    """A strategy's parameters (none by default); a strategy with some subclasses it.
+
+    Unknown keys are refused, and the fields' constraints are checked when a
+    protocol is loaded, so ``{name: toptwo, beta: 2}`` is a located error, not
+    a failed trial.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 class Strategy(ABC):
     """Choose the next comparison platform (1-4) from MC-dropout predictions.
 
-    Subclasses override :meth:`score`; :meth:`select` takes its argmax (ties
-    go to the lowest platform). A strategy with ``touches = False`` (YOTO)
-    never touches after the initial phase.
+    Subclasses set :attr:`name` and override :meth:`score`; :meth:`select`
+    takes its argmax (ties go to the lowest platform). A strategy with
+    ``touches = False`` (YOTO) never touches after the initial phase.
+
+    Parameters
+    ----------
+    **params
+        Values of the fields of :attr:`Params` (validated; defaults for the rest),
+        kept as :attr:`params`.
     """
 
-    name: str = "strategy"
-    touches: bool = True
+    name: ClassVar[str] = "strategy"
+    touches: ClassVar[bool] = True
+    Params: ClassVar[type[StrategyParams]] = StrategyParams
+    order: ClassVar[float] = math.inf
+    """Where the strategy is reported among the others (lower first; ties: registration)."""
+    in_paper: ClassVar[bool] = False
+    """One of the paper's strategies (section III-C): a protocol runs those by default."""
 
-    def __init__(self) -> None:
+    def __init__(self, **params: Any) -> None:
+        self.params = self.Params(**params)
         self.np_random = np.random.default_rng()
 
     def reset(self, *, seed: int | None = None) -> None:
@@ -94,107 +126,159 @@ class Strategy(ABC):
         return int(np.argmax(self.score(probs))) + 1
 
 
-class Variance(Strategy):
-    """``score_i = mean_k Var_m[p(i | o_k, m)]`` (population variance over masks)."""
+# --------------------------------------------------------------------------- registry
 
-    name = "variance"
+STRATEGIES: dict[str, type[Strategy]] = {}
+"""Registered strategies by name, in the order they registered (see :func:`strategy_names`)."""
 
-    def score(self, probs: np.ndarray) -> np.ndarray:
-        return _check(probs).var(axis=0).mean(axis=0)
-
-
-class Entropy(Strategy):
-    """``score_i = mean_k E_m[-p_i^k ln p_i^k]`` (``0 ln 0 = 0``)."""
-
-    name = "entropy"
-
-    def score(self, probs: np.ndarray) -> np.ndarray:
-        p = _check(probs)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            terms = np.where(p > 0, -p * np.log(p), 0.0)
-        return terms.mean(axis=0).mean(axis=0)
+S = TypeVar("S", bound=type[Strategy])
 
 
-class RandomChoice(Strategy):
-    """Uniform over the four platforms, from the strategy's own generator."""
+def register_strategy(cls: S) -> S:
+    """Class decorator: make ``cls`` a strategy protocols can name (``cls.name``).
 
-    name = "random"
-
-    def score(self, probs: np.ndarray) -> np.ndarray:
-        _check(probs)
-        return self.np_random.random(probs.shape[-1])
-
-
-class YOTO(Strategy):
-    """You Only Touch Once: decide right after the initial five touches."""
-
-    name = "yoto"
-    touches = False
-
-    def score(self, probs: np.ndarray) -> np.ndarray:
-        return np.zeros(_check(probs).shape[-1])
-
-    def select(self, probs: np.ndarray) -> int:
-        raise TartError("YOTO never touches after the initial phase")
+    The name becomes part of run labels, so it is lower-case letters and
+    digits; a name already taken by another class is refused.
+    """
+    name = cls.name
+    if not name.isascii() or not name.isalnum() or name != name.lower():
+        raise TartError(f"strategy name {name!r}: lower-case letters and digits only "
+                        "(it is part of the run labels)")
+    if name in STRATEGIES and STRATEGIES[name] is not cls:
+        raise TartError(f"strategy {name!r} is registered twice ({STRATEGIES[name].__module__} "
+                        f"and {cls.__module__})")
+    if not (isinstance(cls.Params, type) and issubclass(cls.Params, StrategyParams)):
+        raise TartError(f"strategy {name!r}: Params must subclass StrategyParams")
+    STRATEGIES[name] = cls
+    return cls
 
 
-class TopTwo(Strategy):
-    """Top-two Thompson sampling over the MC-dropout samples.
+def discover_strategies() -> None:
+    """Import every module of this package, so that each built-in strategy registers itself."""
+    package = importlib.import_module(__name__.rpartition(".")[0])
+    for module in pkgutil.iter_modules(package.__path__):
+        importlib.import_module(f"{package.__name__}.{module.name}")
 
-    ``leader_i`` = fraction of masks ``m`` whose reference prediction
-    (``mean_k p(· | o_k, m)``) has its argmax at ``i``. A leader ``j`` is
-    drawn from it; with probability ``beta`` it is touched, else a challenger
-    drawn from the leader distribution without ``j`` (``leader_i / (1 - leader_j)``).
-    :meth:`score` is the resulting probability of touching each platform:
 
-    ``P(i) = beta * leader_i + (1 - beta) * sum_{j != i} leader_j * leader_i / (1 - leader_j)``.
+def strategy_names() -> tuple[str, ...]:
+    """Every strategy's name in report order: by :attr:`Strategy.order`, then registration."""
+    ranked = sorted(enumerate(STRATEGIES.items()), key=lambda item: (item[1][1].order, item[0]))
+    return tuple(name for _, (name, _cls) in ranked)
 
-    When every mask agrees on ``j`` the challenger is the platform with the
-    next-highest mean probability. :meth:`select` draws from ``P``.
+
+def default_strategies() -> list[str]:
+    """The strategies a protocol runs when it names none: the paper's, in report order."""
+    return [name for name in strategy_names() if STRATEGIES[name].in_paper]
+
+
+def _strategy_class(name: Any) -> type[Strategy]:
+    try:
+        return STRATEGIES[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown strategy {name!r} (one of "
+                         f"{', '.join(strategy_names())})") from None
+
+
+class StrategySpec(BaseModel):
+    """A strategy as a protocol names it: a name, or a mapping of the name and parameters.
+
+    ``variance`` and ``{name: toptwo, beta: 0.6}`` are both specs; the
+    parameters are validated by the strategy's :attr:`Strategy.Params` (an
+    error names the field). :attr:`params` keeps only the values that differ
+    from the defaults, so ``{name: toptwo, beta: 0.5}`` *is* ``toptwo``. A
+    spec serialises back to the shorter form.
+
+    Examples
+    --------
+    >>> StrategySpec.model_validate("toptwo").label
+    'toptwo'
+    >>> spec = StrategySpec.model_validate({"name": "toptwo", "beta": 0.6})
+    >>> spec.params, spec.label, spec.model_dump()
+    ({'beta': 0.6}, 'toptwop44e962', {'name': 'toptwo', 'beta': 0.6})
+    >>> same = StrategySpec.model_validate({"name": "toptwo", "beta": 0.5})
+    >>> same == StrategySpec.model_validate("toptwo"), same.label
+    (True, 'toptwo')
     """
 
-    name = "toptwo"
+    model_config = ConfigDict(frozen=True)
 
-    def __init__(self, beta: float = 0.5) -> None:
-        super().__init__()
-        if not 0.0 <= beta <= 1.0:
-            raise ValueError(f"beta must be in [0, 1], got {beta}")
-        self.beta = float(beta)
+    name: str
+    params: dict[str, Any] = {}
 
-    def score(self, probs: np.ndarray) -> np.ndarray:
-        p = _check(probs)
-        per_mask = p.mean(axis=1)  # [n_mc, C]
-        n_classes = per_mask.shape[1]
-        leader = np.bincount(per_mask.argmax(axis=1), minlength=n_classes) / per_mask.shape[0]
-        mean = per_mask.mean(axis=0)
-        challenger = np.zeros(n_classes)
-        for j in range(n_classes):
-            if leader[j] == 0:
-                continue
-            rest = 1.0 - leader[j]
-            if rest > 1e-12:
-                given_j = leader / rest
-                given_j[j] = 0.0
-            else:  # all masks agree on j: the runner-up by mean probability
-                given_j = np.zeros(n_classes)
-                order = np.argsort(-mean, kind="stable")
-                given_j[next(i for i in order if i != j)] = 1.0
-            challenger += leader[j] * given_j
-        return self.beta * leader + (1.0 - self.beta) * challenger
+    @model_validator(mode="wrap")
+    @classmethod
+    def _from_protocol(cls, data: Any, handler: Any) -> StrategySpec:
+        if isinstance(data, StrategySpec):
+            return data
+        if isinstance(data, str):
+            data = {"name": data}
+        if not isinstance(data, Mapping):
+            raise ValueError("a strategy is a name, or a mapping of 'name' and its parameters "
+                             f"(e.g. {{name: toptwo, beta: 0.6}}), got {data!r}")
+        given = {k: v for k, v in data.items() if k != "__lines__"}
+        if "name" not in given:
+            raise ValueError("a strategy mapping needs 'name' (e.g. {name: toptwo, beta: 0.6})")
+        strategy = _strategy_class(given.pop("name"))
+        params = strategy.Params.model_validate(given)  # errors name the parameter
+        defaults = strategy.Params()
+        changed = {k: v for k, v in params.model_dump().items() if getattr(defaults, k) != v}
+        return handler({"name": strategy.name, "params": changed})
 
-    def select(self, probs: np.ndarray) -> int:
-        chance = self.score(probs)
-        return int(self.np_random.choice(len(chance), p=chance / chance.sum())) + 1
+    @model_serializer(mode="plain")
+    def _as_protocol(self) -> str | dict[str, Any]:
+        return {"name": self.name, **self.params} if self.params else self.name
+
+    @property
+    def label(self) -> str:
+        """The strategy part of a run label: the name, plus ``p`` and six hex digits of the
+        parameters' SHA-256 when they differ from the defaults."""
+        if not self.params:
+            return self.name
+        text = json.dumps(self.params, sort_keys=True, separators=(",", ":"))
+        return f"{self.name}p{hashlib.sha256(text.encode('utf-8')).hexdigest()[:6]}"
+
+    # A spec at its defaults equals its name, so ``"yoto" in protocol.strategies`` and
+    # ``sorted(protocol.strategies) == ["entropy", ...]`` read as they did when the
+    # strategies were names; specs sort by label.
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, str):
+            return not self.params and self.name == other
+        if isinstance(other, StrategySpec):
+            return (self.name, self.params) == (other.name, other.params)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self.label)
+
+    def __lt__(self, other: object) -> bool:
+        if isinstance(other, (str, StrategySpec)):
+            return self.label < (other if isinstance(other, str) else other.label)
+        return NotImplemented
+
+    def __str__(self) -> str:
+        if not self.params:
+            return self.name
+        return f"{self.name}({', '.join(f'{k}={v!r}' for k, v in self.params.items())})"
 
 
-STRATEGIES: dict[str, type[Strategy]] = {
-    cls.name: cls for cls in (Variance, Entropy, RandomChoice, YOTO, TopTwo)
-}
+def make_strategy(spec: str | StrategySpec | Mapping[str, Any]) -> Strategy:
+    """A fresh strategy: a name (``variance``, ``toptwo``...), a :class:`StrategySpec`, or
+    a mapping of the name and parameters (``{"name": "toptwo", "beta": 0.6}``).
 
+    Raises
+    ------
+    TartError
+        For an unknown name or a refused parameter (one line).
+    """
+    from pydantic import ValidationError
 
-def make_strategy(name: str) -> Strategy:
-    """A fresh strategy by name (``variance``, ``entropy``, ``random``, ``yoto``, ``toptwo``)."""
     try:
-        return STRATEGIES[name]()
-    except KeyError:
-        raise TartError(f"unknown strategy {name!r} (one of {', '.join(STRATEGIES)})") from None
+        chosen = StrategySpec.model_validate(spec)
+    except ValidationError as exc:
+        error = exc.errors()[0]
+        message = str(error.get("ctx", {}).get("error", error["msg"]))
+        if error["loc"]:  # a parameter: "strategy {'name': 'toptwo', 'beta': 2}: beta: ..."
+            where = ".".join(str(p) for p in error["loc"])
+            message = f"strategy {spec!r}: {where}: {message}"
+        raise TartError(message) from None
+    return STRATEGIES[chosen.name](**chosen.params)

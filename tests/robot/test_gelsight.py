@@ -188,3 +188,42 @@ def test_cli_snapshot_and_missing_device(video, tmp_path, capsys):
     assert main(["robot", "sensor", "--device", str(tmp_path / "nope")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no such camera device" in err[0]
+
+
+def test_the_defaults_are_declared_once_in_the_settings_model(tmp_path):
+    from robot.runs.run_protocol import RobotRunProtocol
+    from robot.sensors.gelsight import DEFAULT_CROP, DEFAULT_TIMEOUT_S, GelSightSettings
+    from tart.cli import build_parser
+
+    # the GelSight SDK's border fraction and the stall timeout, stated on the model
+    assert (GelSightSettings.model_fields["crop"].default,
+            GelSightSettings.model_fields["timeout_s"].default) == (0.15, 2.0)
+    assert (DEFAULT_CROP, DEFAULT_TIMEOUT_S) == (0.15, 2.0)
+    # the protocol's sensor block and `tart robot sensor` take them from there
+    spec = RobotRunProtocol(kind="robot-run", name="x", layouts={"random": {"trials": 1}},
+                            sensor={"kind": "gelsight"})
+    assert isinstance(spec.sensor, GelSightSettings)
+    assert (spec.sensor.crop, spec.sensor.timeout_s) == (0.15, 2.0)
+    args = build_parser().parse_args(["robot", "sensor"])
+    assert (args.crop, args.timeout) == (0.15, 2.0)
+
+
+@pytest.mark.parametrize("option,message", [
+    (["--crop", "0.5"], "--crop 0.5: Input should be less than 0.5"),
+    (["--timeout", "0"], "--timeout 0.0: Input should be greater than 0"),
+])
+def test_cli_refuses_a_bad_option_before_opening_a_device(tmp_path, capsys, option, message):
+    from tart.cli import main
+
+    # the device does not exist: the option is refused first, as the protocol's would be
+    assert main(["robot", "sensor", "--device", str(tmp_path / "nope"), *option]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"tart: error: {message}"]
+
+
+def test_the_sensor_checks_its_arguments_with_the_models_limits(video):
+    with pytest.raises(SensorError, match=r"gelsight: crop must satisfy: Input should be less "
+                                          r"than 0.5, got 0.5"):
+        GelSightSensor(str(video(2)), crop=0.5)
+    with pytest.raises(SensorError, match="gelsight: timeout_s must satisfy"):
+        GelSightSensor(str(video(2)), timeout_s=-1.0)

@@ -154,3 +154,77 @@ def test_a_protocol_names_a_packaged_catalogue(tmp_path):
                     "sensor: {kind: synthetic, catalogue: families}\n")
     sensor = make_protocol_sensor(load_robot_protocol(path), tmp_path)
     assert sensor.catalogue.name == "tart-families" and sensor.fabrics[0] == "K01"
+
+
+@pytest.mark.parametrize("lines,message", [
+    # line 4: the sensor block; the known kinds are listed
+    ("sensor: {kind: camera9}\n", "line 4: sensor.kind: unknown sensor 'camera9' (known: "
+                                  "gelsight, replay, synthetic)"),
+    # a field of another kind is not one of this kind's
+    ("sensor: {kind: replay, path: ds, crop: 0.1}\n", "line 4: sensor.crop: unknown key"),
+    ("sensor: {kind: gelsight, crop: 0.5}\n", "line 4: sensor.crop: Input should be less "
+                                              "than 0.5"),
+    ("arm: {kind: ur5}\n", "line 4: arm.kind: unknown arm 'ur5' (known: franka, none)"),
+    ("arm: {kind: none, calibration: c.yaml}\n", "line 4: arm.calibration: unknown key"),
+    # a strategy's parameter: the line of the parameter itself
+    ("strategies:\n  - variance\n  - {name: toptwo,\n     beta: 1.5}\n",
+     "line 7: strategies.1.beta: Input should be less than or equal to 1"),
+    ("strategies: [{name: variance, beta: 0.5}]\n", "line 4: strategies.0.beta: unknown key"),
+    ("strategies: [toptwo, {name: toptwo, beta: 0.5}]\n",
+     "line 4: strategies: Value error, strategy 'toptwo' is named twice"),
+])
+def test_blocks_are_validated_by_the_registry_of_their_kind(tmp_path, lines, message):
+    path = tmp_path / "run.yaml"
+    path.write_text("kind: robot-run\nname: x\nlayouts: {random: {trials: 2}}\n" + lines)
+    with pytest.raises(ProtocolError) as info:
+        load_robot_protocol(path)
+    assert str(info.value).startswith(f"{path}: {message}"), str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_strategy_parameters_change_the_label_and_are_recorded(tmp_path):
+    from protocols import read_sidecar
+    from robot.execution.driver import run_protocol
+    from robot.runs.plan import plan_protocol
+
+    replay_dataset(tmp_path / "ds")
+    path = tmp_path / "run.yaml"
+    path.write_text("kind: robot-run\nname: x\nlayouts: {random: {trials: 1}}\n"
+                    "strategies: [toptwo, {name: toptwo, beta: 0.9}]\n"
+                    "budgets: [6]\nsensor: {kind: replay, path: ds}\n")
+    spec = load_robot_protocol(path, TINY_SET)
+    assert spec.model_dump(mode="json")["strategies"] == ["toptwo", {"name": "toptwo",
+                                                                     "beta": 0.9}]
+    # beta 0.9: "p" and the first six hex digits of sha256('{"beta":0.9}')
+    import hashlib
+
+    tuned = "toptwop" + hashlib.sha256(b'{"beta":0.9}').hexdigest()[:6]
+    plan = plan_protocol(spec, tmp_path, fabrics=["A1", "B2", "C3", "D4"])
+    assert sorted(plan.runs) == sorted(["toptwo06s0", f"{tuned}06s0"])
+    run_protocol(path, tmp_path / "out", overrides=TINY_SET, progress=False)
+    for label, params in (("toptwo06s0", None), (f"{tuned}06s0", {"beta": 0.9})):
+        trials = tmp_path / "out" / "robot" / label / f"run-{label}_task-fabric4afc_beh.tsv"
+        provenance = read_sidecar(trials)["Provenance"]
+        assert provenance["strategy"] == "toptwo"
+        assert provenance.get("strategy_params") == params
+        assert "toptwo\t" in trials.read_text().splitlines()[1]  # the strategy column: the name
+
+
+def test_a_sweep_sets_strategy_specs_checked_per_cell(tmp_path):
+    from robot.execution.sweep import load_sweep
+
+    path = tmp_path / "sweep.yaml"
+    text = ("kind: robot-sweep\nname: t\nbase:\n  kind: robot-run\n  name: b\n"
+            "  layouts: {random: {trials: 1}}\n  budgets: [6]\n"
+            "set: {strategies: [variance, {name: toptwo, beta: 0.6}]}\n"
+            "cells:\n  - {name: a, label: a}\n"
+            "  - {name: b, label: b, set: {strategies: [{name: toptwo, beta: BETA}]}}\n")
+    path.write_text(text.replace("BETA", "0.7"))
+    cells = load_sweep(path).cells
+    assert [[str(s) for s in c.protocol.strategies] for c in cells] == [
+        ["variance", "toptwo(beta=0.6)"], ["toptwo(beta=0.7)"]]
+    path.write_text(text.replace("BETA", "1.7"))
+    with pytest.raises(ProtocolError) as info:  # the cell's line, the parameter's path
+        load_sweep(path)
+    assert str(info.value) == (f"{path}: line 11: cell 'b': strategies.0.beta: Input should be "
+                               "less than or equal to 1")

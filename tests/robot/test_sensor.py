@@ -133,7 +133,19 @@ def test_np_random_is_seeded_by_reset():
     assert sensor.np_random.random() == first
 
 
-def test_make_sensor_builds_registered_kinds(tmp_path):
+@pytest.fixture
+def registry():
+    """The sensor registry, restored after the test."""
+    from robot.sensors.interface import SENSORS, sensor_kinds
+
+    sensor_kinds()  # the built-ins registered first, so the snapshot holds them
+    saved = dict(SENSORS)
+    yield SENSORS
+    SENSORS.clear()
+    SENSORS.update(saved)
+
+
+def test_make_sensor_builds_registered_kinds(tmp_path, registry):
     from robot.sensors.interface import make_sensor, register_sensor
     from robot.sensors.replay import ReplaySensor
 
@@ -148,3 +160,58 @@ def test_make_sensor_builds_registered_kinds(tmp_path):
         make_sensor("gelsight9")
     with pytest.raises(SensorError, match=r"sensor 'replay': .*unexpected keyword"):
         make_sensor("replay", root=tmp_path, colour="red")
+
+
+def test_the_built_in_kinds_register_themselves_with_their_settings_models():
+    import pkgutil
+
+    import robot.sensors
+    from robot.sensors.gelsight import GelSightSensor, GelSightSettings
+    from robot.sensors.interface import sensor_kind, sensor_kinds
+    from robot.sensors.replay import ReplaySensor, ReplaySettings
+    from robot.sensors.synthetic import SyntheticSensor, SyntheticSettings
+
+    assert {"gelsight", "replay", "synthetic"} <= set(sensor_kinds())
+    assert [(sensor_kind(k).factory, sensor_kind(k).settings) for k in
+            ("gelsight", "replay", "synthetic")] == [
+        (GelSightSensor, GelSightSettings), (ReplaySensor, ReplaySettings),
+        (SyntheticSensor, SyntheticSettings)]
+    # each in its own module: the folder is the list
+    modules = {m.name for m in pkgutil.iter_modules(robot.sensors.__path__)}
+    assert {"gelsight", "replay", "synthetic"} <= modules
+
+
+def test_a_sensor_block_is_validated_by_its_kinds_model(tmp_path):
+    from pydantic import ValidationError
+
+    from robot.sensors.interface import sensor_settings
+    from robot.sensors.replay import ReplaySensor, ReplaySettings
+
+    settings = sensor_settings({"kind": "replay", "path": "ds", "resize": True})
+    assert isinstance(settings, ReplaySettings) and settings.resize is True
+    (tmp_path / "ds" / "F1").mkdir(parents=True)
+    from PIL import Image
+
+    Image.new("RGB", (320, 240), (1, 2, 3)).save(tmp_path / "ds" / "F1" / "a.png")
+    sensor = settings.build(tmp_path)  # "ds" is relative to the protocol's folder
+    assert isinstance(sensor, ReplaySensor) and sensor.root == tmp_path / "ds"
+    cases = [({"kind": "replay"}, ("path",), "missing"),
+             ({"kind": "replay", "path": "ds", "crop": 0.1}, ("crop",), "extra_forbidden"),
+             ({"kind": "gelsight", "crop": 0.7}, ("crop",), "less_than"),
+             ({"kind": "camera9"}, ("kind",), "unknown_kind")]
+    for data, loc, kind in cases:
+        with pytest.raises(ValidationError) as info:
+            sensor_settings(data)
+        assert [(e["loc"], e["type"]) for e in info.value.errors()] == [(loc, kind)], data
+    with pytest.raises(ValidationError, match=r"unknown sensor 'camera9' \(known: gelsight, "
+                                              r"replay, synthetic\)"):
+        sensor_settings({"kind": "camera9"})
+
+
+def test_a_kind_registered_without_a_model_takes_no_fields(registry):
+    from robot.sensors.interface import register_sensor, sensor_settings
+
+    register_sensor("good", _GoodSensor)
+    assert isinstance(sensor_settings({"kind": "good"}).build(None), _GoodSensor)
+    with pytest.raises(ValueError, match="Extra inputs"):
+        sensor_settings({"kind": "good", "colour": "red"})

@@ -7,7 +7,22 @@ import math
 import numpy as np
 import pytest
 
-from robot.strategies import YOTO, Entropy, RandomChoice, TopTwo, Variance, mean_entropy
+from protocols import TartError
+from robot.strategies import (
+    STRATEGIES,
+    Strategy,
+    StrategySpec,
+    default_strategies,
+    make_strategy,
+    mean_entropy,
+    register_strategy,
+    strategy_names,
+)
+from robot.strategies.entropy import Entropy
+from robot.strategies.random_choice import RandomChoice
+from robot.strategies.toptwo import TopTwo
+from robot.strategies.variance import Variance
+from robot.strategies.yoto import YOTO
 
 # two dropout masks, one reference copy, four platforms
 TWO_MASKS = np.array([[[0.6, 0.2, 0.1, 0.1]],
@@ -74,3 +89,73 @@ def test_top_two_selection_probabilities_by_hand():
 def test_bad_shapes_are_refused():
     with pytest.raises(ValueError, match=r"\[n_mc, n_ref, n_platforms\]"):
         Variance().score(np.zeros((3, 4)))
+
+
+def test_top_two_beta_weighs_the_leader():
+    probs = np.array([[[0.7, 0.1, 0.1, 0.1]]] * 3 + [[[0.2, 0.1, 0.6, 0.1]]])
+    # leader = (0.75, 0, 0.25, 0); challenger given leader 1: platform 3 (0.25 / 0.25 = 1),
+    # given leader 3: platform 1 -> challenger = 0.75 * e3 + 0.25 * e1 = (0.25, 0, 0.75, 0)
+    # beta 0.8: 0.8 * (0.75, 0, 0.25, 0) + 0.2 * (0.25, 0, 0.75, 0) = (0.65, 0, 0.35, 0)
+    np.testing.assert_allclose(make_strategy({"name": "toptwo", "beta": 0.8}).score(probs),
+                               [0.65, 0.0, 0.35, 0.0])
+    assert TopTwo(beta=0.8).beta == 0.8 and TopTwo().beta == 0.5
+
+
+def test_the_registry_holds_one_module_per_strategy_in_report_order():
+    import pkgutil
+
+    import robot.strategies
+
+    modules = sorted(m.name for m in pkgutil.iter_modules(robot.strategies.__path__))
+    assert modules == ["base", "entropy", "random_choice", "toptwo", "variance", "yoto"]
+    # the paper's four in its order (Table I), then this suite's TopTwo
+    assert strategy_names() == ("variance", "entropy", "random", "yoto", "toptwo")
+    assert default_strategies() == ["variance", "entropy", "random", "yoto"]
+    assert {name: cls.__module__.rpartition(".")[2] for name, cls in STRATEGIES.items()} == {
+        "variance": "variance", "entropy": "entropy", "random": "random_choice",
+        "yoto": "yoto", "toptwo": "toptwo"}
+
+
+def test_a_spec_keeps_only_parameters_that_differ_from_the_defaults():
+    default = StrategySpec.model_validate("toptwo")
+    assert StrategySpec.model_validate({"name": "toptwo", "beta": 0.5}) == default
+    assert default.label == "toptwo" and default.model_dump() == "toptwo"
+    tuned = StrategySpec.model_validate({"name": "toptwo", "beta": 0.6})
+    assert tuned.params == {"beta": 0.6} and tuned.model_dump() == {"name": "toptwo", "beta": 0.6}
+    # the label: the name, "p", then six hex digits of sha256('{"beta":0.6}')
+    import hashlib
+
+    assert tuned.label == "toptwop" + hashlib.sha256(b'{"beta":0.6}').hexdigest()[:6]
+    assert StrategySpec.model_validate({"name": "toptwo", "beta": 0.7}).label != tuned.label
+    assert StrategySpec.model_validate(tuned.model_dump()) == tuned  # round trip
+
+
+@pytest.mark.parametrize("spec,message", [
+    ("greedy", "unknown strategy 'greedy' (one of variance, entropy, random, yoto, toptwo)"),
+    ({"name": "toptwo", "beta": 1.5}, "beta: Input should be less than or equal to 1"),
+    ({"name": "toptwo", "gamma": 1}, "gamma: Extra inputs are not permitted"),
+    ({"name": "variance", "beta": 0.5}, "beta: Extra inputs are not permitted"),
+    ({"beta": 0.5}, "a strategy mapping needs 'name'"),
+])
+def test_bad_specs_are_one_line(spec, message):
+    with pytest.raises(TartError) as info:
+        make_strategy(spec)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_register_strategy_refuses_bad_and_taken_names():
+    class Shouting(Strategy):
+        name = "Loud"
+
+        def score(self, probs):
+            return np.zeros(4)
+
+    with pytest.raises(TartError, match="lower-case letters and digits"):
+        register_strategy(Shouting)
+
+    class Impostor(Shouting):
+        name = "variance"
+
+    with pytest.raises(TartError, match="registered twice"):
+        register_strategy(Impostor)
+    assert STRATEGIES["variance"] is Variance
