@@ -225,11 +225,9 @@ def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
     sensor.add_argument("--preview", action="store_true", help="live preview window")
     sensor.add_argument("--frames", type=int, default=10,
                         help="frames to read for the check / preview (0: preview until closed)")
-    from robot.sensors.gelsight import DEFAULT_CROP, DEFAULT_TIMEOUT_S  # declared once there
-
-    sensor.add_argument("--crop", type=float, default=DEFAULT_CROP,
+    sensor.add_argument("--crop", type=float, default=0.15,
                         help="border fraction cropped (default: %(default)s)")
-    sensor.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
+    sensor.add_argument("--timeout", type=float, default=2.0,
                         help="seconds to wait for a frame (default: %(default)s)")
     sensor.set_defaults(func=hardware_cli.run_sensor)
 
@@ -639,6 +637,26 @@ def run_classify(args: argparse.Namespace) -> int:
     return classify_command(options, args)
 
 
+def _load_weights_once(models: list[str], files: dict[str, str | None]) -> None:
+    """Build every model that needs a weights file with it, once, before anything is written:
+    a file that exists but does not load (another format, other shapes) is refused here, not
+    after the runs of the models before it."""
+    import torch
+
+    from protocols import TartError
+    from robot.model.registry import ModelError, model_spec
+
+    options = {"imagenet": "--imagenet-weights", "trunk": "--trunk"}
+    for name in models:
+        spec = model_spec(name, "classify")
+        if spec.weights and spec.weights_required:
+            try:
+                with torch.random.fork_rng(devices=[]):  # the runs' seeds stay their own
+                    spec.build(num_classes=2, dropout=0.0, weights=files[spec.weights])
+            except ModelError as exc:
+                raise TartError(f"{options[spec.weights]}: {exc}") from None
+
+
 def classify_command(options: Any, args: argparse.Namespace) -> int:
     """``tart robot classify`` on validated :class:`~robot.training.settings.ClassifyOptions`:
     the device and the touches are opened (a data set too small for the touches asked is
@@ -669,6 +687,8 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
                                             cache_dir=options.cache_dir,
                                             use_cache=options.use_cache)
     torch.set_num_threads(options.threads)
+    weights = str(options.imagenet_weights) if options.imagenet_weights is not None else None
+    _load_weights_once(models, {"imagenet": weights, "trunk": options.trunk})
     rows, cols = settings.input_size
     target = Path(options.out) / "robot" / "classify" / "fig2_classify.tsv"
     record = _earlier_classify_runs(target, _classify_key(args, settings, fabrics))
@@ -684,7 +704,6 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
         atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
         bar.update(1)
 
-    weights = str(options.imagenet_weights) if options.imagenet_weights is not None else None
     run_classification(sensor, fabrics, models, settings, imagenet_weights=weights,
                        trunk=options.trunk, skip=done, on_run=write)
     bar.close()

@@ -449,7 +449,8 @@ def load_pretrained(net: InceptionNet, path: str | Path) -> InceptionNet:
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:
-        raise ModelError(f"{path}: not a readable torch state dict ({exc})") from None
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # one line
+        raise ModelError(f"{path}: not a readable torch state dict ({first})") from None
     if isinstance(state, dict) and "state_dict" in state and isinstance(state["state_dict"], dict):
         state = state["state_dict"]
     if not isinstance(state, dict):

@@ -53,6 +53,7 @@ from robot.model.registry import (
     DEFAULT_DROPOUT,
     DEFAULT_DROPOUT_AFTER,
     DEFAULT_INPUT_SIZE,
+    DEFAULT_MC_SAMPLES,
     DEFAULT_TRUNK,
     MIN_INPUT_SIZE,
     ModelError,
@@ -133,7 +134,7 @@ class LearnerSettings(ProtocolModel):
     batch_size: int = Field(32, ge=2)
     lr: float = Field(1e-3, gt=0)
     head_lr: float = Field(1e-2, gt=0)
-    mc_samples: int = Field(50, ge=1)
+    mc_samples: int = Field(DEFAULT_MC_SAMPLES, ge=1)
     batch_norm: Literal["recalibrate", "cumulative", "running"] = "recalibrate"
     device: Literal["auto", "cpu", "cuda"] = "cpu"
 

@@ -25,6 +25,7 @@ import torch
 from torch import Tensor, nn
 
 from robot.model.inception import InceptionNet, MCDropout
+from robot.model.registry import DEFAULT_MC_SAMPLES
 
 __all__ = ["mc_dropout", "mc_predict", "mc_predict_naive", "stochastic_head"]
 
@@ -100,7 +101,7 @@ def stochastic_head(model: InceptionNet, features: Tensor, samples: int,
     return torch.cat(outputs).reshape(samples, batch, -1)
 
 
-def mc_predict(model: InceptionNet, x: Tensor, samples: int = 50,
+def mc_predict(model: InceptionNet, x: Tensor, samples: int = DEFAULT_MC_SAMPLES,
                generator: torch.Generator | None = None) -> Tensor:
     """MC-dropout probabilities, trunk once: ``[batch, 3, H, W]`` → ``[samples, batch, classes]``.
 
@@ -116,7 +117,7 @@ def mc_predict(model: InceptionNet, x: Tensor, samples: int = 50,
     return stochastic_head(model, features, samples, generator)
 
 
-def mc_predict_naive(model: InceptionNet, x: Tensor, samples: int = 50,
+def mc_predict_naive(model: InceptionNet, x: Tensor, samples: int = DEFAULT_MC_SAMPLES,
                      generator: torch.Generator | None = None) -> Tensor:
     """The reference implementation: ``samples`` full forward passes with dropout on.
 

@@ -23,7 +23,7 @@ lab's plug-in registers its own from its own file, builder given as a function.
 
 The defaults every layer above shares are declared here once:
 :data:`DEFAULT_INPUT_SIZE`, :data:`MIN_INPUT_SIZE`, :data:`DEFAULT_TRUNK`,
-:data:`DEFAULT_DROPOUT`, :data:`DEFAULT_DROPOUT_AFTER`.
+:data:`DEFAULT_DROPOUT`, :data:`DEFAULT_DROPOUT_AFTER`, :data:`DEFAULT_MC_SAMPLES`.
 
 Examples
 --------
@@ -47,7 +47,8 @@ from typing import Any, Literal
 
 from protocols.errors import TartError
 
-__all__ = ["DEFAULT_DROPOUT", "DEFAULT_DROPOUT_AFTER", "DEFAULT_INPUT_SIZE", "DEFAULT_TRUNK",
+__all__ = ["DEFAULT_DROPOUT", "DEFAULT_DROPOUT_AFTER", "DEFAULT_INPUT_SIZE", "DEFAULT_MC_SAMPLES",
+           "DEFAULT_TRUNK",
            "MIN_INPUT_SIZE", "WEIGHTS_KINDS", "BuiltModel", "ModelError", "ModelSpec", "build",
            "model_names", "model_spec", "register_model", "unregister_model", "weights_file"]
 
@@ -63,6 +64,8 @@ DEFAULT_DROPOUT = 0.25
 """The paper's MC-dropout rate."""
 DEFAULT_DROPOUT_AFTER: tuple[str, ...] = ("avgpool",)
 """Where dropout is applied by default: before ``fc``."""
+DEFAULT_MC_SAMPLES = 50
+"""MC-dropout samples (dropout masks) per prediction."""
 
 Use = Literal["learner", "classify"]
 WeightsKind = Literal["imagenet", "trunk"]

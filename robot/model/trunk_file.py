@@ -31,7 +31,8 @@ def _read_trunk(path: str, mtime_ns: int, size: int) -> tuple[dict[str, Tensor],
         blob = torch.load(path, map_location="cpu", weights_only=True)
         return blob["state_dict"], blob["card"]
     except Exception as exc:
-        raise ModelError(f"{path}: not a tart trunk file ({exc})") from None
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # one line
+        raise ModelError(f"{path}: not a tart trunk file ({first})") from None
 
 
 def load_trunk(net: InceptionNet, path: str | Path) -> dict[str, Any]:

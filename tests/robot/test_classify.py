@@ -204,8 +204,12 @@ def test_a_model_keeps_its_colour_whichever_models_the_figure_holds():
      "inception-pt needs a local ImageNet weights file"),
     ("--imagenet-weights", ["--imagenet-weights", "{tmp}/missing.pth"],
      "missing.pth: no such file"),
+    ("--imagenet-weights", ["--models", "inception-pt", "--imagenet-weights", "{file}"],
+     "a-file.txt: not a readable torch state dict"),  # exists, but does not load
     ("--trunk", ["--models", "inception-tactile", "--trunk", "{tmp}/missing.pt"],
      "missing.pt: no such file (packaged trunks: tactile-v1"),
+    ("--trunk", ["--models", "inception-tactile", "--trunk", "{file}"],
+     "a-file.txt: not a tart trunk file"),
     ("--replay", ["--replay", "{tmp}/no/such/dir"], "no/such/dir: no such folder"),
     ("--catalogue", ["--catalogue", "{tmp}/fabrics.yaml"], "no such catalogue file"),
     ("--fabrics", ["--fabrics", "F01,F99"], "not in the catalogue: F99"),
@@ -243,6 +247,18 @@ def test_every_bad_classify_option_is_one_line_before_any_work(tmp_path, capsys,
     assert len(err) == 1, err
     assert err[0].startswith(f"tart: error: {option}") and message in err[0], err[0]
     assert captured.out == "" and not out.exists()
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has a CUDA device")
+def test_classify_on_cuda_without_a_gpu_is_refused_before_any_work(tmp_path, capsys):
+    from tart.cli import main
+
+    out = tmp_path / "data"
+    assert main(["robot", "classify", "--out", str(out), "--models", "inception-s",
+                 "--device", "cuda", "--no-progress"]) == 2
+    assert capsys.readouterr().err == ("tart: error: --device cuda: PyTorch sees no CUDA "
+                                       "device (use --device cpu)\n")
+    assert not out.exists()
 
 
 def test_inception_pt_without_its_weights_is_refused_at_once(tmp_path, capsys):
