@@ -12,7 +12,12 @@ and the images per second (1 / mean). Targets (issue 4): a cached touch under
   JAX compiles the renderer) — paid once per process, and only on a cache miss;
 - *first touch of a fabric*: builds that fabric's 40 mm height map (memoised);
 - *fresh*: a new pose of a fabric already seen (what a simulated trial pays);
-- *batched*: fresh touches rendered 8 at a time by ``touch_many`` (per image);
+- *touch_many*: fresh touches asked for 8 at a time (rendered one by one since
+  issue 27: a touch is one image whether it comes alone or in a batch);
+- *before/after issue 27*: in one process, alternating, taxim's own jitted
+  renderer on XLA's default threads (one touch, and a ``vmap`` batch of 8: what
+  the sensor did before) against the fixed one-touch single-threaded program it
+  uses now (:func:`robot.sensors.synthetic._program`), per image;
 - *cached*: the same poses again from the on-disk cache, by a new sensor;
 - *replay*: a recorded data set of PNG files (written here from synthetic touches).
 """
@@ -41,6 +46,30 @@ def _row(label: str, seconds: list[float]) -> str:
     p90 = ms[min(len(ms) - 1, round(0.9 * (len(ms) - 1)))]
     rate = 1000.0 / statistics.fmean(ms)
     return f"{label:<34} {len(ms):>4} {statistics.median(ms):>10.2f} {p90:>10.2f} {rate:>10.1f}"
+
+
+def _before_after(sensor: SyntheticSensor, requests: list, rounds: int) -> list[str]:
+    """Per-image render time of the renderer before issue 27 and now, interleaved."""
+    from robot.sensors import synthetic
+
+    heights = np.stack([synthetic._pressed_height(sensor.catalogue[f], p) for f, p in requests])
+    taxim = synthetic._taxim()
+    taxim.render(heights, with_shadow=False)  # compile both of the old programs
+    taxim.render(heights[0], with_shadow=False)
+    times: dict[str, list[float]] = {"old, alone": [], "old, vmap batch of 8": [], "now": []}
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for h in heights:
+            np.asarray(taxim.render(h, with_shadow=False))
+        times["old, alone"].append((time.perf_counter() - t0) / len(heights))
+        t0 = time.perf_counter()
+        np.asarray(taxim.render(heights, with_shadow=False))
+        times["old, vmap batch of 8"].append((time.perf_counter() - t0) / len(heights))
+        t0 = time.perf_counter()
+        for h in heights:
+            synthetic._render_float(h, False)
+        times["now"].append((time.perf_counter() - t0) / len(heights))
+    return [_row(f"render only: {label}", values) for label, values in times.items()]
 
 
 def main() -> int:
@@ -92,8 +121,9 @@ def main() -> int:
         t0 = time.perf_counter()
         batched_sensor.touch_many(batch[8:])
         per_image = (time.perf_counter() - t0) / len(batch[8:])
-        rows.append(_row("fresh, batched touch_many (8)", [per_image]))
-        rows.append(_row("  first batch (compiles, per image)", [compile_s / 8]))
+        rows.append(_row("fresh, touch_many (8)", [per_image]))
+        rows.append(_row("  first 8 (per image)", [compile_s / 8]))
+        rows += _before_after(sensor, poses[:8], rounds=max(2, n // 8))
 
         again = SyntheticSensor(cache_dir=cache)
         cached = []

@@ -7,7 +7,12 @@ noise makes the images nearly incompressible and decoding a PNG of one costs
 ~6 ms, over the 5 ms budget of a cached touch; ``np.load`` takes ~0.1 ms.
 The key is a hash of everything that determines the image (see
 :func:`touch_key`); nothing is ever stale, so the cache needs no index and can
-be deleted at any time.
+be deleted at any time. That holds only if a key names one image, byte for
+byte, whoever renders it: a sensor that caches here must render deterministically
+(the synthetic sensor renders every touch through one single-threaded program,
+and keys on its renderer version and the versions of the libraries that render,
+:func:`robot.sensors.synthetic.render_software`), or a run would get whatever
+image the process that filled the cache happened to make.
 
 The default root is ``$TART_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/tart/touches`` (``~/.cache/tart/touches``).

@@ -14,8 +14,11 @@ touch is a pure function of ``(fabric, pose)``: the same seeded poses give the
 same images in any process, and rendered touches can be cached on disk
 (:class:`robot.core.cache.TouchCache`). The cache key hashes the renderer version,
 the fabric's physical parameters (:attr:`FabricParams.param_hash`), the render
-settings and the pose, so editing a fabric in the catalogue re-renders it and
-only it.
+settings, the pose and the versions of jax, jaxlib and taxim, so editing a fabric
+in the catalogue re-renders it and only it. Pure down to the byte: every touch is
+rendered alone by one single-threaded compiled program, whether it was asked for
+alone or in a batch, in this process, a pool worker or a Ray worker (why:
+:func:`_program`).
 
 taxim's contact-boundary shadows are off by default: a fabric covers the whole
 field of view, so there is almost no boundary to shade, and they cost ~8× the
@@ -66,19 +69,21 @@ from robot.sensors.interface import (
 )
 
 __all__ = [
-    "BATCH",
     "MAX_OFFSET_MM",
     "RENDERER_VERSION",
+    "RENDER_OPTIONS",
     "SyntheticSensor",
     "SyntheticSettings",
     "no_contact_image",
+    "render_software",
     "render_touch",
     "render_touches",
 ]
 
-RENDERER_VERSION = "tart-synthetic-2"
+RENDERER_VERSION = "tart-synthetic-3"
 """Bump whenever the height-map model, the cropping or the rendering changes:
-it is part of every cache key, so old cached touches are never reused."""
+it is part of every cache key, so old cached touches are never reused.
+(3: every touch through one single-threaded, one-touch program, issue 27.)"""
 
 MAX_OFFSET_MM = (SWATCH_PX / 2 - math.hypot(IMAGE_WIDTH, IMAGE_HEIGHT) / 2 - 2) * MM_PER_PX
 """Largest pose offset (mm) whose rotated field of view stays on the fabric sample."""
@@ -88,6 +93,36 @@ COMPLIANCE_SLOPE = np.float32(0.25)
 """Heights above this percentile of the field of view are compressed by this slope."""
 
 _TAXIM: Any = None
+_PROGRAMS: dict[bool, Any] = {}  # with_shadow -> the one compiled render program
+
+RENDER_OPTIONS = {"xla_cpu_multi_thread_eigen": False}
+"""XLA options every render program is compiled with (per program, not per process).
+
+With XLA's multi-threaded Eigen (its default) taxim's convolutions and FFTs split
+their sums over the CPU's threads, and the same render gave other last bits in
+another process (two images of one touch in two runs on one 2-core machine).
+Single-threaded, a program's sums run in one order: the same bits every time."""
+
+
+def render_software() -> dict[str, str]:
+    """The versions of the libraries that compute a render (part of every cache key).
+
+    A new jax, jaxlib or taxim may compile the renderer differently and so move
+    pixels; keying on them means a cache filled by one version never feeds a
+    run on another. Read from the installed packages' metadata (no import).
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    found = {}
+    for name in ("jax", "jaxlib", "taxim"):
+        try:
+            found[name] = version(name)
+        except PackageNotFoundError:  # pragma: no cover - depends on the install
+            found[name] = "absent"
+    return found
+
+
+_SOFTWARE = render_software()
 
 
 def _taxim() -> Any:
@@ -122,11 +157,6 @@ def _field_of_view(height: np.ndarray, pose: TouchPose) -> np.ndarray:
     return map_coordinates(height, [src_r, src_c], order=1, mode="nearest").astype(np.float32)
 
 
-BATCH = 8
-"""Touches rendered together by :meth:`SyntheticSensor.touch_many` (a fixed size,
-so JAX compiles the batched renderer once; short batches are padded)."""
-
-
 def _pressed_height(params: AnyFabric, pose: TouchPose) -> np.ndarray:
     """taxim's height map (mm; smaller = nearer the camera) of ``params`` pressed at ``pose``."""
     if math.hypot(pose.x_mm, pose.y_mm) > MAX_OFFSET_MM + 1e-9:
@@ -155,27 +185,63 @@ def _sensor_noise(image: np.ndarray, *, noise_sd: float, gain_jitter: float,
     return np.clip(np.rint(out), 0, 255).astype(np.uint8)
 
 
+def _program(shadow: bool) -> Any:
+    """The render program: taxim on one 240x320 height map, compiled once per process.
+
+    Every touch goes through this one program, whatever the batch it came in, the
+    process or the machine's thread count, because a touch's pixels are bit-exact
+    only within one program. Evidence (issue 27): taxim's float image of a touch
+    rendered inside a ``vmap`` batch of 8 differed from the same touch rendered
+    alone in ~60k of its 230k values, up to 0.05 (13 grey levels after
+    quantisation), and a single render on XLA's default threads differed between
+    runs. The difference starts as one float32 ulp (3e-8 mm) in taxim's blurred gel
+    deformation (sums in another order); taxim then floors the gradient's
+    magnitude and direction into bins of its polynomial table, and ``arctan2``
+    wraps at +-pi, so one ulp becomes a different table entry and a visibly
+    different pixel. No later quantisation can undo that, so the program is fixed
+    instead: one shape (no batching: a batch compiles to another program), and
+    single-threaded Eigen (:data:`RENDER_OPTIONS`, set per program, so it needs no
+    environment variable in driver, pool or Ray workers and holds even where jax
+    started before this module). What it costs (``benchmarks/bench_sensors.py``,
+    taxim's own renderer against this program, interleaved in one process on a
+    loaded 2-core machine): a touch alone 137 ms against 132 ms before; a batch,
+    now rendered one by one, 137 ms per image against 72 ms in a ``vmap`` batch of 8.
+    Bit-exact across processes of one machine and across machines of one CPU type;
+    a CPU with other vector instructions may compile other code.
+    """
+    program = _PROGRAMS.get(shadow)
+    if program is None:
+        import jax
+
+        renderer = _taxim()
+        cpu = jax.devices("cpu")[0]
+        spec = jax.ShapeDtypeStruct((IMAGE_HEIGHT, IMAGE_WIDTH), np.float32,
+                                    sharding=jax.sharding.SingleDeviceSharding(cpu))
+        program = jax.jit(lambda height: renderer.render(height, with_shadow=shadow)) \
+            .lower(spec).compile(compiler_options=RENDER_OPTIONS)
+        _PROGRAMS[shadow] = program
+    return program
+
+
+def _render_float(height: np.ndarray, shadow: bool) -> np.ndarray:
+    """taxim's [0, 1] float32 image (240x320x3) of one pressed height map."""
+    return np.asarray(_program(shadow)(np.ascontiguousarray(height, dtype=np.float32)))
+
+
 def render_touches(
     touches: list[tuple[AnyFabric, TouchPose, int]], *, noise_sd: float = 1.5,
     gain_jitter: float = 0.02, shadow: bool = False,
 ) -> list[np.ndarray]:
-    """Render ``(params, pose, noise_seed)`` touches, :data:`BATCH` at a time.
+    """Render ``(params, pose, noise_seed)`` touches, one by one through one program.
 
-    Every image equals what :func:`render_touch` gives for the same touch: the
-    renderer maps each image of a batch independently (``jax.vmap``).
+    Every image is byte-identical to what :func:`render_touch` gives for the same
+    touch, in any process (see :func:`_program` for why there is no batching).
     """
     images: list[np.ndarray] = []
-    for start in range(0, len(touches), BATCH):
-        chunk = touches[start:start + BATCH]
-        heights = [_pressed_height(params, pose) for params, pose, _ in chunk]
-        if len(chunk) > 1:
-            heights += [heights[-1]] * (BATCH - len(chunk))
-            rendered = np.asarray(_taxim().render(np.stack(heights), with_shadow=shadow))
-        else:
-            rendered = np.asarray(_taxim().render(heights[0], with_shadow=shadow))[None]
-        for (_, _, seed), image in zip(chunk, rendered, strict=False):
-            images.append(_sensor_noise(image, noise_sd=noise_sd, gain_jitter=gain_jitter,
-                                        noise_seed=seed))
+    for params, pose, seed in touches:
+        image = _render_float(_pressed_height(params, pose), shadow)
+        images.append(_sensor_noise(image, noise_sd=noise_sd, gain_jitter=gain_jitter,
+                                    noise_seed=seed))
     return images
 
 
@@ -210,7 +276,7 @@ def no_contact_image(settings: Any = None) -> np.ndarray:
     """
     shadow = bool(getattr(settings, "shadow", False))
     flat = np.full((IMAGE_HEIGHT, IMAGE_WIDTH), 1.0, dtype=np.float32)  # 1 mm clear of the gel
-    rendered = np.asarray(_taxim().render(flat, with_shadow=shadow))
+    rendered = _render_float(flat, shadow)
     return np.clip(np.rint(rendered * 255.0), 0, 255).astype(np.uint8)
 
 
@@ -259,8 +325,9 @@ class SyntheticSensor(Sensor):
         return TouchPose(yaw_deg=round(pose.yaw_deg, 6), x_mm=round(pose.x_mm, 6),
                          y_mm=round(pose.y_mm, 6), depth_mm=round(pose.depth_mm, 6))
 
-    def key(self, fabric: str, pose: TouchPose) -> str:
-        """The cache key of a touch (renderer, fabric parameters, render settings, pose)."""
+    def touch_id(self, fabric: str, pose: TouchPose) -> str:
+        """What a touch is (renderer, fabric parameters, render settings, pose), hashed:
+        its noise seed is the first 16 hex digits."""
         params = self._params(fabric)
         r = self._rounded(pose)
         return touch_key(
@@ -269,6 +336,11 @@ class SyntheticSensor(Sensor):
             render=self.catalogue.render.model_dump(),
             pose=[r.yaw_deg, r.x_mm, r.y_mm, r.depth_mm],
         )
+
+    def key(self, fabric: str, pose: TouchPose) -> str:
+        """The cache key of a touch: its :meth:`touch_id` and the versions of the
+        libraries that render it (:func:`render_software`)."""
+        return touch_key(touch=self.touch_id(fabric, pose), software=_SOFTWARE)
 
     def _params(self, fabric: str) -> AnyFabric:
         try:
@@ -287,11 +359,12 @@ class SyntheticSensor(Sensor):
         return self.touch_many([(fabric, pose)])[0]
 
     def touch_many(self, requests: Sequence[tuple[str, TouchPose]]) -> list[TactileReading]:
-        """Touches of several ``(fabric, pose)`` pairs; the cache misses are rendered in
-        batches (about 3x faster per image than one at a time on a 2-core CPU)."""
+        """Touches of several ``(fabric, pose)`` pairs: the same images as one
+        :meth:`touch` each (cache misses are rendered one by one, see :func:`_program`)."""
         requests = list(requests)
         params = [self._params(fabric) for fabric, _ in requests]
-        keys = [self.key(fabric, pose) for fabric, pose in requests]
+        ids = [self.touch_id(fabric, pose) for fabric, pose in requests]
+        keys = [touch_key(touch=i, software=_SOFTWARE) for i in ids]
         images: list[np.ndarray | None] = [
             self.cache.get(key) if self.cache is not None else None for key in keys]
         cached = [image is not None for image in images]
@@ -299,7 +372,7 @@ class SyntheticSensor(Sensor):
         if missing:
             settings = self.catalogue.render
             rendered = render_touches(
-                [(params[i], self._rounded(requests[i][1]), int(keys[i][:16], 16))
+                [(params[i], self._rounded(requests[i][1]), int(ids[i][:16], 16))
                  for i in missing],
                 noise_sd=settings.noise_sd, gain_jitter=settings.gain_jitter,
                 shadow=settings.shadow)

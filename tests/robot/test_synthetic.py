@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter
@@ -165,3 +170,62 @@ def test_batched_touches_equal_single_touches(tmp_path):
     mixed = sensor.touch_many(requests[4:8])
     assert [r.metadata["cached"] for r in mixed] == [False, True, False, False]
     np.testing.assert_array_equal(mixed[1].image, batched[5].image)
+
+
+def _eight_touches() -> list[tuple[str, TouchPose]]:
+    rng = np.random.default_rng(3)
+    return [(f"F0{i}", sample_pose(rng)) for i in range(1, 9)]
+
+
+@pytest.fixture(scope="module")
+def eight_in_a_batch() -> list[np.ndarray]:
+    return [r.image for r in SyntheticSensor(use_cache=False).touch_many(_eight_touches())]
+
+
+def test_a_touch_is_the_same_image_alone_and_inside_a_batch(eight_in_a_batch):
+    # issue 27: F06 at the 6th of these poses came out of taxim's vmap batch of 8 with
+    # ~33,000 of its 230,400 grey levels off (by up to 13) from the same touch alone
+    alone = SyntheticSensor(use_cache=False)
+    for (fabric, pose), image in zip(_eight_touches(), eight_in_a_batch, strict=True):
+        assert alone.touch(fabric, pose).image.tobytes() == image.tobytes(), fabric
+
+
+_ONE_CPU = """
+import os, sys
+os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # before jax: XLA sees one CPU
+import numpy as np
+from robot.sensors.synthetic import SyntheticSensor
+from tests.robot.test_synthetic import _eight_touches
+images = [r.image for r in SyntheticSensor(use_cache=False).touch_many(_eight_touches())]
+np.save(sys.argv[1], np.stack(images))
+"""
+
+
+@pytest.mark.skipif(len(getattr(os, "sched_getaffinity", lambda _: ())(0)) < 2,
+                    reason="needs two CPUs to compare with a process on one")
+def test_a_process_on_one_cpu_renders_the_same_images(eight_in_a_batch, tmp_path):
+    # issue 27: with XLA's threads following the CPUs (a Ray worker, a pinned job), the
+    # batch above gave F06 another image on one CPU than on two
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(root), os.environ.get("PYTHONPATH")) if p))
+    subprocess.run([sys.executable, "-c", _ONE_CPU, str(tmp_path / "one.npy")], check=True,
+                   env=env, cwd=root, timeout=600)
+    one_cpu = np.load(tmp_path / "one.npy")
+    for (fabric, _), a, b in zip(_eight_touches(), one_cpu, eight_in_a_batch, strict=True):
+        assert a.tobytes() == b.tobytes(), fabric
+
+
+def test_the_cache_key_names_the_renderer_and_the_libraries_that_render(monkeypatch):
+    from importlib.metadata import version
+
+    from robot.sensors import synthetic
+
+    assert synthetic.render_software() == {n: version(n) for n in ("jax", "jaxlib", "taxim")}
+    sensor, pose = SyntheticSensor(use_cache=False), TouchPose(depth_mm=0.4)
+    key, touch = sensor.key("F01", pose), sensor.touch_id("F01", pose)
+    monkeypatch.setattr(synthetic, "_SOFTWARE", dict(synthetic._SOFTWARE, jaxlib="0.0.1"))
+    assert sensor.key("F01", pose) != key  # another jaxlib: never served this cache's images
+    assert sensor.touch_id("F01", pose) == touch  # ...but the same touch (the same noise seed)
+    monkeypatch.setattr(synthetic, "RENDERER_VERSION", "tart-synthetic-test")
+    assert sensor.touch_id("F01", pose) != touch
