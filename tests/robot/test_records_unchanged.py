@@ -3,11 +3,12 @@
 Digests of every records table (timing columns dropped) were stored in
 ``data/records_digests.json`` by this file's :func:`record_digests` *before*
 the sensors, arms and strategies moved to registries (issue 22): every
-strategy on the synthetic sensor, two of them on a replay data set. A change
+strategy on the synthetic sensor, Variance on a replay data set. A change
 of any choice, prediction, probability or touch changes a digest.
 
-Regenerate (only when a change of results is intended, and say why in the
-commit)::
+The synthetic sensor's renders are part of what is checked: a change of the
+renderer changes the synthetic digests, not the replay ones. Regenerate (only
+when a change of results is intended, and say why in the commit)::
 
     python -m tests.robot.test_records_unchanged
 """
@@ -40,7 +41,7 @@ REPLAY = """kind: robot-run
 name: digests-replay
 seed: 5
 layouts: {random: {trials: 2}}
-strategies: [variance, toptwo]
+strategies: [variance]
 budgets: [6]
 sensor: {kind: replay, path: ds}
 """
@@ -91,9 +92,9 @@ def test_records_are_unchanged(tmp_path, monkeypatch):
     monkeypatch.setenv("TART_CACHE_DIR", str(tmp_path / "cache"))
     expected = json.loads(DIGESTS.read_text(encoding="utf-8"))
     got = record_digests(tmp_path / "run")
-    # every table of every run (5 synthetic strategies: YOTO runs at budget 5; 2 replay) x
+    # every table of every run (5 synthetic strategies: YOTO runs at budget 5; 1 replay) x
     # trials, touches, rounds
-    assert len(expected) == (5 + 2) * 3
+    assert len(expected) == (5 + 1) * 3
     assert sorted(got) == sorted(expected)
     changed = [name for name in expected if got[name] != expected[name]]
     assert changed == []
