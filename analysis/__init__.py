@@ -1,7 +1,8 @@
 """Numbers, tables and figures from records, whoever made them.
 
 Flat, pingouin-style functions (a tidy DataFrame in, a tidy DataFrame out) and
-``tart analyze``. The names below are imported lazily, so ``import analysis``
+``tart analyze`` — :func:`analyze` (``analysis.report``), which ``tart analyze`` and
+``tart demo`` call. The names below are imported lazily, so ``import analysis``
 (and every ``tart`` command) stays fast. ``accuracy`` and ``most_touched`` share
 their module's name, so import them from it: ``from analysis.accuracy import
 accuracy``.
@@ -27,15 +28,15 @@ _EXPORTS = {
     "js_participant_strategy": "analysis.dwell",
     "js_strategy_strategy": "analysis.dwell",
     "js_matrix": "analysis.dwell",
-    "confusion_matrix": "analysis.confusion",
-    "fabric_accuracy": "analysis.confusion",
+    "confusion_matrix": "analysis.accuracy",
+    "fabric_accuracy": "analysis.accuracy",
     "learning_curves": "analysis.learning",
     "mcnemar_test": "analysis.stats",
     "mcnemar_vs_humans": "analysis.stats",
     "cochran_strategies": "analysis.stats",
     "paired_participants": "analysis.stats",
-    "analyze": "analysis.report",
-    "build_report": "analysis.report",
+    "analyze": "analysis.report.page",
+    "build_report": "analysis.report.page",
     "write_synthetic_records": "analysis.synthetic",
 }
 

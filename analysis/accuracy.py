@@ -1,8 +1,10 @@
-"""Accuracy: per agent, per group, and the paper's Table I and Table II layouts.
+"""Accuracy: per agent, per group, per participant and per fabric, and the confusions.
 
 A group's accuracy is the mean of its agents' accuracies (mean of ``correct``
 per unit) ± the SD across those units, with a Wilson CI and an exact binomial
-test against chance over the group's pooled trials.
+test against chance over the group's pooled trials (the paper's Tables I and
+II). Per reference fabric it is pooled over trials, and the confusion matrix
+says which fabric was chosen instead.
 """
 
 from __future__ import annotations
@@ -13,9 +15,18 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
 
-from analysis.load import group_order
+from analysis.groups import first_appearance, group_order
+from protocols.records import COMPARISONS
 
-__all__ = ["accuracy", "binomial_test", "participant_accuracy", "wilson_ci"]
+__all__ = [
+    "accuracy",
+    "binomial_test",
+    "chosen_fabric",
+    "confusion_matrix",
+    "fabric_accuracy",
+    "participant_accuracy",
+    "wilson_ci",
+]
 
 
 def wilson_ci(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -70,6 +81,7 @@ def accuracy(
     chance: float = 0.25,
     ddof: int = 1,
     confidence: float = 0.95,
+    order: Sequence[str] | None = None,
 ) -> pd.DataFrame:
     """Accuracy of each group: mean ± SD across units, Wilson CI and binomial test.
 
@@ -86,6 +98,10 @@ def accuracy(
         Delta degrees of freedom of the SD across units (1: sample SD).
     confidence : float
         Coverage of the Wilson and Clopper–Pearson intervals.
+    order : sequence of str, optional
+        Strategies in the order the output gives them (e.g.
+        :attr:`analysis.load.Records.strategies`); default: as first met in
+        ``data``. Participants come first (:func:`analysis.groups.group_order`).
 
     Returns
     -------
@@ -131,9 +147,10 @@ def accuracy(
     out["p_val"] = [t["p_val"] for t in tests]
     out = out.reset_index()
     if "group" in groups:
-        order = {g: i for i, g in enumerate(group_order(out["group"].astype(str).tolist()))}
+        known = first_appearance(data["group"]) if order is None else order
+        rank = {g: i for i, g in enumerate(group_order(out["group"], known))}
         sort_cols = [g if g != "group" else "_order" for g in groups]
-        out["_order"] = out["group"].astype(str).map(order)
+        out["_order"] = out["group"].astype(str).map(rank)
         out = out.sort_values(sort_cols, kind="stable").drop(columns="_order")
     return out.reset_index(drop=True)
 
@@ -183,3 +200,114 @@ def participant_accuracy(trials: pd.DataFrame, confidence: float = 0.95) -> pd.D
     })
     order = np.argsort(out["kind"].map({"human": 0, "simulated": 1}).to_numpy(), kind="stable")
     return out.iloc[order].reset_index(drop=True)
+
+
+# --- per fabric: accuracy and confusions ----------------------------------------------
+
+def chosen_fabric(trials: pd.DataFrame) -> pd.Series:
+    """The fabric on the platform a trial's response chose (``<NA>`` without a response).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"comparison_1": ["A"], "comparison_2": ["B"], "comparison_3": ["C"],
+    ...                   "comparison_4": ["D"], "response": pd.array([3], dtype="Int64")})
+    >>> chosen_fabric(t).tolist()
+    ['C']
+    """
+    layout = trials[COMPARISONS].astype(object).to_numpy()
+    response = trials["response"].astype("float64").to_numpy()
+    answered = ~np.isnan(response)
+    position = np.where(answered, response, 1).astype(np.int64) - 1
+    picked = layout[np.arange(len(trials)), position]
+    return pd.Series(pd.array(np.where(answered, picked, None), dtype="string"),
+                     index=trials.index, name="chosen")
+
+
+def confusion_matrix(trials: pd.DataFrame, fabrics: list[str] | None = None,
+                     normalize: bool = False) -> pd.DataFrame:
+    """Counts of (reference fabric, chosen fabric) over answered trials.
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        Trials with ``reference``, ``comparison_1..4`` and ``response``. Trials
+        without a response are left out.
+    fabrics : list of str, optional
+        Row and column order (default: every fabric seen, sorted).
+    normalize : bool
+        Divide each row by its total (rows without trials stay NaN).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows = reference fabric, columns = chosen fabric.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"reference": ["A", "A"], "comparison_1": ["A", "B"],
+    ...     "comparison_2": ["B", "A"], "comparison_3": ["C", "C"], "comparison_4": ["D", "D"],
+    ...     "response": pd.array([1, 1], dtype="Int64")})
+    >>> confusion_matrix(t, ["A", "B"]).values.tolist()
+    [[1, 1], [0, 0]]
+    """
+    if fabrics is None:
+        seen = set(trials["reference"].astype(str))
+        for c in COMPARISONS:
+            seen |= set(trials[c].astype(str))
+        fabrics = sorted(seen)
+    chosen = chosen_fabric(trials)
+    ok = chosen.notna()
+    table = pd.crosstab(pd.Categorical(trials.loc[ok, "reference"].astype(str),
+                                       categories=fabrics),
+                        pd.Categorical(chosen[ok].astype(str), categories=fabrics),
+                        dropna=False)
+    table = table.reindex(index=fabrics, columns=fabrics, fill_value=0).astype(np.int64)
+    table.index.name = None
+    table.columns.name = None
+    if normalize:
+        totals = table.sum(axis=1)
+        return table.div(totals.where(totals > 0), axis=0)
+    return table
+
+
+def fabric_accuracy(trials: pd.DataFrame, group: str = "group",
+                    order: Sequence[str] | None = None) -> pd.DataFrame:
+    """Accuracy per reference fabric and group (pooled trials).
+
+    Parameters
+    ----------
+    trials : pandas.DataFrame
+        Trials with ``reference``, ``correct`` and the ``group`` column.
+    group : str
+        Column naming the group.
+    order : sequence of str, optional
+        Strategies in the order the output gives them (e.g.
+        :attr:`analysis.load.Records.strategies`); default: as first met in
+        ``trials``. Participants come first (:func:`analysis.groups.group_order`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Wide: rows = reference fabrics, columns = groups in report order, values =
+        share of correct trials (NaN where a group never met that fabric as reference).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"reference": ["A", "A", "B"], "correct": [1, 0, 1],
+    ...                   "group": ["humans"] * 3})
+    >>> fabric_accuracy(t).values.tolist()
+    [[0.5], [1.0]]
+    """
+    frame = trials.assign(correct=trials["correct"].astype("float64"),
+                          reference=trials["reference"].astype(str),
+                          **{group: trials[group].astype(str)})
+    wide = frame.pivot_table(index="reference", columns=group, values="correct",
+                             aggfunc="mean", observed=True, sort=True)
+    known = first_appearance(trials[group]) if order is None else order
+    wide = wide.reindex(columns=group_order(list(wide.columns), known))
+    wide.index.name = None
+    wide.columns.name = None
+    return wide

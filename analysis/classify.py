@@ -1,7 +1,10 @@
 """The supervised experiment's record (``tart robot classify``): curves and final accuracy.
 
 The record is a tidy TSV (``*_classify.tsv``) with one row per model, run, step
-and split (``train`` or ``val``) and the accuracy there. These functions reduce it
+and split (``train`` or ``val``) and the accuracy there; its schema is
+:data:`protocols.records.CLASSIFY`, like every record's. No list of models is kept
+here: the tables sort them by name, the figure draws them in the order the record
+first names them (and gives them their colours in that order). These functions reduce it
 the way the paper's Fig. 2 shows it: mean ± SD across runs at every step, and the
 final validation accuracy per model.
 
@@ -20,40 +23,72 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["CLASSIFY_SUFFIX", "classify_curves", "final_accuracy", "read_classify"]
+from protocols import read_table
+from protocols.records import CLASSIFY, CLASSIFY_COLUMNS, CLASSIFY_SUFFIX
 
-CLASSIFY_SUFFIX = "_classify.tsv"
-COLUMNS = ("model", "run", "step", "split", "accuracy")
-MODEL_ORDER = ("inception-s", "inception-ri", "inception-pt", "inception-tactile")
-"""``tart robot classify``'s models, in the order (and so the colours) every figure uses."""
+__all__ = ["CLASSIFY_SUFFIX", "COLUMNS", "classify_curves", "final_accuracy", "read_classify"]
+
+COLUMNS = CLASSIFY_COLUMNS
+"""The record's columns (:data:`protocols.records.CLASSIFY` holds the schema); kept for
+code that still imports them from here."""
 
 
 def read_classify(data_dir: str | Path) -> pd.DataFrame:
-    """Every ``*_classify.tsv`` under ``data_dir``, concatenated (empty if none)."""
+    """Every ``*_classify.tsv`` under ``data_dir``, checked and concatenated (empty if none).
+
+    Parameters
+    ----------
+    data_dir : path
+        Folder searched recursively.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The records' rows in file order, with the columns of
+        :data:`protocols.records.CLASSIFY`. A malformed file raises
+        :class:`protocols.RecordError` naming its file, row and column.
+    """
     files = sorted(Path(data_dir).rglob(f"*{CLASSIFY_SUFFIX}"))
     if not files:
         return pd.DataFrame(columns=list(COLUMNS))
-    frames = []
-    for path in files:
-        frame = pd.read_csv(path, sep="\t")
-        missing = [c for c in COLUMNS if c not in frame.columns]
-        if missing:
-            from protocols import TartError
-
-            raise TartError(f"{path}: missing column(s) {', '.join(missing)}")
-        frames.append(frame)
-    return pd.concat(frames, ignore_index=True)
+    frames = [read_table(path, CLASSIFY) for path in files]
+    frame = pd.concat(frames, ignore_index=True)
+    return frame.astype({"model": object, "split": object})
 
 
 def classify_curves(record: pd.DataFrame) -> pd.DataFrame:
-    """Mean and SD (ddof = 1) across runs of each model's accuracy, per split and step."""
+    """Mean and SD (ddof = 1) across runs of each model's accuracy, per split and step.
+
+    Parameters
+    ----------
+    record : pandas.DataFrame
+        Rows of the classify record (:func:`read_classify`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``model``, ``split``, ``step``, ``mean``, ``sd``, ``runs``, sorted by model,
+        split and step.
+    """
     grouped = record.groupby(["model", "split", "step"], sort=False)["accuracy"]
     out = grouped.agg(mean="mean", sd="std", runs="count").reset_index()
     return out.sort_values(["model", "split", "step"], kind="stable").reset_index(drop=True)
 
 
 def final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
-    """Per model: runs, the last step, and training / validation accuracy there (mean, SD)."""
+    """Per model: runs, the last step, and training / validation accuracy there (mean, SD).
+
+    Parameters
+    ----------
+    record : pandas.DataFrame
+        Rows of the classify record (:func:`read_classify`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per model (sorted by name): ``model``, ``runs``, ``step``,
+        ``train_mean``, ``train_sd``, ``val_mean``, ``val_sd``.
+    """
     last = record[record["step"] == record.groupby("model")["step"].transform("max")]
     wide = last.pivot_table(index=["model", "run"], columns="split", values="accuracy")
     rows = []

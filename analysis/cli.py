@@ -79,7 +79,7 @@ def run_power(args: argparse.Namespace) -> int:
         {name: getattr(args, name) for name in PowerSettings.model_fields})
 
     from analysis.power import power_study, power_table
-    from analysis.tables import to_csv, to_markdown
+    from analysis.report.tables import to_csv, to_markdown
     from protocols import atomic_write_text
 
     start = time.perf_counter()
@@ -106,12 +106,13 @@ def run_power(args: argparse.Namespace) -> int:
 
 
 def run_analyze(args: argparse.Namespace) -> int:
-    from analysis.report import analyze
+    """``tart analyze``: the options as :func:`analysis.analyze` takes them."""
+    from analysis import analyze
 
     start = time.perf_counter()
-    path = analyze(args.data_dir, args.out, figures=not args.no_figures, tie=args.tie_rule,
+    path = analyze(args.data_dir, args.out, figures=not args.no_figures,
+                   simulated=args.simulated, tie=args.tie_rule,
                    configuration=args.configuration,
-                   js_exclude=() if args.js_include_yoto else ("yoto",),
-                   touches=args.touches, simulated=args.simulated)
+                   js_exclude=() if args.js_include_yoto else ("yoto",), touches=args.touches)
     print(f"report: {path} ({time.perf_counter() - start:.1f} s)")
     return 0

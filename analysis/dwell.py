@@ -14,7 +14,8 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from analysis.load import group_order, is_participant
+from analysis.groups import group_order, is_participant
+from protocols.records import OBJECTS
 
 __all__ = [
     "DWELL_COLUMNS",
@@ -26,8 +27,7 @@ __all__ = [
     "js_strategy_strategy",
 ]
 
-N_OBJECTS = 5
-DWELL_COLUMNS = [f"dwell_{i}" for i in range(N_OBJECTS)]
+DWELL_COLUMNS = [f"dwell_{i}" for i in OBJECTS]
 _TRIAL_KEY = ["agent", "session", "trial"]
 
 
@@ -106,7 +106,7 @@ def dwell_distributions(trials: pd.DataFrame, touches: pd.DataFrame) -> pd.DataF
     >>> dwell_distributions(t, e)[DWELL_COLUMNS].values.tolist()
     [[0.5, 0.0, 0.5, 0.0, 0.0]]
     """
-    totals = np.zeros((len(trials), N_OBJECTS), dtype=np.float64)
+    totals = np.zeros((len(trials), len(OBJECTS)), dtype=np.float64)
     if len(touches):
         index = pd.MultiIndex.from_frame(trials[_TRIAL_KEY].astype(object))
         where = index.get_indexer(pd.MultiIndex.from_frame(touches[_TRIAL_KEY].astype(object)))
@@ -220,8 +220,24 @@ def js_strategy_strategy(dwell: pd.DataFrame) -> pd.DataFrame:
 
 
 def js_matrix(long: pd.DataFrame, value: str = "mean", rows: Sequence[str] | None = None,
-              cols: Sequence[str] | None = None) -> pd.DataFrame:
+              cols: Sequence[str] | None = None, order: Sequence[str] | None = None
+              ) -> pd.DataFrame:
     """Pivot a long distance frame into a matrix (rows × cols), groups in report order.
+
+    Parameters
+    ----------
+    long : pandas.DataFrame
+        ``row``, ``col`` and ``value`` columns (a ``js_*`` function's output).
+    value : str
+        The column to pivot.
+    rows, cols : sequence of str, optional
+        Row and column labels in order (default: rows sorted, columns in group order).
+    order : sequence of str, optional
+        The strategy order of the default columns (:func:`analysis.groups.group_order`).
+
+    Returns
+    -------
+    pandas.DataFrame
 
     Examples
     --------
@@ -232,7 +248,7 @@ def js_matrix(long: pd.DataFrame, value: str = "mean", rows: Sequence[str] | Non
     """
     matrix = long.pivot(index="row", columns="col", values=value)
     rows = list(rows) if rows is not None else sorted(matrix.index)
-    cols = list(cols) if cols is not None else group_order(list(matrix.columns))
+    cols = list(cols) if cols is not None else group_order(matrix.columns, order)
     matrix = matrix.reindex(index=rows, columns=cols)
     matrix.index.name = None
     matrix.columns.name = None

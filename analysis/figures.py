@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import textwrap
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -19,8 +20,9 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from analysis.groups import PALETTE, group_colours, group_title
 from analysis.learning import CURVE_MEASURES
-from analysis.load import group_title
+from protocols.records import INITIAL_TOUCHES
 
 __all__ = [
     "RC",
@@ -46,24 +48,36 @@ RC = {
     "axes.spines.right": False,
     "figure.dpi": 100,
 }
-# Colours after the paper's plots (orange, green, light blue, pink) and grey for humans.
-COLOURS = {"humans": "#555555", "simulated": "#a0a0a0", "variance": "#e8871e", "entropy": "#3a9a47",
-           "random": "#5aa9e6", "yoto": "#d9649a"}
-_EXTRA = ["#7b5ea7", "#8c6d31", "#1f77b4", "#bcbd22", "#17becf"]
+_EXTRA = list(PALETTE[4:])  # lines that are not groups (the power figure's tests)
 
 
-def colour(group: str, i: int = 0) -> str:
-    return COLOURS.get(str(group).lower(), _EXTRA[i % len(_EXTRA)])
+def _colours(groups: Sequence[object], colours: Mapping[str, str] | None) -> list[str]:
+    """The colour of each of ``groups``: from ``colours`` (the report's, so a group keeps
+    its colour in every figure), else by place among ``groups``."""
+    own = group_colours(groups)
+    return [(colours or own).get(str(g), own[str(g)]) for g in groups]
 
 
 def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
-    """Write ``stem.png`` (150 dpi) and ``stem.pdf`` without timestamps; return the paths."""
+    """Write ``stem.png`` (150 dpi) and ``stem.pdf`` without timestamps; return the paths.
+
+    The constrained layout is computed once: for the PNG, or before it when the figure
+    was just laid out to fit its labels and has not changed since; the PDF keeps it.
+    (matplotlib would otherwise lay the figure out again for every file it saves.)
+    """
     stem = Path(stem)
     png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
+    engine = fig.get_layout_engine()
     with matplotlib.rc_context(RC):
-        fig.savefig(png, dpi=150, metadata={"Software": None})
-        fig.savefig(pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
-                                   "Creator": None})
+        try:
+            if not fig.stale:  # laid out by _fit_labels, unchanged since
+                fig.set_layout_engine(None)
+            fig.savefig(png, dpi=150, metadata={"Software": None})
+            fig.set_layout_engine(None)
+            fig.savefig(pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
+                                       "Creator": None})
+        finally:
+            fig.set_layout_engine(engine)
     return [png, pdf]
 
 
@@ -83,23 +97,44 @@ def _agg_canvas(fig: Figure):
     return fig.canvas
 
 
-def _category_labels(ax, positions, labels, width: int = 12) -> None:
+_Pending = tuple  # (axes, tick positions, labels) whose fit is still to be checked
+
+
+def _category_labels(ax, positions, labels, width: int = 12, fit: bool = True) -> _Pending:
     """Tick labels for categories that never overlap, however many there are.
 
     Long names are wrapped at ``width`` characters; if neighbouring labels
-    still overlap once drawn, they are written vertically (one line each), so
-    ticks one text height apart or more never collide.
+    still overlap once laid out, they are written vertically (one line each), so
+    ticks one text height apart or more never collide. With ``fit=False`` the
+    check is left to the caller (:func:`_fit_labels`), so that a figure of several
+    axes is laid out once for all of them, when it is complete.
     """
     wrapped = [textwrap.fill(str(label), width, break_long_words=False) for label in labels]
     ax.set_xticks(positions, wrapped)
-    _agg_canvas(ax.figure).draw()
-    ticks = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]
-    boxes = [t.get_window_extent() for t in ticks]
-    if any(a.x1 + 2 > b.x0 for a, b in itertools.pairwise(boxes)):
-        ax.set_xticks(positions, [str(label) for label in labels])
-        for tick in ax.get_xticklabels():
-            tick.set_rotation(90)
-            tick.set_horizontalalignment("center")
+    pending = (ax, list(positions), [str(label) for label in labels])
+    if fit:
+        _fit_labels(ax.figure, [pending])
+    return pending
+
+
+def _fit_labels(fig: Figure, pending: Sequence[_Pending]) -> None:
+    """Lay ``fig`` out once (nothing rasterised) and turn overlapping category labels."""
+    if not pending:
+        return
+    _agg_canvas(fig)
+    fig.draw_without_rendering()
+    turned = False
+    for ax, positions, labels in pending:
+        ticks = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]
+        boxes = [t.get_window_extent() for t in ticks]
+        if any(a.x1 + 2 > b.x0 for a, b in itertools.pairwise(boxes)):
+            turned = True
+            ax.set_xticks(positions, labels)
+            for tick in ax.get_xticklabels():
+                tick.set_rotation(90)
+                tick.set_horizontalalignment("center")
+    if not turned:
+        fig.stale = False  # measuring marked it stale; the layout just drawn still holds
 
 
 def text_overlaps(fig: Figure) -> list[tuple[str, str]]:
@@ -149,15 +184,20 @@ def text_overlaps(fig: Figure) -> list[tuple[str, str]]:
     return out
 
 
-def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25) -> Figure:
-    """Bars of each group's mean accuracy with its Wilson 95 % CI, chance dashed."""
+def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25,
+                    colours: Mapping[str, str] | None = None) -> Figure:
+    """Bars of each group's mean accuracy with its Wilson 95 % CI, chance dashed.
+
+    ``colours`` (group → colour, :func:`analysis.groups.group_colours`) defaults to
+    the groups' places in ``acc``; the other figures of groups take it alike.
+    """
     with matplotlib.rc_context(RC):
         fig, ax = _figure(max(3.2, 0.9 * len(acc) + 1.2), 2.8)
         x = np.arange(len(acc))
         mean = acc["mean"].to_numpy(float)
         low = np.clip(acc["pooled"].to_numpy(float) - acc["ci_low"].to_numpy(float), 0, None)
         high = np.clip(acc["ci_high"].to_numpy(float) - acc["pooled"].to_numpy(float), 0, None)
-        ax.bar(x, mean, color=[colour(g, i) for i, g in enumerate(acc["group"])], width=0.65)
+        ax.bar(x, mean, color=_colours(list(acc["group"]), colours), width=0.65)
         ax.errorbar(x, acc["pooled"].to_numpy(float), yerr=[low, high], fmt="none",
                     ecolor="black", capsize=3, linewidth=1)
         ax.axhline(chance, color="black", linestyle="--", linewidth=0.8)
@@ -171,15 +211,18 @@ def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25) -> Figure:
     return fig
 
 
-def touches_per_trial_figure(tpt: pd.DataFrame) -> Figure:
-    """Mean touches per design trial across participants, standard-error bars."""
+def touches_per_trial_figure(tpt: pd.DataFrame, initial: int = INITIAL_TOUCHES) -> Figure:
+    """Mean touches per design trial across participants, standard-error bars.
+
+    A dotted line marks ``initial`` touches (one visit to every object).
+    """
     with matplotlib.rc_context(RC):
         fig, ax = _figure(max(4.0, 0.18 * len(tpt) + 1.5), 2.6)
         x = tpt["design_trial"].to_numpy(int)
         ax.bar(x, tpt["mean"].to_numpy(float), yerr=tpt["se"].fillna(0).to_numpy(float),
-               color=COLOURS["humans"], alpha=0.8, capsize=2, width=0.75,
+               color=group_colours(["humans"])["humans"], alpha=0.8, capsize=2, width=0.75,
                error_kw={"linewidth": 0.8})
-        ax.axhline(5, color="black", linestyle=":", linewidth=0.8)
+        ax.axhline(initial, color="black", linestyle=":", linewidth=0.8)
         ax.set_xticks(x, [str(v) for v in x], fontsize=6)
         ax.set_xlim(x.min() - 0.7, x.max() + 0.7)
         ax.set_xlabel("Design trial")
@@ -187,18 +230,20 @@ def touches_per_trial_figure(tpt: pd.DataFrame) -> Figure:
     return fig
 
 
-def touches_distribution_figure(dist: pd.DataFrame) -> Figure:
+def touches_distribution_figure(dist: pd.DataFrame,
+                                colours: Mapping[str, str] | None = None) -> Figure:
     """Share of each group's trials that used each number of touches."""
     counts = [c for c in dist.columns if isinstance(c, int)]
+    shades = _colours(list(dist.iloc[:, 0]), colours)
+    shares = dist[counts].to_numpy(float)
     with matplotlib.rc_context(RC):
         fig, ax = _figure(max(4.0, 0.45 * len(counts) * max(1, len(dist)) / 2 + 1.5), 2.6)
         width = 0.8 / max(1, len(dist))
         x = np.arange(len(counts))
-        for i in range(len(dist)):
-            values = dist.iloc[i][counts].to_numpy(float)
+        for i, values in enumerate(shares):
             share = values / values.sum() if values.sum() else values
             ax.bar(x + (i - (len(dist) - 1) / 2) * width, share, width=width,
-                   color=colour(dist.iloc[i, 0], i), label=group_title(dist.iloc[i, 0]))
+                   color=shades[i], label=group_title(dist.iloc[i, 0]))
         ax.set_xticks(x, [str(c) for c in counts])
         ax.set_xlabel("Touches in the trial")
         ax.set_ylabel("Share of trials")
@@ -214,27 +259,35 @@ def heatmap_figure(matrix: pd.DataFrame, label: str, vmin: float = 0.0,
         if ax is None:
             n_rows, n_cols = matrix.shape
             fig, ax = _figure(max(3.0, 0.5 * n_cols + 1.8), max(2.4, 0.38 * n_rows + 1.2))
-        else:
-            fig = ax.figure
-        values = matrix.to_numpy(dtype=float)
-        top = vmax if vmax is not None else (np.nanmax(values) if np.isfinite(values).any()
-                                             else 1.0)
-        image = ax.imshow(np.ma.masked_invalid(values), cmap=cmap, vmin=vmin, vmax=top,
-                          aspect="auto")
-        norm = image.norm
-        for (r, c), v in np.ndenumerate(values):
-            if np.isfinite(v):
-                shade = image.cmap(norm(v))
-                light = 0.299 * shade[0] + 0.587 * shade[1] + 0.114 * shade[2] > 0.55
-                ax.text(c, r, fmt.format(v), ha="center", va="center", fontsize=6.5,
-                        color="black" if light else "white")
-        ax.set_yticks(range(matrix.shape[0]), [group_title(r) for r in matrix.index])
-        _category_labels(ax, range(matrix.shape[1]), [group_title(c) for c in matrix.columns])
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel)
-        ax.spines[:].set_visible(False)
-        fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+        fig = ax.figure
+        _fit_labels(fig, [_heatmap(ax, matrix, label, vmin, vmax, fmt, cmap, xlabel, ylabel)])
     return fig
+
+
+def _heatmap(ax, matrix: pd.DataFrame, label: str, vmin: float, vmax: float | None, fmt: str,
+             cmap: str, xlabel: str, ylabel: str) -> _Pending:
+    """Draw the heatmap on ``ax``; return its category labels, still to be fitted."""
+    fig = ax.figure
+    values = matrix.to_numpy(dtype=float)
+    top = vmax if vmax is not None else (np.nanmax(values) if np.isfinite(values).any()
+                                         else 1.0)
+    image = ax.imshow(np.ma.masked_invalid(values), cmap=cmap, vmin=vmin, vmax=top,
+                      aspect="auto")
+    norm = image.norm
+    for (r, c), v in np.ndenumerate(values):
+        if np.isfinite(v):
+            shade = image.cmap(norm(v))
+            light = 0.299 * shade[0] + 0.587 * shade[1] + 0.114 * shade[2] > 0.55
+            ax.text(c, r, fmt.format(v), ha="center", va="center", fontsize=6.5,
+                    color="black" if light else "white", in_layout=False)  # inside the axes
+    ax.set_yticks(range(matrix.shape[0]), [group_title(r) for r in matrix.index])
+    pending = _category_labels(ax, range(matrix.shape[1]),
+                               [group_title(c) for c in matrix.columns], fit=False)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.spines[:].set_visible(False)
+    fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+    return pending
 
 
 def confusion_figure(matrices: dict[str, pd.DataFrame]) -> Figure:
@@ -246,28 +299,31 @@ def confusion_figure(matrices: dict[str, pd.DataFrame]) -> Figure:
     with matplotlib.rc_context(RC):
         fig, axes = _figure(cols * (0.42 * size + 1.9), rows * (0.4 * size + 1.2),
                             nrows=rows, ncols=cols, squeeze=False)
+        pending = []
         for ax, (group, matrix) in zip(axes.flat, matrices.items(), strict=False):
-            heatmap_figure(matrix, "share of trials", vmin=0, vmax=1, fmt="{:.2f}",
-                           cmap="Blues", xlabel="chosen fabric", ylabel="reference fabric",
-                           ax=ax)
+            pending.append(_heatmap(ax, matrix, "share of trials", 0, 1, "{:.2f}", "Blues",
+                                    "chosen fabric", "reference fabric"))
             ax.set_title(group_title(group))
         for ax in list(axes.flat)[n:]:
             ax.set_visible(False)
+        _fit_labels(fig, pending)
     return fig
 
 
-def learning_figure(curves: pd.DataFrame, title: str = "") -> Figure:
+def learning_figure(curves: pd.DataFrame, title: str = "",
+                    colours: Mapping[str, str] | None = None) -> Figure:
     """Accuracy, mean variance and entropy against round, mean line and ±SD band per strategy."""
     with matplotlib.rc_context(RC):
         fig, axes = _figure(8.4, 2.6, ncols=3)
         groups = list(dict.fromkeys(curves["group"].astype(str)))
+        shades = dict(zip(groups, _colours(groups, colours), strict=True))
         for ax, (measure, label) in zip(axes, CURVE_MEASURES.items(), strict=True):
-            for i, group in enumerate(groups):
+            for group in groups:
                 part = curves[curves["group"] == group]
                 x = part["round"].to_numpy(float)
                 mean = part[f"{measure}_mean"].to_numpy(float)
                 sd = part[f"{measure}_sd"].fillna(0).to_numpy(float)
-                c = colour(group, i)
+                c = shades[group]
                 ax.fill_between(x, mean - sd, mean + sd, color=c, alpha=0.18, linewidth=0)
                 ax.plot(x, mean, color=c, label=group_title(group), linewidth=1.4,
                         marker="o" if len(x) == 1 else None, markersize=3)
@@ -280,26 +336,26 @@ def learning_figure(curves: pd.DataFrame, title: str = "") -> Figure:
     return fig
 
 
-def classify_figure(curves: pd.DataFrame) -> Figure:
-    """The paper's Fig. 2: training and validation accuracy against step, mean ± SD per model."""
+def classify_figure(curves: pd.DataFrame, models: Sequence[str] | None = None) -> Figure:
+    """The paper's Fig. 2: training and validation accuracy against step, mean ± SD per model.
+
+    ``models`` gives their order and so their colours (default: as ``curves`` first names
+    them); the report passes the order in which the record first names them.
+    """
     with matplotlib.rc_context(RC):
         fig, axes = _figure(6.4, 2.6, ncols=2, sharey=True)
-        from analysis.classify import MODEL_ORDER
-
-        # a model keeps its colour in every figure, whichever models a record holds
         seen = list(dict.fromkeys(curves["model"].astype(str)))
-        order = [m for m in MODEL_ORDER if m in seen] + [m for m in seen if m not in MODEL_ORDER]
-        slots = {m: MODEL_ORDER.index(m) if m in MODEL_ORDER else len(MODEL_ORDER) + k
-                 for k, m in enumerate(order)}
+        order = [m for m in (models or seen) if m in seen] + [
+            m for m in seen if m not in (models or seen)]
+        shades = dict(zip(order, PALETTE * (len(order) // len(PALETTE) + 1), strict=False))
         for ax, (split, label) in zip(axes, (("train", "Training accuracy"),
                                              ("val", "Validation accuracy")), strict=True):
             for model in order:
-                i = slots[model]
                 part = curves[(curves["model"] == model) & (curves["split"] == split)]
                 x = part["step"].to_numpy(float)
                 mean = part["mean"].to_numpy(float)
                 sd = part["sd"].fillna(0).to_numpy(float)
-                c = colour(model, i)
+                c = shades[model]
                 ax.fill_between(x, mean - sd, mean + sd, color=c, alpha=0.18, linewidth=0)
                 ax.plot(x, mean, color=c, label=model, linewidth=1.4)
             ax.set_xlabel("Step")
@@ -309,13 +365,14 @@ def classify_figure(curves: pd.DataFrame) -> Figure:
     return fig
 
 
-def most_touched_figure(table: pd.DataFrame) -> Figure:
+def most_touched_figure(table: pd.DataFrame,
+                        colours: Mapping[str, str] | None = None) -> Figure:
     """Share of trials in which the most-touched comparison was the chosen one."""
     with matplotlib.rc_context(RC):
         fig, ax = _figure(max(3.2, 0.9 * len(table) + 1.2), 2.6)
         x = np.arange(len(table))
         share = table["share"].to_numpy(float)
-        ax.bar(x, share, color=[colour(g, i) for i, g in enumerate(table["group"])], width=0.65)
+        ax.bar(x, share, color=_colours(list(table["group"]), colours), width=0.65)
         for xi, s in zip(x, share, strict=True):
             if np.isfinite(s):
                 ax.text(xi, s + 0.01, f"{100 * s:.1f}%", ha="center", va="bottom", fontsize=7)

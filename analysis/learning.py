@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 
-from analysis.load import group_order
+from analysis.groups import first_appearance, group_order
+from protocols.records import N_COMPARISONS
 
 __all__ = ["CURVE_MEASURES", "learning_curves"]
 
+_VARIANCES = [f"var_{i}" for i in range(1, N_COMPARISONS + 1)]
 CURVE_MEASURES = {"accuracy": "Accuracy", "variance": "Mean variance", "entropy": "Entropy"}
 
 
-def learning_curves(rounds: pd.DataFrame, trials: pd.DataFrame, ddof: int = 1) -> pd.DataFrame:
+def learning_curves(rounds: pd.DataFrame, trials: pd.DataFrame, ddof: int = 1,
+                    order: Sequence[str] | None = None) -> pd.DataFrame:
     """Mean ± SD across robot units of accuracy, variance and entropy at each round.
 
     Parameters
@@ -25,6 +30,10 @@ def learning_curves(rounds: pd.DataFrame, trials: pd.DataFrame, ddof: int = 1) -
         and ``unit``; rounds join them on (``agent``, ``trial``).
     ddof : int
         Delta degrees of freedom of the SD across units.
+    order : sequence of str, optional
+        Strategies in the order the output gives them (e.g.
+        :attr:`analysis.load.Records.strategies`); default: as first met in
+        ``trials``. Participants come first (:func:`analysis.groups.group_order`).
 
     Returns
     -------
@@ -61,7 +70,7 @@ def learning_curves(rounds: pd.DataFrame, trials: pd.DataFrame, ddof: int = 1) -
         info, on=["agent", "trial"], how="inner")
     frame = frame.assign(
         accuracy=frame["correct"].astype("float64"),
-        variance=frame[[f"var_{i}" for i in range(1, 5)]].to_numpy(np.float64).mean(axis=1),
+        variance=frame[_VARIANCES].to_numpy(np.float64).mean(axis=1),
         entropy=frame["entropy"].astype("float64"),
     )
     measures = list(CURVE_MEASURES)
@@ -72,7 +81,8 @@ def learning_curves(rounds: pd.DataFrame, trials: pd.DataFrame, ddof: int = 1) -
     sds = grouped.std(ddof=ddof).add_suffix("_sd")
     out = pd.concat([grouped.size().rename("n_units"), n_trials.rename("n_trials"),
                      means, sds], axis=1).reset_index()
-    order = {g: i for i, g in enumerate(group_order(out["group"].astype(str).tolist()))}
-    out = out.assign(_o=out["group"].map(order)).sort_values(
+    known = first_appearance(trials["group"]) if order is None else order
+    rank = {g: i for i, g in enumerate(group_order(out["group"], known))}
+    out = out.assign(_o=out["group"].map(rank)).sort_values(
         ["configuration", "_o", "round"], kind="stable").drop(columns="_o")
     return out[columns].reset_index(drop=True)

@@ -35,16 +35,28 @@ matched) — keeping only the matched ones when that configuration has any.
 The *sweep set* is what Table I and the learning curves use: the robot trials
 that are not matched to a participant (runs made for the robot experiment and
 its ablations), or every robot trial when all are matched.
+
+The *strategy order* (:attr:`Records.strategies`) is the order every table and
+figure gives the strategies (:func:`analysis.groups.group_order`). It is read
+from the records, never from a list here: each robot run's trials sidecar, in
+file order, may name its experiment's strategies in order — ``strategies`` in
+``Provenance``, or else the ``strategies`` of the protocol file its
+``protocol`` key names (read where it was, or beside the data folder, e.g. a
+moved ``tart demo`` folder); a strategy named nowhere follows in order of first
+appearance in the trials records.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from analysis.groups import PARTICIPANT_KINDS, first_appearance, is_participant
+from analysis.sources import select_touch_source
 from protocols import (
     ROUNDS,
     TOUCHES,
@@ -55,68 +67,22 @@ from protocols import (
     read_sidecar,
     read_table,
 )
+from protocols.records import INITIAL_TOUCHES
+from protocols.tsv import parse_table
 
 __all__ = [
-    "HUMANS",
-    "PARTICIPANT_GROUPS",
-    "SIMULATED",
-    "STRATEGY_ORDER",
+    "SIMULATED_RULES",
     "Records",
     "comparison_set",
     "drop_replayed_trials",
-    "group_order",
-    "group_title",
-    "is_participant",
     "load_records",
     "prepare_trials",
     "split_budgets",
+    "strategy_order",
     "sweep_set",
 ]
 
-HUMANS = "humans"
-SIMULATED = "simulated"
-PARTICIPANT_GROUPS = (HUMANS, SIMULATED)
-"""Groups of participants: people, and model-made participants (``tart simulate``)."""
-_PARTICIPANT_KINDS = {"human": HUMANS, "simulated": SIMULATED}
-STRATEGY_ORDER = ("variance", "entropy", "random", "yoto")
-_TITLES = {HUMANS: "Humans", SIMULATED: "Simulated participants", "variance": "Variance",
-           "entropy": "Entropy",
-           "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo"}
 DEFAULT_CONFIGURATION = "default"
-
-
-def group_title(group: str) -> str:
-    """Display name of a group: ``Humans``, ``Variance``, ... or the strategy as written.
-
-    A budget suffix (see :func:`split_budgets`) is shown as a touch count.
-
-    Examples
-    --------
-    >>> group_title("yoto"), group_title("eig"), group_title("variance@9")
-    ('YOTO', 'eig', 'Variance (9 touches)')
-    """
-    name, _, budget = str(group).partition("@")
-    title = _TITLES.get(name.lower(), name)
-    return f"{title} ({budget} touches)" if budget else title
-
-
-def group_order(groups: list[str] | pd.Index | np.ndarray) -> list[str]:
-    """Humans first, then the paper's strategies in its order, then others sorted.
-
-    Examples
-    --------
-    >>> group_order(["random", "eig", "simulated", "humans", "variance"])
-    ['humans', 'simulated', 'variance', 'random', 'eig']
-    """
-    known = [*PARTICIPANT_GROUPS, *STRATEGY_ORDER]
-    unique = list(dict.fromkeys(str(g) for g in groups))
-
-    def key(g: str) -> tuple[int, str, int]:
-        name, _, budget = g.lower().partition("@")
-        touches = int(budget) if budget.isdigit() else 0
-        return (known.index(name), "", touches) if name in known else (len(known), name, touches)
-
-    return sorted(unique, key=key)
 
 
 @dataclass
@@ -128,7 +94,8 @@ class Records:
     ``touches`` and ``rounds`` keep their columns and only rows that belong to a
     trial in ``trials`` — ``touches`` only the one source per trial that
     ``touch_rule`` picks (:func:`analysis.sources.select_touch_source`), whose
-    choice per trial is ``touch_sources``; ``notes`` says what was left out and why.
+    choice per trial is ``touch_sources``; ``notes`` says what was left out and why;
+    ``strategies`` is the strategy order (see the module docstring).
     """
 
     trials: pd.DataFrame
@@ -138,13 +105,18 @@ class Records:
     files: dict[str, list[Path]] = field(default_factory=dict)
     touch_sources: pd.DataFrame = field(default_factory=pd.DataFrame)
     touch_rule: str = "prefer-video"
+    strategies: tuple[str, ...] = ()
 
 
-def _configuration(path: Path) -> str:
-    sidecar = read_sidecar(path)
+def _provenance(sidecar: dict[str, Any]) -> dict[str, Any]:
+    provenance = sidecar.get("Provenance")
+    return provenance if isinstance(provenance, dict) else {}
+
+
+def _configuration(path: Path, sidecar: dict[str, Any]) -> str:
     value = sidecar.get("configuration")
-    if value is None and isinstance(sidecar.get("Provenance"), dict):
-        value = sidecar["Provenance"].get("configuration")
+    if value is None:
+        value = _provenance(sidecar).get("configuration")
     if value is None:
         return DEFAULT_CONFIGURATION
     if not isinstance(value, (str, int, float)) or isinstance(value, bool) or str(value) == "":
@@ -153,25 +125,100 @@ def _configuration(path: Path) -> str:
     return str(value)
 
 
-def _budget(path: Path) -> int | None:
-    provenance = read_sidecar(path).get("Provenance")
-    value = provenance.get("budget") if isinstance(provenance, dict) else None
+def _budget(path: Path, sidecar: dict[str, Any]) -> int | None:
+    value = _provenance(sidecar).get("budget")
     if value is None:
         return None
-    if not isinstance(value, int) or isinstance(value, bool) or value < 5:
+    if not isinstance(value, int) or isinstance(value, bool) or value < INITIAL_TOUCHES:
         raise RecordError([f"{path.with_suffix('.json')}: 'budget' must be a whole number of "
-                           f"touches >= 5, not {value!r}"])
+                           f"touches >= {INITIAL_TOUCHES}, not {value!r}"])
     return value
 
 
-def _trajectories(path: Path, trials: pd.Series) -> pd.Series:
+def _trajectories(sidecar: dict[str, Any], trials: pd.Series) -> pd.Series:
     """Each robot trial's trajectory id from its run's sidecar (``n/a`` when not recorded)."""
-    provenance = read_sidecar(path).get("Provenance")
-    ids = provenance.get("trajectories") if isinstance(provenance, dict) else None
+    ids = _provenance(sidecar).get("trajectories")
     if not isinstance(ids, dict):
         return pd.Series(pd.array([pd.NA] * len(trials), dtype="string"), index=trials.index)
     return pd.Series(pd.array([ids.get(str(int(t))) for t in trials], dtype="string"),
                      index=trials.index)
+
+
+def _strategy_names(values: object) -> list[str] | None:
+    """Names of a ``strategies`` list (a name, or a mapping with a ``name``); None if malformed."""
+    if not isinstance(values, list):
+        return None
+    names = []
+    for value in values:
+        name = value.get("name") if isinstance(value, dict) else value
+        if not isinstance(name, str) or not name:
+            return None
+        names.append(name)
+    return names
+
+
+def _protocol_strategies(named: object, root: Path, cache: dict[Path, list[str]]) -> list[str]:
+    """The ``strategies`` of the protocol file a sidecar names (empty when it cannot be read).
+
+    Looked for where it was recorded, then by its file name in the data folder and
+    beside it. Only an order is taken from it, so an unreadable file is skipped.
+    """
+    if not isinstance(named, str) or not named:
+        return []
+    recorded = Path(named)
+    for path in (recorded, root / recorded.name, root.parent / recorded.name):
+        if path in cache:
+            return cache[path]
+        if path.is_file():
+            import yaml
+
+            try:
+                spec = yaml.safe_load(path.read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, yaml.YAMLError):
+                spec = None
+            names = _strategy_names(spec.get("strategies")) if isinstance(spec, dict) else None
+            cache[path] = names or []
+            return cache[path]
+    return []
+
+
+def _declared_strategies(path: Path, sidecar: dict[str, Any], root: Path,
+                         cache: dict[Path, list[str]]) -> list[str]:
+    provenance = _provenance(sidecar)
+    if "strategies" in provenance:
+        names = _strategy_names(provenance["strategies"])
+        if names is None:
+            raise RecordError([f"{path.with_suffix('.json')}: 'strategies' must be a list of "
+                               f"strategy names, not {provenance['strategies']!r}"])
+        return names
+    return _protocol_strategies(provenance.get("protocol"), root, cache)
+
+
+def strategy_order(declared: list[str], trials: pd.DataFrame) -> tuple[str, ...]:
+    """The strategies of ``trials`` in order: those ``declared`` first, then as first met.
+
+    Parameters
+    ----------
+    declared : list of str
+        Strategy names in the order the records' sidecars (or protocols) give.
+    trials : pandas.DataFrame
+        Trials with ``strategy`` (budget suffixes, ``variance@9``, are dropped).
+
+    Returns
+    -------
+    tuple of str
+        Every strategy of ``trials`` once (and only those).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"strategy": pd.array([pd.NA, "yoto", "eig", "variance@9"],
+    ...                                        dtype="string")})
+    >>> strategy_order(["variance", "entropy", "yoto"], t)
+    ('variance', 'yoto', 'eig')
+    """
+    present = [s.partition("@")[0] for s in first_appearance(trials["strategy"])]
+    return tuple(s for s in dict.fromkeys([*declared, *present]) if s in set(present))
 
 
 def drop_replayed_trials(trials: pd.DataFrame) -> tuple[pd.DataFrame, int]:
@@ -250,7 +297,7 @@ def prepare_trials(trials: pd.DataFrame, configuration: str | None = None) -> pd
     human = is_participant(out)
     agent = out["agent"].astype("string")
     matched = out["matched_to"].astype("string")
-    out["group"] = pd.array(np.where(human, kind.map(_PARTICIPANT_KINDS),
+    out["group"] = pd.array(np.where(human, kind.map(PARTICIPANT_KINDS),
                                      out["strategy"].astype(object)), dtype="string")
     if "configuration" not in out:
         out["configuration"] = pd.array([pd.NA] * len(out), dtype="string")
@@ -263,22 +310,50 @@ def prepare_trials(trials: pd.DataFrame, configuration: str | None = None) -> pd
     return out
 
 
-def is_participant(trials: pd.DataFrame) -> np.ndarray:
-    """Which rows are a participant's (``agent_kind`` human or simulated), not a robot's.
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> is_participant(pd.DataFrame({"agent_kind": ["human", "robot", "simulated"]})).tolist()
-    [True, False, True]
-    """
-    return trials["agent_kind"].astype(object).isin(list(_PARTICIPANT_KINDS)).to_numpy(bool)
+def _text_rows(path: Path) -> tuple[tuple[str, ...], list[list[str]]] | None:
+    """A TSV's header and rows as text, or None when it is not plain well-formed TSV."""
+    try:
+        lines = path.read_bytes().decode("utf-8").splitlines()
+    except (OSError, UnicodeDecodeError):
+        return None
+    if not lines or not lines[0].strip():
+        return None
+    header = tuple(lines[0].split("\t"))
+    rows = [line.split("\t") for line in lines[1:] if line.strip()]
+    if any(len(cells) != len(header) for cells in rows):
+        return None
+    return header, rows
 
 
 def _read_all(paths: list[Path], schema) -> list[pd.DataFrame]:
+    """Each file's rows, typed and checked as :func:`protocols.read_table` checks them.
+
+    The files that share a header are checked together, in one
+    :func:`protocols.tsv.parse_table` call: hundreds of small robot files read in
+    one pass instead of hundreds. Should any file hold a fault, every file is read
+    alone with :func:`protocols.read_table`, so the error names its file, row and
+    column exactly as it would have.
+    """
+    texts = [_text_rows(path) for path in paths]
+    typed: list[pd.DataFrame | None] = [None] * len(paths)
+    headers: dict[tuple[str, ...], list[int]] = {}
+    try:
+        if any(t is None for t in texts):
+            raise RecordError(["a file is not plain TSV"])
+        for i, (header, _) in enumerate(texts):
+            headers.setdefault(header, []).append(i)
+        for header, members in headers.items():
+            rows = [cells for i in members for cells in texts[i][1]]
+            frame = parse_table(pd.DataFrame(rows, columns=list(header), dtype=object), schema)
+            start = 0
+            for i in members:
+                n = len(texts[i][1])
+                typed[i] = frame.iloc[start:start + n].reset_index(drop=True)
+                start += n
+    except RecordError:
+        typed = [read_table(path, schema) for path in paths]
     frames = []
-    for path in paths:
-        frame = read_table(path, schema)
+    for path, frame in zip(paths, typed, strict=True):
         frame["file"] = str(path)
         frame["row"] = np.arange(2, len(frame) + 2)
         frames.append(frame)
@@ -311,10 +386,9 @@ def load_records(root: str | Path, touches: str = "prefer-video",
     Raises :class:`protocols.TartError` when there is nothing to analyse or a
     record is malformed (naming the file, row and column). Touches or rounds of
     a trial with no completed trial record (a session cut short) are left out
-    with a note.
+    with a note; those of a trial left out on purpose (by ``simulated``, or as a
+    replayed trajectory) go with it, under that trial's note.
     """
-    from analysis.sources import select_touch_source
-
     if simulated not in SIMULATED_RULES:
         raise TartError(f"simulated {simulated!r} is not one of {', '.join(SIMULATED_RULES)}")
     root = Path(root)
@@ -326,45 +400,53 @@ def load_records(root: str | Path, touches: str = "prefer-video",
     frames = []
     raised: set[tuple[str, int]] = set()  # (participant, trial) whose robot budget was raised
     raised_rows = 0
+    declared: list[str] = []
+    protocols: dict[Path, list[str]] = {}
     for path, frame in zip(files["trials"], _read_all(files["trials"], TRIALS), strict=True):
         robot = frame["agent_kind"] == "robot"
-        provenance = read_sidecar(path).get("Provenance") if robot.any() else None
-        for t in (provenance or {}).get("raised_budgets", []) or []:
+        if not robot.any():
+            frame["configuration"] = pd.array([pd.NA] * len(frame), dtype="string")
+            frame["budget"] = pd.array([pd.NA] * len(frame), dtype="Int64")
+            frame["trajectory"] = pd.array([pd.NA] * len(frame), dtype="string")
+            frames.append(frame)
+            continue
+        sidecar = read_sidecar(path)
+        for t in _provenance(sidecar).get("raised_budgets", []) or []:
             rows = frame[robot & (frame["trial"] == int(t))]
             raised_rows += len(rows)
             raised.update((str(m), int(t)) for m in rows["matched_to"].dropna())
         frame["configuration"] = pd.array(
-            np.where(robot, _configuration(path) if robot.any() else None, None),
-            dtype="string")
-        budget = _budget(path) if robot.any() else None
-        frame["budget"] = pd.array(np.where(robot, budget, None), dtype="Int64")
-        frame["trajectory"] = (_trajectories(path, frame["trial"]) if robot.any() else
-                               pd.Series(pd.array([pd.NA] * len(frame), dtype="string"),
-                                         index=frame.index))
+            np.where(robot, _configuration(path, sidecar), None), dtype="string")
+        frame["budget"] = pd.array(np.where(robot, _budget(path, sidecar), None), dtype="Int64")
+        frame["trajectory"] = _trajectories(sidecar, frame["trial"])
+        declared += _declared_strategies(path, sidecar, root, protocols)
         frames.append(frame)
     trials = pd.concat(frames, ignore_index=True)
     _check_participant_labels(trials)
-    drop = {"exclude": "simulated", "only": "human"}.get(simulated)
+    key = ["agent", "session", "trial"]
     notes: list[str] = []
+    left_out = []  # trials left out on purpose: their touches and rounds go with them
+    drop = {"exclude": "simulated", "only": "human"}.get(simulated)
     if drop is not None and (trials["agent_kind"] == drop).any():
         gone = trials["agent_kind"] == drop
         what = "simulated-participant" if drop == "simulated" else "human"
         notes.append(f"{int(gone.sum())} {what} trial(s) left out (--simulated {simulated}).")
+        left_out.append(trials.loc[gone, key])
         trials = trials[~gone].reset_index(drop=True)
         if trials.empty:
             raise TartError(f"{root}: no trials left after --simulated {simulated}")
     trials = split_budgets(trials)
-    notes: list[str] = []
     if raised:
-        notes.append(f"{len(raised)} participant trial(s) had fewer than 5 touches: the "
-                     f"{raised_rows} robot trial(s) matched to them ran at budget 5 (the "
-                     "initial touches of all five objects)")
-    trials, replayed = drop_replayed_trials(trials)
+        notes.append(f"{len(raised)} participant trial(s) had fewer than {INITIAL_TOUCHES} "
+                     f"touches: the {raised_rows} robot trial(s) matched to them ran at budget "
+                     f"{INITIAL_TOUCHES} (the initial touches: every object once)")
+    kept, replayed = drop_replayed_trials(trials)
     if replayed:
         notes.append(f"{replayed} robot trial(s) replay a trajectory already counted (same "
                      "seeds, layout and strategy: runs copied from one another) and are "
                      "counted once")
-    key = ["agent", "session", "trial"]
+        left_out.append(trials.loc[trials.index.difference(kept.index), key])
+    trials = kept
     dup = trials.duplicated(key, keep="first")
     if dup.any():
         row = trials[dup].iloc[0]
@@ -380,18 +462,21 @@ def load_records(root: str | Path, touches: str = "prefer-video",
                            f"trial {row['trial']} in two sessions, so its rounds (keyed by "
                            f"agent and trial) cannot be joined"])
     trials = prepare_trials(trials)
+    gone = pd.concat(left_out, ignore_index=True) if left_out else trials[key].iloc[:0]
 
-    every_touch = _join_children(files["touches"], TOUCHES, trials, key, "touches", notes, root)
+    every_touch = _join_children(files["touches"], TOUCHES, trials, key, "touches", notes, root,
+                                 gone)
     chosen, sources = select_touch_source(every_touch, touches)
     rounds = _join_children(files["rounds"], ROUNDS, trials[trials["agent_kind"] == "robot"],
-                            ["agent", "trial"], "rounds", notes, root)
+                            ["agent", "trial"], "rounds", notes, root, gone)
     return Records(trials=trials, touches=chosen.reset_index(drop=True), rounds=rounds,
-                   notes=notes, files=files, touch_sources=sources, touch_rule=touches)
+                   notes=notes, files=files, touch_sources=sources, touch_rule=touches,
+                   strategies=strategy_order(declared, trials))
 
 
 def _check_participant_labels(trials: pd.DataFrame) -> None:
     """A label that is both a human's and a simulated participant's makes matching ambiguous."""
-    kinds = trials[trials["agent_kind"].isin(list(_PARTICIPANT_KINDS))].groupby(
+    kinds = trials[trials["agent_kind"].isin(list(PARTICIPANT_KINDS))].groupby(
         "agent")["agent_kind"].nunique()
     both = sorted(str(a) for a in kinds.index[kinds > 1])
     if both:
@@ -402,14 +487,18 @@ def _check_participant_labels(trials: pd.DataFrame) -> None:
 
 
 def _join_children(paths: list[Path], schema, trials: pd.DataFrame, key: list[str],
-                   what: str, notes: list[str], root: Path) -> pd.DataFrame:
+                   what: str, notes: list[str], root: Path,
+                   left_out: pd.DataFrame) -> pd.DataFrame:
     frames = _read_all(paths, schema)
     if not frames:
         return _empty(schema).assign(file=pd.Series([], dtype=object),
                                      row=pd.Series([], dtype=np.int64))
     table = pd.concat(frames, ignore_index=True)
-    known = pd.MultiIndex.from_frame(trials[key].astype(object))
     mine = pd.MultiIndex.from_frame(table[key].astype(object))
+    if len(left_out):
+        with_trial = mine.isin(pd.MultiIndex.from_frame(left_out[key].astype(object)))
+        table, mine = table[~with_trial].reset_index(drop=True), mine[~with_trial]
+    known = pd.MultiIndex.from_frame(trials[key].astype(object))
     orphan = ~mine.isin(known)
     if orphan.any():
         for file, part in table[orphan].groupby("file", sort=True):

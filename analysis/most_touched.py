@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
 import pandas as pd
 
-from analysis.load import group_order
+from analysis.groups import first_appearance, group_order
 from protocols import TartError
+from protocols.records import OBJECTS
 
 __all__ = ["TIE_RULES", "most_touched"]
 
@@ -18,7 +20,8 @@ _TRIAL_KEY = ["agent", "session", "trial"]
 
 
 def most_touched(trials: pd.DataFrame, touches: pd.DataFrame, group: str = "group",
-                 tie: TieRule = "fractional") -> pd.DataFrame:
+                 tie: TieRule = "fractional", order: Sequence[str] | None = None
+                 ) -> pd.DataFrame:
     """Share of trials whose most-touched comparison is the chosen one, per group.
 
     Parameters
@@ -35,6 +38,10 @@ def most_touched(trials: pd.DataFrame, touches: pd.DataFrame, group: str = "grou
         the response is one of them: ``fractional`` gives ``1/k`` credit,
         ``any`` full credit, ``none`` no credit; ``exclude`` leaves tied trials
         out of numerator and denominator.
+    order : sequence of str, optional
+        Strategies in the order the output gives them (e.g.
+        :attr:`analysis.load.Records.strategies`); default: as first met in
+        ``trials``. Participants come first (:func:`analysis.groups.group_order`).
 
     Returns
     -------
@@ -56,7 +63,7 @@ def most_touched(trials: pd.DataFrame, touches: pd.DataFrame, group: str = "grou
     """
     if tie not in TIE_RULES:
         raise TartError(f"tie rule {tie!r} is not one of {', '.join(TIE_RULES)}")
-    counts = np.zeros((len(trials), 5), dtype=np.int64)
+    counts = np.zeros((len(trials), len(OBJECTS)), dtype=np.int64)
     has_touch = np.zeros(len(trials), dtype=bool)
     if len(touches):
         index = pd.MultiIndex.from_frame(trials[_TRIAL_KEY].astype(object))
@@ -92,6 +99,7 @@ def most_touched(trials: pd.DataFrame, touches: pd.DataFrame, group: str = "grou
     out["n_tied"] = out["n_tied"].astype(np.int64)
     with np.errstate(invalid="ignore", divide="ignore"):
         out["share"] = out["credit"] / out["n_trials"].where(out["n_trials"] > 0)
-    out = out.reindex(group_order(out.index.tolist()))
+    known = first_appearance(trials[group]) if order is None else order
+    out = out.reindex(group_order(out.index, known))
     out.index.name = group
     return out.reset_index()

@@ -10,9 +10,12 @@ Robot touches (``source = robot``) are the only source of a robot trial.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 
+from analysis.groups import first_appearance, group_order
 from protocols import TartError
 
 __all__ = ["TOUCH_SOURCES", "select_touch_source", "touch_source_summary"]
@@ -78,7 +81,8 @@ def select_touch_source(touches: pd.DataFrame, rule: str = "prefer-video"
     return touches[keep], per_trial[columns]
 
 
-def touch_source_summary(sources: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
+def touch_source_summary(sources: pd.DataFrame, trials: pd.DataFrame,
+                         order: Sequence[str] | None = None) -> pd.DataFrame:
     """Trials per group by the touch source they used, and how many had both codings.
 
     Parameters
@@ -87,6 +91,10 @@ def touch_source_summary(sources: pd.DataFrame, trials: pd.DataFrame) -> pd.Data
         The second output of :func:`select_touch_source`.
     trials : pandas.DataFrame
         Trials with the key and ``group``.
+    order : sequence of str, optional
+        Strategies in the order the output gives them (e.g.
+        :attr:`analysis.load.Records.strategies`); default: as first met in
+        ``trials``. Participants come first (:func:`analysis.groups.group_order`).
 
     Returns
     -------
@@ -106,8 +114,6 @@ def touch_source_summary(sources: pd.DataFrame, trials: pd.DataFrame) -> pd.Data
     >>> touch_source_summary(s, t)[["group", "video", "live", "both"]].values.tolist()
     [['humans', 1, 1, 1]]
     """
-    from analysis.load import group_order
-
     left = trials[[*_KEY, "group"]].astype({"agent": object, "session": object,
                                             "trial": np.int64, "group": str})
     right = sources.astype({"agent": object, "session": object, "trial": np.int64})
@@ -122,6 +128,7 @@ def touch_source_summary(sources: pd.DataFrame, trials: pd.DataFrame) -> pd.Data
     for name in ("video", "live", "robot", "none"):
         out[name] = counts.get(name, 0)
     out["both"] = frame.groupby("group")["both"].sum().astype(np.int64)
-    out = out.reindex(group_order(list(out.index)))
+    known = first_appearance(trials["group"]) if order is None else order
+    out = out.reindex(group_order(out.index, known))
     out.index.name = "group"
     return out.reset_index()

@@ -10,12 +10,13 @@ statistic ``W_val``; the columns here are named independently of that.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
 from scipy.stats import binomtest, chi2
 
-from analysis.load import HUMANS, group_order, is_participant
+from analysis.groups import HUMANS, first_appearance, group_order, is_participant
 
 __all__ = ["cochran_strategies", "mcnemar_test", "mcnemar_vs_humans", "paired_participants"]
 
@@ -68,14 +69,17 @@ def _paired(trials: pd.DataFrame) -> pd.DataFrame:
     return lhs.merge(rhs, on=keys, suffixes=("_human", "_robot"))
 
 
-def _versus_groups(pairs: pd.DataFrame) -> list[tuple[str, str]]:
-    versus = group_order(pairs["versus"].astype(str).unique().tolist())
+def _versus_groups(pairs: pd.DataFrame, trials: pd.DataFrame,
+                   order: Sequence[str] | None) -> list[tuple[str, str]]:
+    known = first_appearance(trials["group"]) if order is None else order
+    versus = group_order(pairs["versus"].astype(str).unique().tolist(), known)
     return [(v, g) for v in versus
             for g in group_order(pairs.loc[pairs["versus"] == v, "group"].astype(str)
-                                 .unique().tolist())]
+                                 .unique().tolist(), known)]
 
 
-def mcnemar_vs_humans(trials: pd.DataFrame) -> pd.DataFrame:
+def mcnemar_vs_humans(trials: pd.DataFrame, order: Sequence[str] | None = None
+                      ) -> pd.DataFrame:
     """Exact McNemar test of each strategy against the humans on the same trials.
 
     A robot trial matched to participant ``p`` is paired with ``p``'s trial of
@@ -83,7 +87,8 @@ def mcnemar_vs_humans(trials: pd.DataFrame) -> pd.DataFrame:
     ``humans``, or ``simulated`` for simulated participants) and strategy
     (``group``): ``n_pairs``,
     ``both_correct``, ``human_only``, ``robot_only``, ``both_wrong``,
-    ``p_exact``, ``chi2`` and ``p_chi2`` (see :func:`mcnemar_test`).
+    ``p_exact``, ``chi2`` and ``p_chi2`` (see :func:`mcnemar_test`); ``order`` as in
+    :func:`analysis.accuracy.accuracy`.
 
     Examples
     --------
@@ -96,7 +101,7 @@ def mcnemar_vs_humans(trials: pd.DataFrame) -> pd.DataFrame:
     """
     pairs = _paired(trials)
     rows = []
-    for versus, group in _versus_groups(pairs):
+    for versus, group in _versus_groups(pairs, trials, order):
         part = pairs[(pairs["group"] == group) & (pairs["versus"] == versus)]
         h = part["correct_human"].to_numpy(np.int64)
         r = part["correct_robot"].to_numpy(np.int64)
@@ -144,7 +149,8 @@ def cochran_strategies(trials: pd.DataFrame) -> pd.DataFrame:
                         columns=columns)
 
 
-def paired_participants(trials: pd.DataFrame) -> pd.DataFrame:
+def paired_participants(trials: pd.DataFrame, order: Sequence[str] | None = None
+                        ) -> pd.DataFrame:
     """Paired t-test and Wilcoxon test of participants' accuracy against each strategy's.
 
     For each strategy, each participant's accuracy is paired with the
@@ -156,7 +162,8 @@ def paired_participants(trials: pd.DataFrame) -> pd.DataFrame:
     ``pingouin.wilcoxon``; NaN when every difference is 0). Like R's
     ``wilcox.test(paired = TRUE)``, the Wilcoxon p-value is exact below 50
     participants without tied or zero differences, and otherwise the normal
-    approximation with continuity correction (zero differences dropped).
+    approximation with continuity correction (zero differences dropped). ``order`` as in
+    :func:`analysis.accuracy.accuracy`.
     """
     import pingouin as pg
 
@@ -164,7 +171,7 @@ def paired_participants(trials: pd.DataFrame) -> pd.DataFrame:
                "cohen_d", "W", "p_w"]
     pairs = _paired(trials)
     rows = []
-    for versus, group in _versus_groups(pairs):
+    for versus, group in _versus_groups(pairs, trials, order):
         part = pairs[(pairs["group"] == group) & (pairs["versus"] == versus)]
         acc = part.groupby("participant", sort=True)[["correct_human", "correct_robot"]].mean()
         x = acc["correct_human"].to_numpy(np.float64)

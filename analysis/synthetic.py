@@ -13,7 +13,9 @@ What is written under ``root``:
   shuffled order) and touches (visits of 0.5–4 s).
 - ``robot/<strategy>matched/``: one run per strategy, matched to every
   participant's trials (same layout, the participant's touch budget; YOTO
-  always 5), with touches and rounds, configuration ``configurations[0]``.
+  always the initial touches alone), with touches and rounds, configuration
+  ``configurations[0]``. Each run's sidecar names the ``strategies`` in the
+  order given (``Provenance.strategies``), the order the analysis shows them in.
 - ``robot/<strategy><conf>s<k>/``: the sweep — for each configuration,
   strategy and seed ``k`` a run of the 32 design trials with ``rounds`` rounds,
   its sidecar naming the configuration.
@@ -29,11 +31,13 @@ import numpy as np
 import pandas as pd
 
 from protocols import ROUNDS, TOUCHES, TRIALS, human_path, robot_path, write_table
+from protocols.records import INITIAL_TOUCHES, N_COMPARISONS, OBJECTS
 
 __all__ = ["design_layouts", "write_synthetic_records"]
 
 _HIT = {"humans": 0.67, "variance": 0.9, "entropy": 0.88, "random": 0.89, "yoto": 0.8}
 _MOST = {"humans": 0.64, "variance": 0.56, "entropy": 0.33, "random": 0.3, "yoto": 0.25}
+_POSITIONS = range(1, N_COMPARISONS + 1)  # the comparison platforms
 
 
 def design_layouts(n_fabrics: int = 8, rng: np.random.Generator | None = None) -> pd.DataFrame:
@@ -52,12 +56,12 @@ def design_layouts(n_fabrics: int = 8, rng: np.random.Generator | None = None) -
     fabrics = [f"F{i:02d}" for i in range(1, n_fabrics + 1)]
     rows = []
     for ref in fabrics:
-        for match in range(1, 5):
+        for match in _POSITIONS:
             others = [f for f in fabrics if f != ref]
             picks = list(rng.choice(others, size=3, replace=False))
             layout = [*picks[:match - 1], ref, *picks[match - 1:]]
             rows.append({"design_trial": len(rows) + 1, "reference": ref,
-                         **{f"comparison_{i}": layout[i - 1] for i in range(1, 5)},
+                         **{f"comparison_{i}": layout[i - 1] for i in _POSITIONS},
                          "match_position": match})
     return pd.DataFrame(rows)
 
@@ -74,12 +78,12 @@ def _outcomes(n: int, group: str, rng: np.random.Generator,
 def _response(match: int, correct: bool, rng: np.random.Generator) -> int:
     if correct:
         return match
-    return int(rng.choice([p for p in range(1, 5) if p != match]))
+    return int(rng.choice([p for p in _POSITIONS if p != match]))
 
 
 def _human_visits(target: int, extra: int, rng: np.random.Generator) -> list[int]:
     """Visit order: the reference, then ``target`` ``extra + 1`` times between the others."""
-    others = [int(o) for o in rng.permutation([p for p in range(1, 5) if p != target])]
+    others = [int(o) for o in rng.permutation([p for p in _POSITIONS if p != target])]
     fillers = others + [0] * max(0, extra - len(others))
     seq = [0]
     for i in range(extra + 1):
@@ -92,7 +96,7 @@ def _human_visits(target: int, extra: int, rng: np.random.Generator) -> list[int
 
 def _round_probs(match: int, strength: float, forced: int | None,
                  rng: np.random.Generator) -> np.ndarray:
-    logits = rng.gumbel(size=4)
+    logits = rng.gumbel(size=N_COMPARISONS)
     logits[match - 1] += strength
     p = np.exp(logits - logits.max())
     p /= p.sum()
@@ -113,20 +117,20 @@ def _robot_trial(agent: str, session: str, trial: int, layout: Mapping, strategy
         last = r == n_rounds
         p = _round_probs(match, strength[0] + strength[1] * r, forced_response if last else None,
                          rng)
-        var = rng.uniform(0.0, 0.04, size=4) / (1.0 + 0.25 * r)
+        var = rng.uniform(0.0, 0.04, size=N_COMPARISONS) / (1.0 + 0.25 * r)
         rows.append({"agent": agent, "trial": trial, "round": r,
-                     "n_touches": min(budget, 5 + r), "touched": None,
+                     "n_touches": min(budget, INITIAL_TOUCHES + r), "touched": None,
                      "prediction": int(np.argmax(p)) + 1,
-                     **{f"p_{i}": float(p[i - 1]) for i in range(1, 5)},
-                     **{f"var_{i}": float(var[i - 1]) for i in range(1, 5)},
+                     **{f"p_{i}": float(p[i - 1]) for i in _POSITIONS},
+                     **{f"var_{i}": float(var[i - 1]) for i in _POSITIONS},
                      "entropy": float(-(p * np.log(p)).sum()),
                      "correct": int(np.argmax(p)) + 1 == match})
     response = rows[-1]["prediction"]
-    target = response if hit else int(rng.choice([q for q in range(1, 5) if q != response]))
-    objects = [0, 1, 2, 3, 4] + [target] * (budget - 5)
+    target = response if hit else int(rng.choice([q for q in _POSITIONS if q != response]))
+    objects = [*OBJECTS] + [target] * (budget - INITIAL_TOUCHES)
     for r, row in enumerate(rows):
-        if r >= 1 and 5 + r <= budget:
-            row["touched"] = objects[4 + r]
+        if r >= 1 and INITIAL_TOUCHES + r <= budget:
+            row["touched"] = objects[INITIAL_TOUCHES - 1 + r]
         row["correct"] = int(row["correct"])
     onset, touches = 0.0, []
     for obj in objects:
@@ -199,7 +203,7 @@ def write_synthetic_records(
             match = int(layout["match_position"])
             response = _response(match, bool(human_correct[i]), rng)
             target = response if human_hit[i] else int(
-                rng.choice([q for q in range(1, 5) if q != response]))
+                rng.choice([q for q in _POSITIONS if q != response]))
             visits = _human_visits(target, int(rng.integers(1, 5)), rng)
             if rng.random() < 0.4 and visits[-1] != 0:
                 visits.append(0)  # a last check of the reference
@@ -222,7 +226,9 @@ def write_synthetic_records(
                                    provenance))
 
     def write_run(run: str, conf: str, trials: list, touches: list, rows: list) -> None:
-        provenance = {"seed": seed, "generator": "analysis.synthetic"}
+        # the experiment's strategies in order: the order of every table and figure
+        provenance = {"seed": seed, "generator": "analysis.synthetic",
+                      "strategies": list(strategies)}
         extra = {"configuration": conf}
         written.append(write_table(robot_path(root, run, "beh"), trials, TRIALS, provenance,
                                    extra))
@@ -239,11 +245,13 @@ def write_synthetic_records(
         hits = _outcomes(len(humans), strategy, rng, n_most_touched, _MOST)
         trials, touches, rows = [], [], []
         for i, h in enumerate(humans):
-            budget = 5 if strategy == "yoto" else max(5, int(h["n_touches"]))
+            budget = (INITIAL_TOUCHES if strategy == "yoto" else
+                      max(INITIAL_TOUCHES, int(h["n_touches"])))
             want = None if correct is None else bool(correct[i])
             strength = (1.5, 0.35) if want is None else (0.0, 0.0)
             record, tch, rnd = _robot_trial(agent, run, i + 1, h, strategy, h["agent"], budget,
-                                            budget - 5, want, bool(hits[i]), strength, rng)
+                                            budget - INITIAL_TOUCHES, want, bool(hits[i]),
+                                            strength, rng)
             trials.append(record)
             touches += tch
             rows += rnd
@@ -258,7 +266,7 @@ def write_synthetic_records(
                 run = f"{agent_base}{slug}s{k}"
                 trials, touches, rows = [], [], []
                 for t, layout in enumerate(design, start=1):
-                    budget = 5 if strategy == "yoto" else 5 + rounds
+                    budget = INITIAL_TOUCHES + (0 if strategy == "yoto" else rounds)
                     record, tch, rnd = _robot_trial(
                         run, run, t, layout, strategy, None, budget, rounds, None,
                         bool(rng.random() < _MOST.get(strategy, 0.3)),

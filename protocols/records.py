@@ -26,11 +26,17 @@ import numpy as np
 import pandas as pd
 
 __all__ = [
+    "CLASSIFY",
+    "CLASSIFY_COLUMNS",
+    "CLASSIFY_SUFFIX",
     "DESIGN",
+    "INITIAL_TOUCHES",
+    "OBJECTS",
     "ROUNDS",
     "SCHEMAS",
     "TOUCHES",
     "TRIALS",
+    "ClassifyRecord",
     "Column",
     "DesignRow",
     "RoundRecord",
@@ -48,6 +54,9 @@ FABRIC_PATTERN = r"[A-Za-z0-9]+"
 IDENT_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
 N_COMPARISONS = 4
 OBJECTS = tuple(range(N_COMPARISONS + 1))  # 0 = reference, 1-4 = comparisons
+INITIAL_TOUCHES = len(OBJECTS)
+"""Touches of a trial's initial phase: every object once, so a robot budget is never
+below it and round 0 comes after it (docs/architecture.md: "rounds = budget − 5")."""
 
 
 @dataclass(frozen=True)
@@ -228,6 +237,24 @@ class RoundRecord:
         minimum=0, units="s")
 
 
+@dataclass(frozen=True)
+class ClassifyRecord:
+    """One evaluation of the supervised experiment (``tart robot classify``, the paper's Fig. 2).
+
+    The record (``*_classify.tsv``, e.g. ``robot/classify/fig2_classify.tsv``) has
+    one row per model, run, step and split; its JSON sidecar holds the settings the
+    runs were made with, not column descriptions.
+    """
+
+    model: str = _col("ident", "Model name as tart robot classify knows it")
+    run: int = _col("int", "Run (weights' initialisation), from 0", minimum=0)
+    step: int = _col("int", "Training step of the evaluation (0 = before training)", minimum=0)
+    split: str = _col("enum", "Touches evaluated: the training or the validation set",
+                      levels=("train", "val"))
+    accuracy: float = _col("float", "Share of the split's touches classified correctly",
+                           minimum=0, maximum=1)
+
+
 # --- cross-column rules -------------------------------------------------------------------
 
 COMPARISONS = [f"comparison_{i}" for i in range(1, N_COMPARISONS + 1)]
@@ -296,11 +323,16 @@ ROUNDS = TableSchema("rounds", "rounds", RoundRecord, ("agent", "trial", "round"
 
 SCHEMAS: dict[str, TableSchema] = {s.name: s for s in (DESIGN, TRIALS, TOUCHES, ROUNDS)}
 
-CLASSIFY_SUFFIX = "_classify.tsv"
+CLASSIFY = TableSchema("classify", "classify", ClassifyRecord, ("model", "run", "step", "split"))
+"""The supervised experiment's record: read with ``read_table(path, CLASSIFY)``. Not in
+:data:`SCHEMAS` (so :func:`protocols.find_records` does not list it): it belongs to no
+trial, and its sidecar is a settings file, not a column description."""
+
+CLASSIFY_SUFFIX = f"_{CLASSIFY.suffix}.tsv"
 """File ending of the supervised experiment's record (``tart robot classify``: Fig. 2)."""
-CLASSIFY_COLUMNS = ("model", "run", "step", "split", "accuracy")
+CLASSIFY_COLUMNS = tuple(CLASSIFY.column_names)
 """Columns of the supervised experiment's record: one row per model, run, step and split
-(``train`` or ``val``), with that split's accuracy."""
+(``train`` or ``val``), with that split's accuracy (those of :data:`CLASSIFY`)."""
 
 
 # --- records <-> frames -------------------------------------------------------------------

@@ -77,19 +77,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _analyze(data: Path, report: Path) -> Path | None:
-    """Call ``tart analyze DATA --out REPORT`` if the analysis wing provides it."""
+    """``analysis.analyze(DATA, REPORT)`` (what ``tart analyze`` runs), if the wing is installed.
+
+    Returns the report's ``report.html``, or None without the analysis wing.
+    """
     try:
-        from analysis import cli as analysis_cli
+        from analysis import analyze
     except ImportError:
         return None
-    if not hasattr(analysis_cli, "run_analyze"):
-        return None
-    parser = argparse.ArgumentParser(prog="tart")
-    analysis_cli.register(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["analyze", str(data), "--out", str(report)])
-    analysis_cli.run_analyze(args)
-    found = sorted(report.glob("*.html"))
-    return found[0] if found else report
+    start = time.perf_counter()
+    path = analyze(data, report)
+    print(f"      report: {path} ({time.perf_counter() - start:.1f} s)")
+    return path
 
 
 def _write_similarity(path: Path, fabrics: list[str], matrix) -> None:

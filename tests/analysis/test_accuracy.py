@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from analysis.accuracy import accuracy, binomial_test, participant_accuracy, wilson_ci
-from analysis.tables import fmt_percent
+from analysis.report.tables import fmt_percent
 
 from .conftest import frame, trial
 

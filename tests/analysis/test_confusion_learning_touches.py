@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.confusion import confusion_matrix, fabric_accuracy
+from analysis.accuracy import confusion_matrix, fabric_accuracy
 from analysis.learning import learning_curves
 from analysis.touches import touches_distribution, touches_per_trial
 

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.forces import force_distribution
+from analysis.touches import force_distribution
 from protocols import TOUCHES, read_table, records_from_frame, write_table
 from tart.cli import main
 

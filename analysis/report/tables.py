@@ -40,17 +40,21 @@ def fmt_percent(value: float | None, digits: int = 2) -> str:
 
 
 def fmt_number(value: float | None, digits: int = 3) -> str:
-    """A number with ``digits`` decimals, half up; integers stay integers.
+    """A number with ``digits`` decimals, half up; integers stay integers; ``∞`` for infinity.
+
+    (An effect size is infinite when every paired difference is the same non-zero value.)
 
     Examples
     --------
-    >>> fmt_number(0.2185), fmt_number(7), fmt_number(None)
-    ('0.219', '7', '–')
+    >>> fmt_number(0.2185), fmt_number(7), fmt_number(None), fmt_number(float("-inf"))
+    ('0.219', '7', '–', '−∞')
     """
     if _missing(value):
         return DASH
     if isinstance(value, (int, np.integer)):
         return str(int(value))
+    if math.isinf(float(value)):
+        return "∞" if float(value) > 0 else "−∞"
     exact = Decimal(repr(round(float(value), 12)))
     return str(exact.quantize(Decimal(1).scaleb(-digits), rounding=ROUND_HALF_UP))
 

@@ -1,0 +1,98 @@
+"""Accuracy: Table II (participants and strategies), Table I (configurations), per participant."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pandas as pd
+
+from analysis.accuracy import accuracy, participant_accuracy
+from analysis.load import sweep_set
+from analysis.report.items import Context, Plot, Table, figures, mean_sd, section, titles
+from analysis.report.tables import fmt_number, fmt_p, fmt_percent
+
+
+def _interval(low: pd.Series, high: pd.Series) -> list[str]:
+    return [f"{fmt_percent(a)} – {fmt_percent(b)}" for a, b in zip(low, high, strict=True)]
+
+
+@section(10, "Accuracy")
+def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
+    """Table II and its figure, Table I (the sweep), every group in full, every participant."""
+    records, conf = ctx.records, ctx.configuration
+    acc = accuracy(ctx.comparison, order=ctx.order)
+    where = f"robot trials of configuration '{conf}'" if conf else "no robot trials"
+    table2 = pd.DataFrame(
+        [[mean_sd(m, s) for m, s in zip(acc["mean"], acc["sd"], strict=True)],
+         _interval(acc["ci_low"], acc["ci_high"]),
+         [fmt_p(p) for p in acc["p_val"]],
+         [f"{u} / {n}" for u, n in zip(acc["n_units"], acc["n_trials"], strict=True)]],
+        columns=titles(acc["group"]),
+        index=["Accuracy (mean ± SD)", "Wilson 95 % CI", "Binomial p vs 0.25",
+               "Agents / trials"])
+    yield Table(
+        "table2_accuracy", "Table II — accuracy of participants and robot strategies",
+        "Mean over agents of each agent's share of correct trials ± SD across agents "
+        "(ddof = 1; a robot run matched to a participant counts as one agent per participant); "
+        "Wilson 95 % interval and exact two-sided binomial test against 0.25 over the "
+        "group's pooled trials. Participants: every trial of a human (Humans) or of a "
+        "simulated participant (Simulated participants, model-made, never pooled with "
+        f"humans); robots: the {where}"
+        + (", matched trials only when there are any." if conf else ".")
+        + " Robot agents and trials count independent trajectories: a robot trial that "
+        "replays one already counted (same seeds, layout and strategy) is counted once.",
+        acc, table2, index=True)
+    yield Plot(
+        "accuracy", "Accuracy per group",
+        "Bar = mean over agents; whisker = Wilson 95 % CI of the pooled trials; dashed = chance.",
+        lambda: figures().accuracy_figure(acc, colours=ctx.colours))
+
+    sweep = sweep_set(records.trials)
+    if sweep.empty:
+        ctx.notes.append("No robot trials: Table I (configurations × strategies) is left out.")
+    else:
+        acc1 = accuracy(sweep, group=["configuration", "group"], order=ctx.order)
+        strategies = ctx.groups(acc1["group"])
+        confs = sorted(acc1["configuration"].astype(str).unique())
+        cells = {(c, g): mean_sd(m, s) for c, g, m, s in zip(
+            acc1["configuration"].astype(str), acc1["group"].astype(str), acc1["mean"],
+            acc1["sd"], strict=True)}
+        table1 = pd.DataFrame([[cells.get((c, g), "–") for g in strategies] for c in confs],
+                              index=confs, columns=titles(strategies))
+        table1.index.name = "Configuration"
+        which = ("robot trials not matched to a participant" if
+                 sweep["matched_to"].isna().all() else "all robot trials (all are matched)")
+        yield Table(
+            "table1_configurations", "Table I — accuracy per configuration and strategy",
+            "Mean ± SD across agents (robot runs) of each run's share of correct trials, "
+            f"over the {which}, grouped by the configuration named in each run's trials "
+            "sidecar ('default' when it names none).", acc1, table1, index=True)
+
+    yield Table(
+        "accuracy_groups", "Accuracy per group, in full",
+        "As Table II, with the counts, the pooled share (correct / trials) and the exact "
+        "Clopper–Pearson interval beside the Wilson one.", acc.copy(), pd.DataFrame({
+            "Group": titles(acc["group"]), "Agents": acc["n_units"],
+            "Trials": acc["n_trials"], "Correct": acc["n_correct"],
+            "Mean ± SD": [mean_sd(m, s) for m, s in zip(acc["mean"], acc["sd"], strict=True)],
+            "Pooled": [fmt_percent(v) for v in acc["pooled"]],
+            "Wilson 95 % CI": _interval(acc["ci_low"], acc["ci_high"]),
+            "Clopper–Pearson 95 % CI": _interval(acc["cp_low"], acc["cp_high"]),
+            "Binomial p": [fmt_p(p) for p in acc["p_val"]]}))
+
+    parts = participant_accuracy(records.trials)
+    if parts.empty:
+        ctx.notes.append("No participant trials: the per-participant table is left out.")
+        return
+    yield Table(
+        "accuracy_participants", "Accuracy per participant",
+        "Share of the participant's trials answered correctly, Wilson 95 % CI, exact "
+        "binomial test against 0.25, and the mean touches per trial. Kind: a person "
+        "(human) or a simulated participant (tart simulate participants).", parts,
+        pd.DataFrame({
+            "Participant": parts["participant"], "Kind": parts["kind"],
+            "Trials": parts["n_trials"], "Correct": parts["n_correct"],
+            "Accuracy": [fmt_percent(v) for v in parts["accuracy"]],
+            "Wilson 95 % CI": _interval(parts["ci_low"], parts["ci_high"]),
+            "Binomial p": [fmt_p(p) for p in parts["p_val"]],
+            "Touches / trial": [fmt_number(v, 2) for v in parts["mean_touches"]]}))
