@@ -194,9 +194,11 @@ _ONE_CPU = """
 import os, sys
 os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # before jax: XLA sees one CPU
 import numpy as np
+from robot.sensors.interface import sample_pose
 from robot.sensors.synthetic import SyntheticSensor
-from tests.robot.test_synthetic import _eight_touches
-images = [r.image for r in SyntheticSensor(use_cache=False).touch_many(_eight_touches())]
+rng = np.random.default_rng(3)  # _eight_touches()
+requests = [(f"F0{i}", sample_pose(rng)) for i in range(1, 9)]
+images = [r.image for r in SyntheticSensor(use_cache=False).touch_many(requests)]
 np.save(sys.argv[1], np.stack(images))
 """
 
