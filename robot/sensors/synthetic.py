@@ -98,10 +98,12 @@ _PROGRAMS: dict[bool, Any] = {}  # with_shadow -> the one compiled render progra
 RENDER_OPTIONS = {"xla_cpu_multi_thread_eigen": False}
 """XLA options every render program is compiled with (per program, not per process).
 
-With XLA's multi-threaded Eigen (its default) taxim's convolutions and FFTs split
-their sums over the CPU's threads, and the same render gave other last bits in
-another process (two images of one touch in two runs on one 2-core machine).
-Single-threaded, a program's sums run in one order: the same bits every time."""
+With XLA's multi-threaded Eigen (its default) taxim's convolutions and FFTs run
+on a pool of the CPU's threads, and the same render of one touch came out as two
+different images in four runs on one loaded 2-core machine; a batch also gave
+other images on one CPU than on two. Single-threaded, a program's sums run in one
+order: the same bits in every run (six runs, one to two CPUs, here and in Ray
+and pool workers)."""
 
 
 def render_software() -> dict[str, str]:
