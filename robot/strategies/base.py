@@ -113,6 +113,12 @@ class Strategy(ABC):
         self.params = self.Params(**params)
         self.np_random = np.random.default_rng()
 
+    @property
+    def label(self) -> str:
+        """The name, with :attr:`StrategySpec.label`'s suffix when the parameters are not the
+        defaults: what tells two settings of one strategy apart (run labels, trajectories)."""
+        return _label(self.name, _changed(self.params))
+
     def reset(self, *, seed: int | None = None) -> None:
         """Start a trial; reseed the strategy's own generator."""
         self.np_random = np.random.default_rng(seed)
@@ -171,6 +177,19 @@ def default_strategies() -> list[str]:
     return [name for name in strategy_names() if STRATEGIES[name].in_paper]
 
 
+def _changed(params: StrategyParams) -> dict[str, Any]:
+    """The parameters whose values are not their defaults."""
+    defaults = type(params)()
+    return {k: v for k, v in params.model_dump().items() if getattr(defaults, k) != v}
+
+
+def _label(name: str, changed: Mapping[str, Any]) -> str:
+    if not changed:
+        return name
+    text = json.dumps(dict(changed), sort_keys=True, separators=(",", ":"))
+    return f"{name}p{hashlib.sha256(text.encode('utf-8')).hexdigest()[:6]}"
+
+
 def _strategy_class(name: Any) -> type[Strategy]:
     try:
         return STRATEGIES[name]
@@ -220,9 +239,7 @@ class StrategySpec(BaseModel):
             raise ValueError("a strategy mapping needs 'name' (e.g. {name: toptwo, beta: 0.6})")
         strategy = _strategy_class(given.pop("name"))
         params = strategy.Params.model_validate(given)  # errors name the parameter
-        defaults = strategy.Params()
-        changed = {k: v for k, v in params.model_dump().items() if getattr(defaults, k) != v}
-        return handler({"name": strategy.name, "params": changed})
+        return handler({"name": strategy.name, "params": _changed(params)})
 
     @model_serializer(mode="plain")
     def _as_protocol(self) -> str | dict[str, Any]:
@@ -232,10 +249,7 @@ class StrategySpec(BaseModel):
     def label(self) -> str:
         """The strategy part of a run label: the name, plus ``p`` and six hex digits of the
         parameters' SHA-256 when they differ from the defaults."""
-        if not self.params:
-            return self.name
-        text = json.dumps(self.params, sort_keys=True, separators=(",", ":"))
-        return f"{self.name}p{hashlib.sha256(text.encode('utf-8')).hexdigest()[:6]}"
+        return _label(self.name, self.params)
 
     # A spec at its defaults equals its name, so ``"yoto" in protocol.strategies`` and
     # ``sorted(protocol.strategies) == ["entropy", ...]`` read as they did when the

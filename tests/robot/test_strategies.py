@@ -128,6 +128,8 @@ def test_a_spec_keeps_only_parameters_that_differ_from_the_defaults():
     assert tuned.label == "toptwop" + hashlib.sha256(b'{"beta":0.6}').hexdigest()[:6]
     assert StrategySpec.model_validate({"name": "toptwo", "beta": 0.7}).label != tuned.label
     assert StrategySpec.model_validate(tuned.model_dump()) == tuned  # round trip
+    # a strategy knows its own label: the spec's
+    assert make_strategy(tuned).label == tuned.label and TopTwo(beta=0.5).label == "toptwo"
 
 
 @pytest.mark.parametrize("spec,message", [
