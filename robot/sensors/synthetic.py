@@ -70,6 +70,7 @@ from robot.sensors.interface import (
 
 __all__ = [
     "MAX_OFFSET_MM",
+    "NOISE_SEEDS",
     "RENDERER_VERSION",
     "RENDER_OPTIONS",
     "SyntheticSensor",
@@ -84,6 +85,12 @@ RENDERER_VERSION = "tart-synthetic-3"
 """Bump whenever the height-map model, the cropping or the rendering changes:
 it is part of every cache key, so old cached touches are never reused.
 (3: every touch through one single-threaded, one-touch program, issue 27.)"""
+
+NOISE_SEEDS = "tart-synthetic-2"
+"""The namespace of the touches' noise seeds (hashed with the fabric, the render
+settings and the pose: :meth:`SyntheticSensor.touch_id`). Apart from
+:data:`RENDERER_VERSION` so that a change of the rendering alone keeps the noise:
+renderer 3 kept 2's seeds, so a touch whose pixels did not move keeps its image."""
 
 MAX_OFFSET_MM = (SWATCH_PX / 2 - math.hypot(IMAGE_WIDTH, IMAGE_HEIGHT) / 2 - 2) * MM_PER_PX
 """Largest pose offset (mm) whose rotated field of view stays on the fabric sample."""
@@ -328,21 +335,25 @@ class SyntheticSensor(Sensor):
                          y_mm=round(pose.y_mm, 6), depth_mm=round(pose.depth_mm, 6))
 
     def touch_id(self, fabric: str, pose: TouchPose) -> str:
-        """What a touch is (renderer, fabric parameters, render settings, pose), hashed:
-        its noise seed is the first 16 hex digits."""
+        """What a touch is (:data:`NOISE_SEEDS`, fabric parameters, render settings,
+        pose), hashed: its noise seed is the first 16 hex digits."""
         params = self._params(fabric)
         r = self._rounded(pose)
         return touch_key(
-            renderer=RENDERER_VERSION,
+            renderer=NOISE_SEEDS,
             fabric=params.param_hash,
             render=self.catalogue.render.model_dump(),
             pose=[r.yaw_deg, r.x_mm, r.y_mm, r.depth_mm],
         )
 
     def key(self, fabric: str, pose: TouchPose) -> str:
-        """The cache key of a touch: its :meth:`touch_id` and the versions of the
-        libraries that render it (:func:`render_software`)."""
-        return touch_key(touch=self.touch_id(fabric, pose), software=_SOFTWARE)
+        """The cache key of a touch: its :meth:`touch_id`, :data:`RENDERER_VERSION` and
+        the versions of the libraries that render it (:func:`render_software`)."""
+        return self._key(self.touch_id(fabric, pose))
+
+    @staticmethod
+    def _key(touch_id: str) -> str:
+        return touch_key(touch=touch_id, renderer=RENDERER_VERSION, software=_SOFTWARE)
 
     def _params(self, fabric: str) -> AnyFabric:
         try:
@@ -366,7 +377,7 @@ class SyntheticSensor(Sensor):
         requests = list(requests)
         params = [self._params(fabric) for fabric, _ in requests]
         ids = [self.touch_id(fabric, pose) for fabric, pose in requests]
-        keys = [touch_key(touch=i, software=_SOFTWARE) for i in ids]
+        keys = [self._key(i) for i in ids]
         images: list[np.ndarray | None] = [
             self.cache.get(key) if self.cache is not None else None for key in keys]
         cached = [image is not None for image in images]

@@ -14,6 +14,7 @@ from scipy.ndimage import gaussian_filter
 pytest.importorskip("taxim")
 pytest.importorskip("jax")
 
+from robot.core.cache import touch_key
 from robot.core.errors import SensorError
 from robot.fabrics.catalogue import default_catalogue_path, load_catalogue
 from robot.sensors.interface import TouchPose, check_sensor, sample_pose
@@ -226,8 +227,15 @@ def test_the_cache_key_names_the_renderer_and_the_libraries_that_render(monkeypa
     assert synthetic.render_software() == {n: version(n) for n in ("jax", "jaxlib", "taxim")}
     sensor, pose = SyntheticSensor(use_cache=False), TouchPose(depth_mm=0.4)
     key, touch = sensor.key("F01", pose), sensor.touch_id("F01", pose)
-    monkeypatch.setattr(synthetic, "_SOFTWARE", dict(synthetic._SOFTWARE, jaxlib="0.0.1"))
+    # the noise seed's hash is renderer 2's cache key (by hand): renderer 3 kept the noise
+    assert touch == touch_key(renderer="tart-synthetic-2", fabric=load_catalogue()["F01"]
+                              .param_hash, render=load_catalogue().render.model_dump(),
+                              pose=[0.0, 0.0, 0.0, 0.4])
+    installed = synthetic._SOFTWARE
+    monkeypatch.setattr(synthetic, "_SOFTWARE", dict(installed, jaxlib="0.0.1"))
     assert sensor.key("F01", pose) != key  # another jaxlib: never served this cache's images
     assert sensor.touch_id("F01", pose) == touch  # ...but the same touch (the same noise seed)
+    monkeypatch.setattr(synthetic, "_SOFTWARE", installed)
+    assert sensor.key("F01", pose) == key
     monkeypatch.setattr(synthetic, "RENDERER_VERSION", "tart-synthetic-test")
-    assert sensor.touch_id("F01", pose) != touch
+    assert sensor.key("F01", pose) != key and sensor.touch_id("F01", pose) == touch
