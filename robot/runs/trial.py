@@ -233,7 +233,7 @@ def run_trial(
             response_time=last[1] + last[2],
         )
         outcomes.append(TrialOutcome(budget, trial, touch_records, round_records,
-                                     trajectory_id(layout, strategy.name, seeds)))
+                                     trajectory_id(layout, strategy.label, seeds)))
     return outcomes
 
 
