@@ -105,3 +105,23 @@ def test_the_command_line_builds_without_torch():
             "assert 'torch' not in [m for m in sys.modules if sys.modules[m] is not None]")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_classify_lists_the_registrys_models_and_their_needs_without_torch():
+    """``--models`` and its help come from the model registry, read without torch."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys, argparse; sys.modules['torch'] = None\n"
+            "from robot.cli import commands\n"
+            "parser = argparse.ArgumentParser(prog='tart'); sub = parser.add_subparsers()\n"
+            "commands.register(sub)\n"
+            "print(sub.choices['robot'].format_help())\n"
+            "sub.choices['robot'].parse_args(['classify', '--help'])")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env={**os.environ, "COLUMNS": "400"})
+    assert done.returncode == 0, done.stderr
+    assert ("comma-separated: inception-s, inception-ri, inception-pt (needs "
+            "--imagenet-weights), inception-tactile (needs --trunk)") in done.stdout
+    assert "or 96x128 when an Inception-v3 model is asked for" in done.stdout
