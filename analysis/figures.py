@@ -61,19 +61,21 @@ def _colours(groups: Sequence[object], colours: Mapping[str, str] | None) -> lis
 def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     """Write ``stem.png`` (150 dpi) and ``stem.pdf`` without timestamps; return the paths.
 
-    The constrained layout is computed once: for the PNG, or before it when the figure
-    was just laid out to fit its labels and has not changed since; the PDF keeps it.
-    (matplotlib would otherwise lay the figure out again for every file it saves.)
+    The constrained layout is computed once (unless the figure was laid out to fit its
+    labels and has not changed since), and both files are drawn with it: matplotlib
+    would otherwise lay the figure out again, with an extra pass over every artist,
+    for each file it saves.
     """
     stem = Path(stem)
     png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
     engine = fig.get_layout_engine()
     with matplotlib.rc_context(RC):
         try:
-            if not fig.stale:  # laid out by _fit_labels, unchanged since
-                fig.set_layout_engine(None)
-            fig.savefig(png, dpi=150, metadata={"Software": None})
+            if engine is not None and fig.stale:
+                _agg_canvas(fig)
+                engine.execute(fig)
             fig.set_layout_engine(None)
+            fig.savefig(png, dpi=150, metadata={"Software": None})
             fig.savefig(pdf, metadata={"CreationDate": None, "ModDate": None, "Producer": None,
                                        "Creator": None})
         finally:
@@ -118,11 +120,15 @@ def _category_labels(ax, positions, labels, width: int = 12, fit: bool = True) -
 
 
 def _fit_labels(fig: Figure, pending: Sequence[_Pending]) -> None:
-    """Lay ``fig`` out once (nothing rasterised) and turn overlapping category labels."""
+    """Lay ``fig`` out once (nothing drawn) and turn overlapping category labels."""
     if not pending:
         return
     _agg_canvas(fig)
-    fig.draw_without_rendering()
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)  # what drawing would do first: measures only what the layout needs
+    else:
+        fig.draw_without_rendering()
     turned = False
     for ax, positions, labels in pending:
         ticks = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]

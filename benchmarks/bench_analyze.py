@@ -1,16 +1,24 @@
-"""Time ``tart analyze`` on a study-sized synthetic record set, with and without figures.
+"""Time ``tart analyze`` with and without figures, optionally against another checkout.
 
-The set (``analysis.synthetic``): 10 participants × 32 trials with touches; the
-four strategies (Variance, Entropy, Random, YOTO) each matched to every human
-trial (same layout, the participant's touch budget) with touches and rounds;
-and a sweep of ``--seeds`` runs per strategy of the 32 design trials with 20
-rounds each. Each timing is a fresh ``python -m tart analyze`` process, so it
-includes the interpreter start and the imports, as a user sees it. The goal:
-all tables (``--no-figures``) in under 3 s.
+Each timing is a fresh ``python -m tart analyze`` process, so it includes the
+interpreter start and the imports, as a user sees it. The record set is either a
+folder given with ``--data`` (e.g. ``demo-output/data``: the demo's 80
+simulated-participant and 240 robot trials) or, by default, a study-sized
+synthetic set (:mod:`analysis.synthetic`: 10 participants × 32 trials with touches;
+Variance, Entropy, Random and YOTO each matched to every participant trial, with
+touches and rounds; a sweep of ``--seeds`` runs per strategy of the 32 design
+trials with 20 rounds each).
+
+``--baseline DIR`` times a second checkout (e.g. ``git worktree add /tmp/base
+<commit>``) on the same records in the same run, its runs interleaved with this
+checkout's, so that other work on the machine weighs on both alike; the load
+average is printed before and after. The goal (issue 23): the demo's records in at
+most 5 s with figures on a 2-core machine.
 
 Run from the repository root::
 
-    PYTHONPATH=$PWD python benchmarks/bench_analyze.py [--repeat 3] [--seeds 1]
+    PYTHONPATH=$PWD python benchmarks/bench_analyze.py [--data DIR] [--baseline DIR]
+        [--repeat 3] [--seeds 1]
 """
 
 from __future__ import annotations
@@ -26,84 +34,107 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from analysis.synthetic import write_synthetic_records  # noqa: E402
 
 
-def run(data: Path, out: Path, figures: bool) -> tuple[float, float]:
-    """Wall seconds and CPU seconds (user + system) of one ``tart analyze`` process."""
+def run(code: Path, data: Path, out: Path, figures: bool) -> tuple[float, float]:
+    """Wall seconds and CPU seconds (user + system, workers included) of one analysis."""
     cmd = [sys.executable, "-m", "tart", "analyze", str(data), "--out", str(out)]
     if not figures:
         cmd.append("--no-figures")
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env = {**os.environ, "PYTHONPATH": str(code)}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
+    subprocess.run(cmd, check=True, env=env, cwd=code, stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return wall, cpu
 
 
-def in_process(data: Path) -> dict[str, float]:
-    """Where the time of the tables goes: imports, reading, each section."""
+def in_process(data: Path, out: Path) -> dict[str, float]:
+    """Where the time of this checkout goes, in one process: imports, tables, files."""
     t0 = time.perf_counter()
-    from analysis import report as sections
-    from analysis.load import comparison_set, load_records
+    from analysis.report.page import build_report, write_report
+    from analysis.report.sections import load_sections
+
+    load_sections()
+    import pingouin  # noqa: F401  (imported by the statistics section)
+
+    import analysis.figures  # noqa: F401  (matplotlib)
 
     t1 = time.perf_counter()
-    import pingouin  # noqa: F401  (imported lazily by the statistics)
+    from analysis.load import load_records
 
+    load_records(data)
     t2 = time.perf_counter()
-    records = load_records(data)
+    report = build_report(data)
     t3 = time.perf_counter()
-    comp, conf = comparison_set(records.trials)
-    notes: list[str] = []
-    sections._accuracy_section(records, comp, conf, notes)
-    sections._touches_section(records, comp, notes)
-    sections._dwell_section(records, comp, ("yoto",), notes)
-    sections._most_touched_section(records, comp, "fractional")
-    sections._confusion_section(comp)
-    sections._learning_section(records, notes)
+    write_report(report, out / "tables-only", figures=False)
     t4 = time.perf_counter()
-    sections._stats_section(comp, notes)
+    write_report(report, out / "one-worker", figures=True, workers=1)
     t5 = time.perf_counter()
-    return {"import analysis (pandas, scipy)": t1 - t0, "import pingouin": t2 - t1,
-            "read + check records": t3 - t2, "tables except statistics": t4 - t3,
-            "statistics": t5 - t4}
+    write_report(report, out / "workers", figures=True)
+    t6 = time.perf_counter()
+    return {"imports (pandas, scipy, pingouin, matplotlib)": t1 - t0,
+            "read + check records": t2 - t1, "every table (records read again)": t3 - t2,
+            "write tables and report.html": t4 - t3, "... with figures, 1 process": t5 - t4,
+            "... with figures, forked workers": t6 - t5}
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"{one:.2f}, {five:.2f}, {fifteen:.2f}"
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=None,
+                        help="record folder to analyse (default: a synthetic set)")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="another checkout to time on the same records, interleaved")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seeds", type=int, default=1,
-                        help="sweep runs per strategy (default: %(default)s)")
+                        help="synthetic set: sweep runs per strategy (default: %(default)s)")
     args = parser.parse_args()
+    sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory() as tmp:
-        data = Path(tmp) / "data"
-        start = time.perf_counter()
-        paths = write_synthetic_records(data, participants=10, rounds=20, seeds=args.seeds)
-        made = time.perf_counter() - start
-        from protocols import read_table
+        tmp = Path(tmp)
+        data = args.data
+        if data is None:
+            from analysis.synthetic import write_synthetic_records
 
-        rows = {s: sum(len(read_table(p)) for p in paths if p.name.endswith(f"_{s}.tsv"))
-                for s in ("beh", "events", "rounds")}
-        print(f"record set: {len(paths)} files, {rows['beh']} trials, {rows['events']} "
-              f"touches, {rows['rounds']} rounds (written in {made:.1f} s)")
-        print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPU(s), load average "
-              f"{os.getloadavg()[0]:.1f} (other work on the machine inflates wall times)")
-        for figures in (False, True):
-            runs = [run(data, Path(tmp) / f"r{i}", figures) for i in range(args.repeat)]
+            data = tmp / "data"
+            start = time.perf_counter()
+            write_synthetic_records(data, participants=10, rounds=20, seeds=args.seeds)
+            print(f"synthetic record set written in {time.perf_counter() - start:.1f} s")
+        from analysis.load import load_records
+
+        records = load_records(data)
+        print(f"records {data}: {len(records.trials)} trials, {len(records.touches)} touches, "
+              f"{len(records.rounds)} rounds, "
+              f"{sum(len(v) for v in records.files.values())} files")
+        print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPU(s); load average "
+              f"{load()} before (other work on the machine inflates wall times)")
+        codes = {"this checkout": ROOT}
+        if args.baseline is not None:
+            codes = {"baseline": args.baseline.resolve(), **codes}
+        times: dict[tuple[str, bool], list[tuple[float, float]]] = {}
+        for i in range(args.repeat):
+            for figures in (False, True):
+                for name, code in codes.items():
+                    out = tmp / f"{name.replace(' ', '-')}-{figures}-{i}"
+                    times.setdefault((name, figures), []).append(run(code, data, out,
+                                                                     figures))
+        for (name, figures), runs in times.items():
             walls = [w for w, _ in runs]
-            cpus = [c for _, c in runs]
             label = "with figures" if figures else "tables only "
-            print(f"tart analyze, {label}: wall median {statistics.median(walls):.2f} s "
-                  f"(min {min(walls):.2f}, max {max(walls):.2f}); CPU median "
-                  f"{statistics.median(cpus):.2f} s; {args.repeat} runs")
-        print("tables, in one process (first run):")
-        for name, seconds in in_process(data).items():
-            print(f"  {name:32s} {seconds:6.2f} s")
+            print(f"{name:13s} {label}: wall median {statistics.median(walls):5.2f} s (min "
+                  f"{min(walls):5.2f}, max {max(walls):5.2f}); CPU median "
+                  f"{statistics.median(c for _, c in runs):5.2f} s; {len(runs)} runs")
+        print(f"load average {load()} after")
+        print("this checkout, in one process (first run):")
+        for name, seconds in in_process(data, tmp / "in-process").items():
+            print(f"  {name:48s} {seconds:6.2f} s")
     return 0
 
 

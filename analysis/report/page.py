@@ -188,14 +188,21 @@ def _save_plot(plot: Plot, folder: Path) -> int:
 
 
 def _workers(n_plots: int) -> int:
-    """Processes that draw figures side by side: one per CPU this process may use, up to 4."""
+    """Processes that draw figures side by side: one per idle CPU (this one counted), up to 4.
+
+    A CPU that other work keeps busy gives nothing to a second process but its
+    overhead (measured: on 2 cores at a load of 4, two processes took 30 % longer
+    than one), so the count is the CPUs this process may use, plus one for itself,
+    less the 1-minute load average.
+    """
     import multiprocessing
     import os
 
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(1, min(4, cpus or 1, n_plots))
+    idle = round((cpus or 1) + 1 - os.getloadavg()[0])
+    return max(1, min(4, cpus or 1, n_plots, idle))
 
 
 def _answer(work, conn) -> None:  # in a figure worker: send back the widths or the failure
@@ -214,8 +221,8 @@ def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None
 
     Figures take most of a report's time (each is laid out once and rendered twice, PNG
     and PDF), and they are independent, so ``workers`` forked processes (default: one
-    per CPU, up to 4; 1 = this process alone) take them in turn from a shared counter,
-    the heaviest (:attr:`Plot.weight`) first.
+    per idle CPU, up to 4; 1 = this process alone) take them in turn from a shared
+    counter, the heaviest (:attr:`Plot.weight`) first.
     Forked workers share the computed tables with this process: nothing is computed
     again. The files are the same whichever process draws them.
 
