@@ -3,7 +3,10 @@
 One trial (ARCHITECTURE.md, "Robot method"): touch objects 0-4 once each, train
 the learner, predict (round 0); then, round by round, let the strategy pick a
 comparison, touch it, train 10 more epochs and predict again, until the budget
-is spent. The trial's response is the last prediction.
+is spent. The trial's response is the last prediction. The steps themselves are
+:class:`robot.runs.loop.TrialLoop`'s (which the Gymnasium environment drives too);
+:func:`run_trial` lets a strategy choose each one, and :func:`trial_outcome` turns
+a loop into records.
 
 A trial's trajectory up to round ``r`` does not depend on the budget (the
 same seed draws the same poses, weights, batches and masks in the same order),
@@ -20,12 +23,11 @@ run loses at most the trial in progress.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from protocols import (
     ROUNDS,
@@ -40,29 +42,16 @@ from protocols import (
     robot_path,
     write_table,
 )
-from protocols.records import OBJECTS
-from robot.arm.interface import Arm, NoArm
+from robot.arm.interface import Arm
 from robot.core.budget import INITIAL_TOUCHES, check_budgets
 from robot.core.seeds import TrialSeeds
-from robot.model.learner import Learner, LearnerSettings
-from robot.sensors.interface import PoseLimits, Sensor, sample_pose
-from robot.strategies import Strategy, mean_entropy
+from robot.model.learner import LearnerSettings
+from robot.runs.loop import Layout, TrialLoop, round_record
+from robot.sensors.interface import PoseLimits, Sensor
+from robot.strategies import Strategy
 
-__all__ = ["Layout", "RunRecords", "TrialOutcome", "run_trial", "trajectory_id"]
-
-
-@dataclass(frozen=True)
-class Layout:
-    """One trial's layout: the reference fabric, the four comparisons, the match."""
-
-    trial: int
-    reference: str
-    comparisons: tuple[str, str, str, str]
-    match_position: int
-    design_trial: int | None = None
-
-    def fabric(self, platform: int) -> str:
-        return self.reference if platform == 0 else self.comparisons[platform - 1]
+__all__ = ["Layout", "RunRecords", "TrialOutcome", "run_trial", "trajectory_id",
+           "trial_outcome"]
 
 
 @dataclass
@@ -99,21 +88,53 @@ def trajectory_id(layout: Layout, strategy: str, seeds: TrialSeeds) -> str:
                                                seeds.sensor])[:16]
 
 
-def _round_record(agent: str, layout: Layout, round_index: int, n_touches: int,
-                  touched: int | None, probs: np.ndarray, strategy_var: np.ndarray,
-                  compute_s: float) -> RoundRecord:
-    mean = probs.mean(axis=(0, 1))
-    mean = mean / mean.sum()
-    prediction = int(np.argmax(mean)) + 1
-    return RoundRecord(
-        agent=agent, trial=layout.trial, round=round_index, n_touches=n_touches,
-        touched=touched, prediction=prediction,
-        p_1=float(mean[0]), p_2=float(mean[1]), p_3=float(mean[2]), p_4=float(mean[3]),
-        var_1=float(strategy_var[0]), var_2=float(strategy_var[1]),
-        var_3=float(strategy_var[2]), var_4=float(strategy_var[3]),
-        entropy=mean_entropy(probs), correct=int(prediction == layout.match_position),
-        compute_s=float(compute_s),
+def trial_outcome(loop: TrialLoop, *, agent: str, budget: int, strategy: str,
+                  strategy_label: str, matched_to: str | None = None) -> TrialOutcome:
+    """The records of a trial in progress (or done), cut at ``budget`` touches.
+
+    Parameters
+    ----------
+    loop : TrialLoop
+        The trial, started and stepped to at least ``budget`` touches.
+    agent : str
+        Run agent label (also the session label of the records).
+    budget : int
+        Touches kept, 5 .. ``loop.n_touches``; the response is that round's prediction.
+    strategy : str
+        The records' ``strategy`` column (the strategy's name).
+    strategy_label : str
+        What names the trajectory (:func:`trajectory_id`: the strategy's label).
+    matched_to : str, optional
+        Participant a matched run copies.
+
+    Returns
+    -------
+    TrialOutcome
+    """
+    if not INITIAL_TOUCHES <= budget <= loop.n_touches:
+        raise ValueError(f"budget {budget}: the trial has {loop.n_touches} touches "
+                         f"(at least {INITIAL_TOUCHES})")
+    layout = loop.layout
+    round_records = [round_record(agent, layout, r, loop.rounds[r])
+                     for r in range(budget - INITIAL_TOUCHES + 1)]
+    final = round_records[-1]
+    touch_records = [TouchRecord(agent=agent, session=agent, trial=layout.trial,
+                                 onset=t.onset, duration=t.duration, object=t.platform,
+                                 source="robot", force_n=t.force_n, peak_force_n=t.peak_force_n,
+                                 force_threshold_n=t.force_threshold_n, depth_mm=t.depth_mm)
+                     for t in loop.touches[:budget]]
+    last = loop.touches[budget - 1]
+    trial = TrialRecord(
+        agent=agent, agent_kind="robot", strategy=strategy, matched_to=matched_to,
+        session=agent, trial=layout.trial, design_trial=layout.design_trial,
+        reference=layout.reference, comparison_1=layout.comparisons[0],
+        comparison_2=layout.comparisons[1], comparison_3=layout.comparisons[2],
+        comparison_4=layout.comparisons[3], match_position=layout.match_position,
+        response=final.prediction, correct=final.correct, n_touches=budget,
+        response_time=last.onset + last.duration,
     )
+    return TrialOutcome(budget, trial, touch_records, round_records,
+                        trajectory_id(layout, strategy_label, loop.seeds))
 
 
 def run_trial(
@@ -163,78 +184,20 @@ def run_trial(
         round's decision latency: the strategy's choice, the model update and
         the prediction (round 0: the initial update and prediction).
     """
-    import time
-
     if len(agents) != len(budgets):
         raise ValueError("one agent label per budget")
     check_budgets(budgets)
-    arm = arm or NoArm()
-    pose_rng = seeds.pose_rng()
-    sensor.reset(seed=seeds.sensor)
     strategy.reset(seed=seeds.strategy)
-    learner = Learner(settings, seeds.learner, background=sensor.no_contact_frame)
-    top = max(budgets)
-
-    # (object, onset, duration, force at capture, peak force, threshold, depth): the last four
-    # are what a hardware arm measured (reading metadata), None for synthetic and replay touches
-    touches: list[tuple[Any, ...]] = []
-    clock = 0.0
-
-    def touch(platform: int) -> None:
-        nonlocal clock
-        pose = sample_pose(pose_rng, pose_limits, platform=platform)
-        fabric = layout.fabric(platform)
-        reading, duration = arm.touch(platform, pose, lambda: sensor.touch(fabric, pose))
-        learner.observe(platform, reading.image)
-        pressed = [reading.metadata.get(k) if reading.metadata.get("arm") else None
-                   for k in ("force_n", "peak_force_n", "force_threshold_n", "depth_mm")]
-        touches.append((platform, clock, float(duration), *pressed))
-        clock += float(duration)
-
-    for platform in OBJECTS:  # the initial phase: every object once
-        touch(platform)
-    rounds: list[tuple[int | None, np.ndarray, float]] = []  # (touched, probs, compute_s)
-    started = time.perf_counter()
-    learner.update(settings.epochs_initial)
-    probs = learner.predict()
-    rounds.append((None, probs, time.perf_counter() - started))
-    for _ in range(INITIAL_TOUCHES, top):
+    loop = TrialLoop(layout, settings=settings, sensor=sensor, seeds=seeds, arm=arm,
+                     pose_limits=pose_limits)
+    probs = loop.start()
+    for _ in range(INITIAL_TOUCHES, max(budgets)):
         started = time.perf_counter()
         choice = strategy.select(probs)
-        chosen = time.perf_counter()
-        touch(choice)
-        resumed = time.perf_counter()
-        learner.update(settings.epochs_per_round)
-        probs = learner.predict()
-        rounds.append((choice, probs, (chosen - started) + (time.perf_counter() - resumed)))
-
-    outcomes = []
-    for agent, budget in zip(agents, budgets, strict=True):
-        round_records = [
-            _round_record(agent, layout, r, INITIAL_TOUCHES + r, rounds[r][0], rounds[r][1],
-                          rounds[r][1].var(axis=0).mean(axis=0), rounds[r][2])
-            for r in range(budget - INITIAL_TOUCHES + 1)
-        ]
-        final = round_records[-1]
-        touch_records = [TouchRecord(agent=agent, session=agent, trial=layout.trial,
-                                     onset=onset, duration=duration, object=obj,
-                                     source="robot", force_n=force, peak_force_n=peak,
-                                     force_threshold_n=threshold, depth_mm=depth)
-                         for obj, onset, duration, force, peak, threshold, depth
-                         in touches[:budget]]
-        last = touches[budget - 1]
-        trial = TrialRecord(
-            agent=agent, agent_kind="robot", strategy=strategy.name, matched_to=matched_to,
-            session=agent, trial=layout.trial, design_trial=layout.design_trial,
-            reference=layout.reference, comparison_1=layout.comparisons[0],
-            comparison_2=layout.comparisons[1], comparison_3=layout.comparisons[2],
-            comparison_4=layout.comparisons[3], match_position=layout.match_position,
-            response=final.prediction, correct=final.correct, n_touches=budget,
-            response_time=last[1] + last[2],
-        )
-        outcomes.append(TrialOutcome(budget, trial, touch_records, round_records,
-                                     trajectory_id(layout, strategy.label, seeds)))
-    return outcomes
+        probs = loop.step(choice, decision_s=time.perf_counter() - started)
+    return [trial_outcome(loop, agent=agent, budget=budget, strategy=strategy.name,
+                          strategy_label=strategy.label, matched_to=matched_to)
+            for agent, budget in zip(agents, budgets, strict=True)]
 
 
 class RunRecords:
