@@ -1,1 +1,0 @@
-"""Summaries of the robot's rounds records (one row per trial and round)."""
