@@ -675,8 +675,11 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
     if options.replay is not None:
         from robot.sensors.replay import ReplaySensor
 
-        sensor = ReplaySensor(options.replay,
-                              min_samples=settings.train_per_fabric + settings.val_per_fabric)
+        try:
+            sensor = ReplaySensor(options.replay, min_samples=settings.train_per_fabric
+                                  + settings.val_per_fabric)
+        except TartError as exc:
+            raise TartError(f"--replay: {exc}") from None
         fabrics = list(options.fabrics or sensor.fabrics)
         unknown = [f for f in fabrics if f not in sensor.fabrics]
         if unknown:

@@ -277,6 +277,18 @@ def test_inception_pt_without_its_weights_is_refused_at_once(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_classify_names_a_replay_folder_without_recordings(tmp_path, capsys):
+    from tart.cli import main
+
+    (tmp_path / "lab").mkdir()
+    out = tmp_path / "data"
+    assert main(["robot", "classify", "--out", str(out), "--replay", str(tmp_path / "lab"),
+                 *SMALL]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"tart: error: --replay: {tmp_path / 'lab'}: ")
+    assert not out.exists()
+
+
 def test_classify_refuses_a_file_as_its_data_folder(tmp_path, capsys):
     from tart.cli import main
 

@@ -304,6 +304,20 @@ def test_pretrain_refuses_a_missing_replay_folder_before_rendering_a_fabric(tmp_
     assert "rendering" not in captured.out and not out.exists()
 
 
+def test_pretrain_reads_the_recordings_before_rendering_and_names_a_bad_data_set(tmp_path,
+                                                                                capsys):
+    from tart.cli import main
+
+    (tmp_path / "lab").mkdir()  # a folder, but no recordings in it
+    out = tmp_path / "trunk.pt"
+    assert main(["robot", "pretrain", "--out", str(out), "--replay", str(tmp_path / "lab"),
+                 "--no-progress"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.startswith(f"tart: error: --replay: {tmp_path / 'lab'}: no images match")
+    assert len(captured.err.splitlines()) == 1
+    assert "rendering" not in captured.out and not out.exists()
+
+
 def test_pretrain_refuses_a_folder_as_its_output_file(tmp_path, capsys):
     from tart.cli import main
 
