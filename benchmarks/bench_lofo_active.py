@@ -56,6 +56,8 @@ from robot.training.probe import fabric_jackknife_se
 
 FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", "reference",
           "comparisons", "round0_s", "round_s", "seconds"]
+REFERENCE_FIELDS = [*FIELDS, "reference_touches"]
+"""The fields with ``--reference-touches``: the touches of object 0 within each budget."""
 
 
 def settings_for(representation: str, family: str, trunks: Path) -> LearnerSettings:
@@ -84,6 +86,7 @@ def one_trial(folder: str, settings: LearnerSettings, layout: Layout, strategy: 
     sensor = _SENSORS.setdefault(folder, ReplaySensor(folder))
     result = play(layout, strategy, budgets, settings, sensor, seed)
     later = result.pop("later_s")
+    result.setdefault("reference_touches", [1] * len(budgets))
     return dict(result, round_s=float(np.median(later)) if later else 0.0)
 
 
@@ -126,7 +129,10 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--families", default=",".join(FAMILIES))
     parser.add_argument("--representations", default="random,tactile,filterbank")
-    parser.add_argument("--strategies", default="yoto,random,variance,entropy,toptwo")
+    parser.add_argument("--strategies", default="yoto,random,variance,entropy,toptwo",
+                        help="names, or name:key=value;... (e.g. eig:reference=choose)")
+    parser.add_argument("--reference-touches", action="store_true",
+                        help="add a reference_touches column (a new table: its header differs)")
     parser.add_argument("--budgets", default="9,15", help="budgets of the active strategies")
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--block", type=int, default=10, help="trials per cell per round")
@@ -162,13 +168,15 @@ def main() -> None:
     def record(job: tuple, result: dict) -> None:
         family, rep, strategy, layout, _ = job
         trial_budgets = [5] if strategy == "yoto" else budgets
-        append_rows(table, FIELDS, [
+        fields = REFERENCE_FIELDS if args.reference_touches else FIELDS
+        append_rows(table, fields, [{k: row[k] for k in fields} for row in [
             {"family": family, "representation": rep, "strategy": strategy,
              "trial": layout.trial, "budget": b, "correct": c, "reference": layout.reference,
              "comparisons": ",".join(layout.comparisons),
              "round0_s": round(result["round0_s"], 3), "round_s": round(result["round_s"], 3),
-             "seconds": round(result["seconds"], 2)}
-            for b, c in zip(trial_budgets, result["correct"], strict=True)])
+             "seconds": round(result["seconds"], 2), "reference_touches": n_ref}
+            for b, c, n_ref in zip(trial_budgets, result["correct"],
+                                   result["reference_touches"], strict=True)]])
 
     def submit_args(job: tuple) -> tuple:
         family, _, strategy, layout, settings = job

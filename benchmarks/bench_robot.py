@@ -1,6 +1,7 @@
 """Robot round latency, trial wall time and peak memory: default vs the paper's configuration.
 
-Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3]
+Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3] [--strategy variance]
+          [--paper-steps 3]
 
 Head-mode configurations (the protocol default, whose trunk is the packaged
 ``tactile-v1``; the random trunk it replaced; the filter bank): full trials to
@@ -10,7 +11,9 @@ MC prediction), all in one run so their ratios are comparable. Paper configurati
 all layers trained, 240x320, 10 rotations, 10 epochs per round): too slow to
 run whole, so one round's cost is *measured over a few training steps* at the
 training-set sizes of rounds 0, 10 and 20 and extrapolated to 10 epochs
-(labelled "extrapolated").
+(labelled "extrapolated"; ``--paper-steps 0`` skips it). ``--strategy`` times another
+strategy (``name`` or ``name:key=value``, e.g. ``eig:reference=choose``, whose reference
+touches add 10 reference copies each to every later prediction).
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import time
 import numpy as np
 import torch
 
+from benchmarks._trials import strategy_spec
 from robot.core.seeds import trial_seeds
 from robot.model.learner import Learner, LearnerSettings
 from robot.runs.plan import random_layouts
@@ -45,23 +49,27 @@ CONFIGURATIONS = {
 """The head-mode configurations timed round by round (the protocol default first)."""
 
 
-def default_rounds(trials: int, name: str = "default") -> dict[int, float]:
-    """Median decision latency (``compute_s``) at rounds 0, 10 and 20 of full trials."""
+def default_rounds(trials: int, name: str = "default",
+                   strategy: str = "variance") -> dict[int, float]:
+    """Median decision latency (``compute_s``) at rounds 0, 10, 15 and 20 of full trials."""
     sensor = make_sensor("synthetic")
     settings = CONFIGURATIONS[name]
-    rows: dict[int, list[float]] = {0: [], 10: [], 20: []}
+    rows: dict[int, list[float]] = {0: [], 10: [], 15: [], 20: []}
+    reference_touches = []
     walls = []
     for layout in random_layouts(HARD8, trials, 3):
         start = time.perf_counter()
-        outcome = run_trial(layout, strategy=make_strategy("variance"), budgets=[25],
+        outcome = run_trial(layout, strategy=make_strategy(strategy_spec(strategy)),
+                            budgets=[25],
                             settings=settings, sensor=sensor,
                             seeds=trial_seeds(0, 0, None, layout.trial), agents=["bench"])[0]
         walls.append(time.perf_counter() - start)
+        reference_touches.append(sum(t.object == 0 for t in outcome.touches))
         for r in rows:
             rows[r].append(outcome.rounds[r].compute_s)
     weights = settings.weights or "random"
-    print(f"{name} ({settings.name}, trunk {weights}; {trials} trials of 25 touches, variance, "
-          "measured):")
+    print(f"{name} ({settings.name}, trunk {weights}; {trials} trials of 25 touches, "
+          f"{strategy}, measured; reference touches per trial: {reference_touches}):")
     print("| round | median latency (s) | max (s) |")
     print("| --- | --- | --- |")
     for r, values in rows.items():
@@ -114,11 +122,15 @@ def main() -> None:
     parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
                         help="head-mode configurations to time: " + ", ".join(CONFIGURATIONS))
     parser.add_argument("--threads", type=int, default=2, help="torch threads (2: the target)")
+    parser.add_argument("--strategy", default="variance",
+                        help="the strategy timed: name or name:key=value (eig:reference=choose)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch threads: {torch.get_num_threads()}")
     names = args.configurations.split(",")
-    fast = {name: default_rounds(args.trials, name) for name in names}[names[0]]
+    fast = {name: default_rounds(args.trials, name, args.strategy) for name in names}[names[0]]
+    if args.paper_steps < 1:
+        return
     slow = paper_rounds(args.paper_steps)
     print(f"| round | {names[0]} (s) | paper (s, extrapolated) | speed-up |")
     print("| --- | --- | --- | --- |")

@@ -1,7 +1,8 @@
 """The leave-one-family-out table: ``bench_lofo_active.py``'s trials as one wide table.
 
 Run:  PYTHONPATH=. python benchmarks/lofo_table.py TRIALS.tsv [TRIALS.tsv ...]
-          [--trials N] [--representations random,tactile,paper]
+          [--trials N] [--representations random,tactile,paper] [--paired-with random]
+          [--out SUMMARY.tsv]
 
 One row per held-out family and representation, one column per strategy and budget
 (YOTO at 5, the others at each budget found), each cell the accuracy with its
@@ -10,6 +11,12 @@ where the cells of the table differ in size, the trial count. ``--trials N`` kee
 first N layouts of every cell, so representations run on fewer layouts (the paper's
 configuration) are compared on the same trials. The last rows are the mean over
 families with the SE over families (the families are the independent samples).
+
+``--paired-with random`` adds, per representation and budget, the exact McNemar test of
+every strategy against that one over the layouts both played (all families pooled; the
+strategies meet the same layouts with the same seeds, so the trials are paired), and
+names the strategy with the highest mean over families (chosen after the fact: its p is
+not corrected for the choice). ``--out`` writes the cells (and the tests) as TSV.
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ import pandas as pd
 
 from robot.training.probe import fabric_jackknife_se
 
-STRATEGIES = ("yoto", "variance", "entropy", "random", "toptwo")
+STRATEGIES = ("yoto", "variance", "entropy", "random", "toptwo", "eig", "eig:reference=choose")
 FAMILY_ORDER = ("woven", "knit", "pile", "nonwoven", "mesh")
 KEY = ["family", "representation", "strategy", "trial", "budget"]
 
@@ -34,15 +41,57 @@ def read_trials(paths: list[Path]) -> pd.DataFrame:
 
 
 def cells(trials: pd.DataFrame) -> pd.DataFrame:
-    """Accuracy, jackknife SE and count per family, representation, strategy and budget."""
+    """Accuracy, jackknife SE and count per family, representation, strategy and budget
+    (and the mean touches of the reference, where the trials record them)."""
     out = []
     for (family, rep, strategy, budget), g in trials.groupby(
             ["family", "representation", "strategy", "budget"]):
         fabrics = [set(c.split(",")) for c in g["comparisons"]]
         se = fabric_jackknife_se(g["correct"].to_numpy(), fabrics) if len(g) > 1 else np.nan
-        out.append({"family": family, "representation": rep, "strategy": strategy,
-                    "budget": int(budget), "trials": len(g),
-                    "accuracy": float(g["correct"].mean()), "se": float(se)})
+        row = {"family": family, "representation": rep, "strategy": strategy,
+               "budget": int(budget), "trials": len(g),
+               "accuracy": float(g["correct"].mean()), "se": float(se)}
+        if "reference_touches" in g:
+            row["reference_touches"] = float(g["reference_touches"].mean())
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
+    """Discordant pairs (``a`` right and ``b`` wrong, the reverse) and the exact two-sided
+    McNemar p: the binomial test of the first count among the discordant pairs at 1/2.
+
+    >>> mcnemar_exact(np.array([1, 1, 1, 0]), np.array([0, 0, 1, 0]))  # 2 vs 0: p = 2 / 4
+    (2, 0, 0.5)
+    """
+    from scipy.stats import binomtest
+
+    wins, losses = int(np.sum((a == 1) & (b == 0))), int(np.sum((a == 0) & (b == 1)))
+    p = binomtest(wins, wins + losses, 0.5).pvalue if wins + losses else 1.0
+    return wins, losses, float(p)
+
+
+def paired_tests(trials: pd.DataFrame, summary: pd.DataFrame, against: str) -> pd.DataFrame:
+    """McNemar (exact) of every strategy against ``against`` per representation and budget,
+    over the layouts (family, trial) both played, all families pooled."""
+    out = []
+    for (rep, budget), g in trials.groupby(["representation", "budget"]):
+        wide = g.pivot_table(index=["family", "trial"], columns="strategy", values="correct")
+        if against not in wide:
+            continue
+        means = summary[(summary["representation"] == rep) & (summary["budget"] == budget)
+                        ].groupby("strategy")["accuracy"].mean()
+        others = [s for s in wide.columns if s != against]
+        best = max(others, key=lambda s: means.get(s, -1.0)) if others else None
+        for strategy in others:
+            both = wide[[strategy, against]].dropna()
+            wins, losses, p = mcnemar_exact(both[strategy].to_numpy(), both[against].to_numpy())
+            out.append({"representation": rep, "budget": int(budget), "strategy": strategy,
+                        "against": against, "layouts": len(both),
+                        "accuracy": float(both[strategy].mean()),
+                        "accuracy_against": float(both[against].mean()),
+                        "wins": wins, "losses": losses, "p_mcnemar": p,
+                        "best": strategy == best})
     return pd.DataFrame(out)
 
 
@@ -86,6 +135,8 @@ def main() -> None:
     parser.add_argument("trials_files", nargs="+", type=Path)
     parser.add_argument("--trials", type=int, help="keep the first N layouts of every cell")
     parser.add_argument("--representations", help="rows to show, in order (default: all)")
+    parser.add_argument("--paired-with", help="strategy every other is tested against (McNemar)")
+    parser.add_argument("--out", type=Path, help="write the cells (and tests) here as TSV")
     args = parser.parse_args()
     trials = read_trials(args.trials_files)
     if args.trials:
@@ -97,6 +148,31 @@ def main() -> None:
     counts = sorted(summary["trials"].unique())
     print(f"\ntrials per cell: {', '.join(map(str, counts))}; families: "
           f"{summary['family'].nunique()}")
+    if "reference_touches" in summary:
+        touched = summary.dropna(subset=["reference_touches"]).groupby(
+            ["representation", "strategy", "budget"])["reference_touches"].mean()
+        print("\nmean touches of the reference (the initial one included), mean of families:")
+        for (rep, strategy, budget), value in touched.items():
+            print(f"  {rep} {strategy} @{budget}: {value:.2f}")
+    tests = pd.DataFrame()
+    if args.paired_with:
+        tests = paired_tests(trials[trials["representation"].isin(reps)], summary,
+                             args.paired_with)
+        print(f"\npaired against {args.paired_with} (exact McNemar, all families pooled; "
+              "* = highest mean over families, chosen after the fact):")
+        print("| representation | budget | strategy | layouts | accuracy | "
+              f"{args.paired_with} | wins / losses | p |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        for t in tests.itertuples():
+            print(f"| {t.representation} | {t.budget} | {t.strategy}{' *' if t.best else ''} | "
+                  f"{t.layouts} | {t.accuracy:.3f} | {t.accuracy_against:.3f} | "
+                  f"{t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        summary.to_csv(args.out, sep="\t", index=False, float_format="%.4f")
+        if len(tests):
+            tests.to_csv(args.out.with_name(args.out.stem + "-mcnemar.tsv"), sep="\t",
+                         index=False, float_format="%.4g")
 
 
 if __name__ == "__main__":

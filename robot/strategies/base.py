@@ -37,15 +37,16 @@ import math
 import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, model_serializer, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_serializer, model_validator
 
 from protocols.errors import TartError
 
 __all__ = [
     "STRATEGIES",
+    "ReferenceParams",
     "Strategy",
     "StrategyParams",
     "StrategySpec",
@@ -87,8 +88,24 @@ class StrategyParams(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class ReferenceParams(StrategyParams):
+    """The parameter of a strategy that may touch the reference again (subclass it to add more).
+
+    ``once`` (default): the reference is touched once, in the initial phase, as in
+    the paper; ``select`` returns a comparison 1-4. ``choose``: ``select`` may
+    return 0, a reference touch, which counts against the budget like any touch,
+    adds a reference sample (the prediction averages over every reference sample)
+    and is recorded as a touch of object 0.
+    """
+
+    reference: Literal["once", "choose"] = Field(
+        "once", description="Touch the reference once (the paper) or let the strategy "
+                            "choose it again")
+
+
 class Strategy(ABC):
-    """Choose the next comparison platform (1-4) from MC-dropout predictions.
+    """Choose the next platform from MC-dropout predictions: a comparison (1-4), or, for a
+    strategy with ``reference: choose`` (:class:`ReferenceParams`), the reference (0).
 
     Subclasses set :attr:`name` and override :meth:`score`; :meth:`select`
     takes its argmax (ties go to the lowest platform). A strategy with
@@ -119,6 +136,11 @@ class Strategy(ABC):
         defaults: what tells two settings of one strategy apart (run labels, trajectories)."""
         return _label(self.name, _changed(self.params))
 
+    @property
+    def chooses_reference(self) -> bool:
+        """Whether :meth:`select` may return 0, a reference touch (``reference: choose``)."""
+        return getattr(self.params, "reference", "once") == "choose"
+
     def reset(self, *, seed: int | None = None) -> None:
         """Start a trial; reseed the strategy's own generator."""
         self.np_random = np.random.default_rng(seed)
@@ -128,7 +150,7 @@ class Strategy(ABC):
         """Scores of platforms 1-4: ``[n_mc, n_ref, 4]`` → ``[4]`` (higher = touch)."""
 
     def select(self, probs: np.ndarray) -> int:
-        """The platform (1-4) to touch next."""
+        """The platform to touch next: 1-4, or 0 where the strategy chooses the reference."""
         return int(np.argmax(self.score(probs))) + 1
 
 

@@ -107,13 +107,16 @@ def test_the_registry_holds_one_module_per_strategy_in_report_order():
     import robot.strategies
 
     modules = sorted(m.name for m in pkgutil.iter_modules(robot.strategies.__path__))
-    assert modules == ["base", "entropy", "random_choice", "toptwo", "variance", "yoto"]
-    # the paper's four in its order (Table I), then this suite's TopTwo
-    assert strategy_names() == ("variance", "entropy", "random", "yoto", "toptwo")
+    assert {"base", "entropy", "information", "random_choice", "toptwo", "variance",
+            "yoto"} <= set(modules)
+    # the paper's four in its order (Table I), then this suite's TopTwo and EIG (a strategy
+    # added later comes after them)
+    assert strategy_names()[:6] == ("variance", "entropy", "random", "yoto", "toptwo", "eig")
     assert default_strategies() == ["variance", "entropy", "random", "yoto"]
-    assert {name: cls.__module__.rpartition(".")[2] for name, cls in STRATEGIES.items()} == {
+    assert {name: cls.__module__.rpartition(".")[2] for name, cls in STRATEGIES.items()
+            if name in strategy_names()[:6]} == {
         "variance": "variance", "entropy": "entropy", "random": "random_choice",
-        "yoto": "yoto", "toptwo": "toptwo"}
+        "yoto": "yoto", "toptwo": "toptwo", "eig": "information"}
 
 
 def test_a_spec_keeps_only_parameters_that_differ_from_the_defaults():
@@ -133,7 +136,8 @@ def test_a_spec_keeps_only_parameters_that_differ_from_the_defaults():
 
 
 @pytest.mark.parametrize("spec,message", [
-    ("greedy", "unknown strategy 'greedy' (one of variance, entropy, random, yoto, toptwo)"),
+    ("greedy", "unknown strategy 'greedy' (one of variance, entropy, random, yoto, toptwo, "
+                "eig"),
     ({"name": "toptwo", "beta": 1.5}, "beta: Input should be less than or equal to 1"),
     ({"name": "toptwo", "gamma": 1}, "gamma: Extra inputs are not permitted"),
     ({"name": "variance", "beta": 0.5}, "beta: Extra inputs are not permitted"),
