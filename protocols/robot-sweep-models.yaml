@@ -18,6 +18,9 @@ set:
   strategies: [variance, entropy, random, yoto]
   budgets: [25]
   model.train_layers: all
+  # Inception-v3 needs at least 75x75 (robot/model/registry.py); all three cells share
+  # one input so they meet the same images
+  model.input_size: [96, 128]
 cells:
   - name: Inception-PT
     label: pt
