@@ -129,17 +129,14 @@ def test_a_sweep_on_local_ray_from_an_empty_cache_writes_the_same_records(
 
 # ----------------------------------------------------------------------------- tart demo
 
-def _demo(folder: Path, workers: int, touches: Path) -> dict:
+def _demo(folder: Path, workers: int) -> dict:
     """``tart demo`` at its smallest into ``folder/demo`` (moved aside afterwards, so that
-    both runs write the same paths into their provenance), from a cache holding only
-    the fabric-similarity touches; its records."""
+    both runs write the same paths into their provenance), from an empty cache."""
     import shutil
 
     from tart.cli import main
 
-    shutil.rmtree(folder / "cache", ignore_errors=True)
-    shutil.copytree(touches, folder / "cache")
-    with environment(TART_CACHE_DIR=str(folder / "cache")):
+    with environment(TART_CACHE_DIR=str(folder / f"cache-{workers}")):
         code = main(["demo", "--out", str(folder / "demo"), "--participants", "1",
                      "--trials", "1", "--workers", str(workers), "--no-progress"])
     assert code == 0
@@ -149,19 +146,25 @@ def _demo(folder: Path, workers: int, touches: Path) -> dict:
 
 
 def test_tart_demo_in_worker_processes_writes_the_records_of_one_worker(tmp_path, monkeypatch):
-    from robot.sensors.synthetic import SyntheticSensor
-    from robot.survey.difficulty import measure_difficulty
+    from robot.survey import difficulty
     from tart import pipeline
 
-    monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)  # not under test
-    # the demo's step 2 (96 touches in this process) rendered once for both runs; every
-    # robot trial's touch is rendered afresh by each run, in its workers or in this process
-    measure_difficulty(SyntheticSensor(cache_dir=tmp_path / "similarity"),
-                       pipeline.DEMO_FABRICS, touches=12, seed=7)
-    alone = _demo(tmp_path, 1, tmp_path / "similarity")
+    # not under test, and the most of the demo's time: the report, and step 2's 12 touches
+    # of each fabric (3 make the same similarity table in both runs all the same)
+    monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)
+    measure = difficulty.measure_difficulty
+    monkeypatch.setattr(difficulty, "measure_difficulty",
+                        lambda sensor, fabrics, **kw: measure(sensor, fabrics, **{**kw,
+                                                                                "touches": 3}))
+    # the demo's model (the packaged trunk, frozen) with the fewest epochs and samples
+    monkeypatch.setattr(pipeline, "_PROTOCOL", pipeline._PROTOCOL + (
+        "  rotations: 2\n  reference_copies: 2\n  mc_samples: 3\n  epochs_initial: 1\n"
+        "  epochs_per_round: 1\n"))
+    alone = _demo(tmp_path, 1)
     # one robot run per strategy (variance, random, yoto), 3 tables each
     assert sum(key.startswith("robot/") and key.endswith(".tsv") for key in alone) == 3 * 3
-    assert _demo(tmp_path, 2, tmp_path / "similarity") == alone
+    assert _demo(tmp_path, 2) == alone
+    assert cache_images(tmp_path / "cache-2") == cache_images(tmp_path / "cache-1")
 
 
 # ----------------------------------------------------------------------------- pretrain
