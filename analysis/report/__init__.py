@@ -6,6 +6,8 @@
   reads, and the registry.
 - :mod:`analysis.report.page` — :func:`build_report`, :func:`write_report` and
   :func:`analyze` (``analysis.analyze``), with the Jinja2 template ``report.html.j2``.
+- :mod:`analysis.report.drawing` — the figures' PNG and PDF files, drawn by forked workers
+  when CPUs are idle.
 - :mod:`analysis.report.tables` — number formats and the CSV, Markdown and LaTeX files.
 """
 
