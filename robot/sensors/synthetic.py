@@ -37,6 +37,7 @@ Examples
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -134,6 +135,45 @@ def render_software() -> dict[str, str]:
 _SOFTWARE = render_software()
 
 
+def compilation_cache_dir() -> Path | None:
+    """Where XLA's compiled render programs are kept between processes, or ``None``.
+
+    ``TART_XLA_CACHE_DIR`` names the folder (``off`` keeps none); by default
+    ``$XDG_CACHE_HOME/tart/xla`` (``~/.cache/tart/xla``). Every process that
+    renders (the driver, each pool or Ray worker, each test) otherwise compiles
+    taxim's programs anew: about 13 s of a 25 s start on a loaded 2-core machine.
+    This is jax's own persistent compilation cache, keyed by the program, the
+    compiler options and the jax/jaxlib versions: a cached program is the same
+    executable, so its images are the same bits (checked by
+    ``tests/robot/test_synthetic.py``). It is not the touch cache: it holds no
+    images, and an empty touch cache still renders every touch.
+    """
+    setting = os.environ.get("TART_XLA_CACHE_DIR", "").strip()
+    if setting.lower() in ("off", "none", "0"):
+        return None
+    if setting:
+        return Path(setting)
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "tart" / "xla"
+
+
+def _use_compilation_cache() -> None:
+    import jax
+
+    if jax.config.jax_compilation_cache_dir:  # set by the caller: theirs stands
+        return
+    folder = compilation_cache_dir()
+    if folder is None:
+        return
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:  # a read-only home: compile in memory, as before
+        return
+    jax.config.update("jax_compilation_cache_dir", str(folder))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+
+
 def _taxim() -> Any:
     """The shared taxim renderer (built once per process: it loads ~75 MB of calibration)."""
     global _TAXIM
@@ -143,6 +183,7 @@ def _taxim() -> Any:
         except ImportError as exc:  # pragma: no cover - depends on the install
             raise SensorError("the synthetic sensor needs taxim and jax: "
                               "pip install 'tart-suite[sim]'") from exc
+        _use_compilation_cache()  # before taxim's set-up, which compiles too
         # taxim's gradients are in pixels of its 640x480 calibration; at 320x240
         # one output pixel spans 2 * pixmm, so pixmm = MM_PER_PX / 2.
         with warnings.catch_warnings():  # taxim 1.4 passes device= to jax.jit (deprecated)

@@ -209,14 +209,18 @@ np.save(sys.argv[1], np.stack(images))
 def test_a_process_on_one_cpu_renders_the_same_images(eight_in_a_batch, tmp_path):
     # issue 27: with XLA's threads following the CPUs (a Ray worker, a pinned job), the
     # batch above gave F06 another image on one CPU than on two
+    # and XLA's compiled programs, kept on disk between processes (an empty folder: the
+    # first process compiles and writes them, the second loads them), give the same bits
     root = Path(__file__).resolve().parents[2]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+    env = dict(os.environ, TART_XLA_CACHE_DIR=str(tmp_path / "xla"), PYTHONPATH=os.pathsep.join(
         p for p in (str(root), os.environ.get("PYTHONPATH")) if p))
-    subprocess.run([sys.executable, "-c", _ONE_CPU, str(tmp_path / "one.npy")], check=True,
-                   env=env, cwd=root, timeout=600)
-    one_cpu = np.load(tmp_path / "one.npy")
-    for (fabric, _), a, b in zip(_eight_touches(), one_cpu, eight_in_a_batch, strict=True):
-        assert a.tobytes() == b.tobytes(), fabric
+    for run in ("compiled", "loaded"):
+        subprocess.run([sys.executable, "-c", _ONE_CPU, str(tmp_path / f"{run}.npy")],
+                       check=True, env=env, cwd=root, timeout=600)
+        assert any((tmp_path / "xla").iterdir())
+        one_cpu = np.load(tmp_path / f"{run}.npy")
+        for (fabric, _), a, b in zip(_eight_touches(), one_cpu, eight_in_a_batch, strict=True):
+            assert a.tobytes() == b.tobytes(), (run, fabric)
 
 
 def test_the_cache_key_names_the_renderer_and_the_libraries_that_render(monkeypatch):
