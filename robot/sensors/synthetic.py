@@ -40,6 +40,7 @@ import math
 import os
 import warnings
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -285,14 +286,35 @@ def render_touches(
     """Render ``(params, pose, noise_seed)`` touches, one by one through one program.
 
     Every image is byte-identical to what :func:`render_touch` gives for the same
-    touch, in any process (see :func:`_program` for why there is no batching).
+    touch, in any process (see :func:`_program` for why there is no batching). Touches
+    are independent, so several are rendered side by side on threads, one per CPU
+    this process may use (:func:`render_threads`): the single-threaded program and
+    numpy release the GIL, and no touch's bits depend on which thread drew it.
     """
-    images: list[np.ndarray] = []
-    for params, pose, seed in touches:
+    def one(touch: tuple[AnyFabric, TouchPose, int]) -> np.ndarray:
+        params, pose, seed = touch
         image = _render_float(_pressed_height(params, pose), shadow)
-        images.append(_sensor_noise(image, noise_sd=noise_sd, gain_jitter=gain_jitter,
-                                    noise_seed=seed))
-    return images
+        return _sensor_noise(image, noise_sd=noise_sd, gain_jitter=gain_jitter, noise_seed=seed)
+
+    threads = min(len(touches), render_threads())
+    if threads <= 1:
+        return [one(touch) for touch in touches]
+    _program(shadow)  # compile once, before the threads share it
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(one, touches))
+
+
+def render_threads() -> int:
+    """Threads a batch of touches is rendered on: the CPUs this process may use.
+
+    A trial renders one touch at a time (one thread); a batch (a touch set for
+    pretraining, the difficulty survey, a contact sheet) uses them all. A pool or
+    Ray worker pinned to one CPU therefore renders on one.
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
 
 
 def render_touch(params: AnyFabric, pose: TouchPose, *, noise_sd: float = 1.5,
