@@ -137,7 +137,8 @@ def test_sections_register_themselves_in_order():
     titles = [s.title for s in load_sections()]
     assert titles == ["Accuracy", "Touches", "Dwell distributions and Jensen–Shannon distances",
                       "Most-touched object", "Confusion over fabrics", "Press forces",
-                      "Learning curves", "Supervised classification (the paper's Fig. 2)",
+                      "Learning curves", "Entropy over rounds (the paper's Fig. 4)",
+                      "Supervised classification (the paper's Fig. 2)",
                       "Statistics"]
 
 

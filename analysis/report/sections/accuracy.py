@@ -12,6 +12,27 @@ from analysis.report.items import Context, Plot, Table, figures, mean_sd, sectio
 from analysis.report.tables import fmt_number, fmt_p, fmt_percent
 
 
+def pooled_trial_sd(n_correct: pd.Series, n_trials: pd.Series) -> pd.Series:
+    """SD (ddof = 1) of the 0/1 outcomes of the pooled trials, as the paper's Table I ± reads.
+
+    Examples
+    --------
+    >>> float(pooled_trial_sd(pd.Series([16]), pd.Series([32])).round(4).iloc[0])
+    0.508
+    """
+    n = n_trials.astype("float64")
+    p = n_correct.astype("float64") / n
+    return (p * (1 - p) * n / (n - 1)).where(n > 1) ** 0.5
+
+
+def table1_cell(row) -> str:
+    """A Table I cell: pooled share ± SD over trials, then mean ± SD over runs, labelled."""
+    runs = "n/a" if pd.isna(row.sd) else fmt_percent(row.sd)
+    return (f"{mean_sd(row.pooled, row.sd_trials)} (SD over {row.n_trials} trials); "
+            f"{fmt_percent(row.mean)} ± {runs} (SD over {row.n_units} "
+            f"run{'s' if row.n_units != 1 else ''})")
+
+
 def _interval(low: pd.Series, high: pd.Series) -> list[str]:
     return [f"{fmt_percent(a)} – {fmt_percent(b)}" for a, b in zip(low, high, strict=True)]
 
@@ -52,11 +73,12 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
         ctx.notes.append("No robot trials: Table I (configurations × strategies) is left out.")
     else:
         acc1 = accuracy(sweep, group=["configuration", "group"], order=ctx.order)
+        acc1["sd_trials"] = pooled_trial_sd(acc1["n_correct"], acc1["n_trials"])
         strategies = ctx.groups(acc1["group"])
         confs = sorted(acc1["configuration"].astype(str).unique())
-        cells = {(c, g): mean_sd(m, s) for c, g, m, s in zip(
-            acc1["configuration"].astype(str), acc1["group"].astype(str), acc1["mean"],
-            acc1["sd"], strict=True)}
+        cells = {(c, g): table1_cell(row) for c, g, row in zip(
+            acc1["configuration"].astype(str), acc1["group"].astype(str),
+            acc1.itertuples(index=False), strict=True)}
         table1 = pd.DataFrame([[cells.get((c, g), "–") for g in strategies] for c in confs],
                               index=confs, columns=titles(strategies))
         table1.index.name = "Configuration"
@@ -64,9 +86,13 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
                  sweep["matched_to"].isna().all() else "all robot trials (all are matched)")
         yield Table(
             "table1_configurations", "Table I — accuracy per configuration and strategy",
-            "Mean ± SD across agents (robot runs) of each run's share of correct trials, "
-            f"over the {which}, grouped by the configuration named in each run's trials "
-            "sidecar ('default' when it names none).", acc1, table1, index=True)
+            "First line, as the paper's Table I prints it: the share of correct trials over "
+            "the pooled single trials ± the SD over those trials (ddof = 1, sqrt(p(1 − p) "
+            "n / (n − 1))). Second line: the mean ± SD across agents (robot runs, e.g. a "
+            "sweep's repetitions) of each run's share of correct trials (SD n/a for one run). "
+            f"Over the {which}, grouped by the configuration named in each run's trials "
+            "sidecar ('default' when it names none); the CSV's sd_trials is the first SD, sd "
+            "the second.", acc1, table1, index=True)
 
     yield Table(
         "accuracy_groups", "Accuracy per group, in full",
