@@ -4,6 +4,7 @@ Run:  PYTHONPATH=. python benchmarks/bench_gym_policy.py train [--minutes 12]
       PYTHONPATH=. python benchmarks/bench_gym_policy.py evaluate [--trials 100]
           [--families pile,nonwoven] [--workers 2]
       PYTHONPATH=. python benchmarks/bench_gym_policy.py table
+      PYTHONPATH=. python benchmarks/bench_gym_policy.py js [--participants 3]
 
 1. ``train``: a replay data set of 10 synthetic fabrics of the woven, knit and mesh
    structures (``woven, jersey, rib, interlock, leno``, two each, seed 0, 24 touches each)
@@ -125,8 +126,13 @@ def train(minutes: float, seed: int) -> None:
           flush=True)
 
 
-def evaluate(families: list[str], trials: int, workers: int) -> None:
-    """Play every held-out family with the policy and the strategies via run_protocol."""
+def evaluate(families: list[str], trials: int, workers: int,
+             strategies: list[str]) -> None:
+    """Play every held-out family with the policy and the strategies via run_protocol.
+
+    The strategies share the trial seeds whatever the list, so the baselines may run
+    before the policy is trained (a later run with the policy skips their finished trials).
+    """
     import yaml
 
     from robot.execution.driver import run_protocol
@@ -138,8 +144,8 @@ def evaluate(families: list[str], trials: int, workers: int) -> None:
         protocol.write_text(yaml.safe_dump({
             "kind": "robot-run", "name": f"gym-policy-{family}", "seed": 0,
             "layouts": {"random": {"trials": trials}},
-            "strategies": [{"name": "policy", "path": str(policy)}, "variance", "random",
-                           "yoto"],
+            "strategies": [{"name": "policy", "path": str(policy)} if name == "policy"
+                           else name for name in strategies],
             "budgets": [9, 15], "sensor": {"kind": "replay", "path": str(folder)},
             "model": MODEL}, sort_keys=False), encoding="utf-8")
         started = time.perf_counter()
@@ -177,20 +183,71 @@ def table(families: list[str]) -> None:
     print(pd.DataFrame(rows).to_string(index=False))
 
 
+def js(participants: int, trials: int, workers: int) -> None:
+    """JS distance of the policy and the strategies to simulated participants.
+
+    ``tart demo``'s recipe, smaller: a design on its 8 synthetic fabrics, ``participants``
+    simulated participants (their first ``trials`` trials), every strategy matched to
+    them (``tart robot run --matched-to``, the synthetic sensor, ``MODEL``), and
+    ``tart analyze``'s dwell tables; the participant x strategy table is copied to
+    ``benchmarks/results/gym-policy-js.tsv``.
+    """
+    import shutil
+    import subprocess
+    import sys
+
+    import yaml
+
+    from robot.execution.driver import run_protocol
+    from study.design_files import write_study_design
+    from study.simulate import SimulationModel, simulate_participants
+    from tart.pipeline import DEMO_FABRICS
+
+    root = WORK / "js"
+    write_study_design(fabrics=DEMO_FABRICS, participants=participants, seed=0,
+                       out=root / "design", force=True, title="gym policy JS")
+    if not (root / "data").exists():
+        simulate_participants(root / "design", participants, 0, root / "data",
+                              SimulationModel(), trials=trials)
+    protocol = root / "robot-js.yaml"
+    protocol.write_text(yaml.safe_dump({
+        "kind": "robot-run", "name": "gym-policy-js", "seed": 0,
+        "layouts": {"design": "design/task-fabric4afc_canonical_design.tsv"},
+        "strategies": [{"name": "policy", "path": str((WORK / "policy-ppo.zip").resolve())},
+                       "variance", "random", "yoto"],
+        "model": MODEL}, sort_keys=False), encoding="utf-8")
+    started = time.perf_counter()
+    run_protocol(protocol, root / "data", matched_to=root / "data", progress=False,
+                 workers=workers)
+    print(f"matched runs in {time.perf_counter() - started:.0f} s", flush=True)
+    subprocess.run([sys.executable, "-m", "tart", "analyze", str(root / "data"), "--out",
+                    str(root / "report")], check=True)
+    tables = sorted((root / "report").rglob("js_*strategy*"))
+    print("\n".join(str(t) for t in tables))
+    for table in tables:
+        if "simulated" in table.name and table.suffix in (".csv", ".tsv"):
+            shutil.copy(table, RESULTS / "gym-policy-js.tsv")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("phase", choices=["train", "evaluate", "table"])
+    parser.add_argument("phase", choices=["train", "evaluate", "table", "js"])
+    parser.add_argument("--participants", type=int, default=3)
+    parser.add_argument("--participant-trials", type=int, default=8)
     parser.add_argument("--minutes", type=float, default=12.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--families", default=",".join(HELD_OUT))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--strategies", default="policy,variance,random,yoto")
     args = parser.parse_args()
     families = args.families.split(",")
     if args.phase == "train":
         train(args.minutes, args.seed)
     elif args.phase == "evaluate":
-        evaluate(families, args.trials, args.workers)
+        evaluate(families, args.trials, args.workers, args.strategies.split(","))
+    elif args.phase == "js":
+        js(args.participants, args.participant_trials, args.workers)
     else:
         table(families)
 
