@@ -225,9 +225,11 @@ def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
     sensor.add_argument("--preview", action="store_true", help="live preview window")
     sensor.add_argument("--frames", type=int, default=10,
                         help="frames to read for the check / preview (0: preview until closed)")
-    sensor.add_argument("--crop", type=float, default=0.15,
+    from robot.sensors.gelsight import DEFAULT_CROP, DEFAULT_TIMEOUT_S  # declared once there
+
+    sensor.add_argument("--crop", type=float, default=DEFAULT_CROP,
                         help="border fraction cropped (default: %(default)s)")
-    sensor.add_argument("--timeout", type=float, default=2.0,
+    sensor.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
                         help="seconds to wait for a frame (default: %(default)s)")
     sensor.set_defaults(func=hardware_cli.run_sensor)
 
