@@ -346,14 +346,16 @@ def classify_figure(curves: pd.DataFrame, models: Sequence[str] | None = None) -
     """The paper's Fig. 2: training and validation accuracy against step, mean ± SD per model.
 
     ``models`` gives their order and so their colours (default: as ``curves`` first names
-    them); the report passes the order in which the record first names them.
+    them); the report passes the order in which the record first names them. A model's
+    colour is its place in ``models``, so it keeps that colour in a figure that holds only
+    some of them.
     """
     with matplotlib.rc_context(RC):
         fig, axes = _figure(6.4, 2.6, ncols=2, sharey=True)
         seen = list(dict.fromkeys(curves["model"].astype(str)))
-        order = [m for m in (models or seen) if m in seen] + [
-            m for m in seen if m not in (models or seen)]
-        shades = dict(zip(order, PALETTE * (len(order) // len(PALETTE) + 1), strict=False))
+        ranking = list(models or seen) + [m for m in seen if m not in (models or seen)]
+        order = [m for m in ranking if m in seen]
+        shades = {m: PALETTE[ranking.index(m) % len(PALETTE)] for m in order}
         for ax, (split, label) in zip(axes, (("train", "Training accuracy"),
                                              ("val", "Validation accuracy")), strict=True):
             for model in order:

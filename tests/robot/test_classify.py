@@ -187,10 +187,15 @@ def test_a_model_keeps_its_colour_whichever_models_the_figure_holds():
     def colours(fig):
         return {line.get_label(): line.get_color() for line in fig.axes[0].get_lines()}
 
-    both = colours(classify_figure(curves(["inception-s", "inception-tactile"])))
-    alone = colours(classify_figure(curves(["inception-tactile"])))
+    # the report passes the record's order, so a panel holding only some models keeps theirs
+    order = ["inception-s", "inception-tactile"]
+    both = colours(classify_figure(curves(order), order))
+    alone = colours(classify_figure(curves(["inception-tactile"]), order))
     assert both["inception-tactile"] == alone["inception-tactile"]
     assert both["inception-tactile"] != both["inception-s"]
+    # without an order the colours follow the curves' own order
+    assert colours(classify_figure(curves(["inception-tactile"])))["inception-tactile"] == \
+        both["inception-s"]
 
 
 # --------------------------------------------------------------------------- refused options
