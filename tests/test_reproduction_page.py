@@ -1,0 +1,113 @@
+"""docs/reproduction.md and the README's reproduction paragraph are what the script renders.
+
+``benchmarks/reproduction.py`` renders both from the committed results files
+(benchmarks/results/repro-*.tsv and classify-*.tsv) alone; nothing is run here. The
+statistics it uses are checked against published or hand-computed values.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("reproduction",
+                                                  ROOT / "benchmarks" / "reproduction.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+repro = _script()
+
+
+@pytest.fixture(scope="module")
+def rendered() -> tuple[str, str]:
+    return repro.render()
+
+
+def test_the_page_is_what_the_script_renders_from_the_committed_results(rendered):
+    page, _ = rendered
+    assert (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8") == page, (
+        "docs/reproduction.md is stale: run PYTHONPATH=. python benchmarks/reproduction.py")
+
+
+def test_the_readme_paragraph_is_what_the_script_renders(rendered):
+    _, block = rendered
+    helpers = repro._readme_helpers()
+    assert helpers.readme_block(repro.README_SECTION) == block.strip("\n")
+    assert "[docs/reproduction.md](docs/reproduction.md)" in block
+
+
+def test_every_row_has_n_and_an_interval_or_says_it_was_not_run(rendered):
+    page, _ = rendered
+    rows, in_results = [], False  # the body rows of the results tables (header "| Result")
+    for line in page.splitlines():
+        if not line.startswith("|"):
+            in_results = False
+        elif line.startswith("| Result"):
+            in_results = True
+        elif in_results and not line.startswith("| ---"):
+            rows.append(line)
+    assert len(rows) > 30
+    for row in rows:
+        suite = row.split(" | ")[2]
+        assert repro.NOT_RUN in suite or "n = " in suite or "mean of" in suite, row
+        if "n = " in suite and "simulated" not in suite:
+            assert "[" in suite, row  # an interval
+
+
+def test_the_da_effect_row_quotes_the_counts_of_the_trials_file(rendered):
+    page, _ = rendered
+    path = ROOT / "benchmarks" / "results" / repro.FILES["table1"]
+    with open(path, newline="", encoding="utf-8") as handle:
+        trials = list(csv.DictReader(handle, delimiter="\t"))
+    counts: dict[tuple[str, str], list[int]] = {}
+    for r in trials:
+        c = counts.setdefault((r["configuration"], r["strategy"]), [0, 0])
+        c[0] += int(r["correct"])
+        c[1] += 1
+    if ("noda", "variance") not in counts:
+        assert "| DA effect, Variance | +18.13 points | " + repro.NOT_RUN in page
+        return
+    (k1, n1), (k2, n2) = counts["da025", "variance"], counts["noda", "variance"]
+    diff = 100 * (k1 / n1 - k2 / n2)  # the difference of the two shares, by hand
+    line = next(x for x in page.splitlines() if x.startswith("| DA effect, Variance |"))
+    assert f"{diff:+.1f} points" in line and f"(n = {n1} vs {n2})" in line
+
+
+def test_the_rows_not_run_give_the_command():
+    page, _ = repro.render()
+    for line in page.splitlines():
+        if line.startswith("| ") and repro.NOT_RUN in line:
+            assert "`tart " in line or "weights" in line, line
+
+
+def test_newcombe_interval_matches_the_published_example():
+    # Newcombe (1998), Statistics in Medicine 17: 873-890, Table II example (a):
+    # 56/70 - 48/80 = 0.2000, method 10 (hybrid score): 0.0524 to 0.3339
+    d, low, high = repro.newcombe(56, 70, 48, 80)
+    assert d == pytest.approx(0.2)
+    assert (round(low, 4), round(high, 4)) == (0.0524, 0.3339)
+
+
+def test_smallest_detectable_difference_inverts_the_two_proportion_formula():
+    # 50 % vs 70 %, 80 % power, two-sided 0.05, no continuity correction:
+    # n = (1.96 sqrt(2 * 0.6 * 0.4) + 0.8416 sqrt(0.25 + 0.21))^2 / 0.2^2
+    #   = (1.35793 + 0.57080)^2 / 0.04 = 93.0 a group
+    assert repro.mde_proportions(0.5, 93) == pytest.approx(0.2, abs=0.001)
+    # a fixed reference (the paper's 66.88 %) needs fewer trials than a second sample
+    assert repro.mde_proportions(0.6688, 10 ** 9, 64) < repro.mde_proportions(0.6688, 64)
+    # means: (1.95996 + 0.84162) * sqrt(0.5^2 / 20 + 0.5^2 / 20) = 0.44296
+    assert repro.mde_means(0.5, 20, 0.5, 20) == pytest.approx(0.44296, abs=1e-5)
+
+
+def test_collect_refuses_a_missing_folder(tmp_path, capsys):
+    assert repro.main(["collect", "--table1", str(tmp_path / "nope")]) == 2
+    assert "no such data folder" in capsys.readouterr().err
