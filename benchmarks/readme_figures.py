@@ -22,6 +22,8 @@ To add a section (the demo's Table II, timings): write one function here with
 
 Sections:
 
+- ``demo``: ``tart demo`` at its defaults, from an empty touch cache and again with
+  it warm (wall and CPU time, the load average), and the Table II it writes.
 - ``power``: ``tart power --participants 4,5,6,8,10,12,15,20,30 --sims 4000``
   at the defaults (the paper's participants, 66.88 % ± 16.93 % over 32 trials,
   against Variance's 90.00 %), the same against YOTO's 80.63 %
@@ -300,6 +302,120 @@ def power(measure: bool = True) -> str:
     if measure:
         _measure_power(results, ROOT / "docs" / "img" / "power.png")
     return _render_power(read_tsv(results))
+
+
+def _load() -> str:
+    """The 1-minute load average now (the machine's other work during a measurement)."""
+    import os
+
+    return f"{os.getloadavg()[0]:.1f}"
+
+
+def _timed_demo(out: Path, cache: Path) -> dict[str, str]:
+    """Run ``tart demo --out OUT`` in a child process; its wall and CPU seconds, and the load."""
+    import os
+    import resource
+    import subprocess
+    import time
+
+    env = dict(os.environ, TART_CACHE_DIR=str(cache), PYTHONPATH=str(ROOT))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    load_before = _load()
+    started = time.perf_counter()
+    printed = subprocess.run(
+        [sys.executable, "-m", "tart", "demo", "--out", str(out), "--no-progress"],
+        check=True, env=env, cwd=ROOT, stdout=subprocess.PIPE, text=True).stdout
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    steps = dict(zip(("design_s", "similarity_s", "participants_s", "robot_s", "analysis_s"),
+                     re.findall(r"\(([0-9.]+) s\)$", printed, flags=re.MULTILINE), strict=False))
+    return {"wall_s": f"{wall:.1f}", "cpu_s": f"{cpu:.1f}",
+            "load_before": load_before, "load_after": _load(), **steps}
+
+
+def _timed_analyze(data: Path, out: Path, *options: str) -> str:
+    """Wall seconds of ``tart analyze DATA --out OUT [options]`` in a child process."""
+    import os
+    import subprocess
+    import time
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    started = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "tart", "analyze", str(data), "--out", str(out),
+                    *options], check=True, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
+    return f"{time.perf_counter() - started:.1f}"
+
+
+def _measure_demo(results: Path) -> None:
+    """``tart demo`` at its defaults from an empty touch cache, then again with the cache warm
+    (into a fresh output folder, so every robot trial runs again); its Table II."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = Path(tmp) / "cache"
+        cold = _timed_demo(Path(tmp) / "cold", cache)
+        warm = _timed_demo(Path(tmp) / "warm", cache)
+        table = (Path(tmp) / "warm" / "report" / "tables" / "table2_accuracy.md").read_text(
+            encoding="utf-8")
+        cold_table = (Path(tmp) / "cold" / "report" / "tables" / "table2_accuracy.md").read_text(
+            encoding="utf-8")
+        data = Path(tmp) / "warm" / "data"
+        analyze = {"analyze_s": _timed_analyze(data, Path(tmp) / "a1"),
+                   "analyze_no_figures_s": _timed_analyze(data, Path(tmp) / "a2", "--no-figures"),
+                   "analyze_load": _load()}
+    if table != cold_table:  # the cache must never change a number
+        raise SystemExit("tart demo: Table II differs between the cold and the warm run")
+    rows = [dict(run="cold", **cold), dict(run="warm", **warm, **analyze)]
+    lines = [line for line in table.splitlines() if line.startswith("|")]
+    fields = ["run", "wall_s", "cpu_s", "load_before", "load_after", "design_s", "similarity_s",
+              "participants_s", "robot_s", "analysis_s", "analyze_s", "analyze_no_figures_s",
+              "analyze_load", "table2"]
+    for row in rows:
+        row["table2"] = " // ".join(lines)
+        for name in fields:
+            row.setdefault(name, "")
+    write_tsv(results, fields, rows)
+
+
+def _render_demo(rows: list[dict[str, str]]) -> str:
+    runs = {r["run"]: r for r in rows}
+    cold, warm = runs["cold"], runs["warm"]
+    table = cold["table2"].split(" // ")
+    prose = (f"Measured by `benchmarks/readme_figures.py --only demo` on this 2-core machine: "
+             f"from an empty output folder and an empty touch cache, "
+             f"**{float(cold['wall_s']) / 60:.1f} minutes** wall ({cold['wall_s']} s; "
+             f"{cold['cpu_s']} s of CPU; load average "
+             f"{cold['load_before']} before, {cold['load_after']} after); again into a new "
+             f"folder with the touch cache warm, {float(warm['wall_s']) / 60:.1f} minutes "
+             f"({warm['wall_s']} s; {warm['cpu_s']} s of CPU). Its steps, cold / warm: the "
+             f"fabrics' similarity {cold['similarity_s']} / {warm['similarity_s']} s, the "
+             f"robot trials {cold['robot_s']} / {warm['robot_s']} s, the analysis "
+             f"{cold['analysis_s']} / {warm['analysis_s']} s. The robot trials run in 2 worker "
+             f"processes (`--workers`, default: up to 2; the records are the same with 1). "
+             f"`tart analyze` of the demo's records in a new process: {warm['analyze_s']} s "
+             f"with figures, {warm['analyze_no_figures_s']} s with `--no-figures` (load "
+             f"{warm['analyze_load']}). The demo's Table II (the same in both runs):")
+    return _wrap(prose) + "\n\n" + "\n".join(table)
+
+
+@section("demo")
+def demo(measure: bool = True) -> str:
+    """README ``tart demo`` section: its wall and CPU time, cold and warm, and its Table II.
+
+    Parameters
+    ----------
+    measure : bool
+        Run ``tart demo`` twice (minutes) and write ``benchmarks/results/readme-demo.tsv``
+        first; otherwise render from the committed results file alone.
+
+    Returns
+    -------
+    str
+        The Markdown block between the README's demo markers.
+    """
+    results = RESULTS / "readme-demo.tsv"
+    if measure:
+        _measure_demo(results)
+    return _render_demo(read_tsv(results))
 
 
 def main(argv: list[str] | None = None) -> int:

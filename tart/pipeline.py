@@ -34,7 +34,8 @@ touch budgets (Entropy too would add a third to the robot time; ``tart robot run
 
 DEMO_TRIALS = 8
 """Trials per simulated participant: the first block of their order (every fabric the
-reference once), which keeps the demo's 10 × 8 × 3 matched robot trials under 15 minutes."""
+reference once), which keeps the demo's 10 × 8 × 3 matched robot trials to a few minutes
+(README: the time measured by ``benchmarks/readme_figures.py --only demo``)."""
 
 SIMILARITY_NAME = "fabric-similarity.tsv"
 
@@ -91,6 +92,11 @@ def _analyze(data: Path, report: Path) -> Path | None:
     return path
 
 
+def _since(start: float) -> str:
+    """`` (12.3 s)``: the seconds a step took, for the step's line."""
+    return f" ({time.perf_counter() - start:.1f} s)"
+
+
 def _write_similarity(path: Path, fabrics: list[str], matrix) -> None:
     """The texture-feature 2AFC error of every fabric pair as a fabric × fabric TSV.
 
@@ -121,8 +127,10 @@ def run_demo(args: argparse.Namespace) -> int:
     n = max(1, args.participants)
     paths = write_study_design(fabrics=DEMO_FABRICS, participants=n, seed=args.seed,
                                out=out / "design", force=True, title="tart demo")
-    print(f"[1/5] design: {len(paths)} participant order(s) under {out / 'design'}")
+    print(f"[1/5] design: {len(paths)} participant order(s) under {out / 'design'}"
+          f"{_since(start)}")
 
+    stage = time.perf_counter()
     sensor = make_sensor("synthetic")
     try:
         difficulty = measure_difficulty(sensor, DEMO_FABRICS, touches=12, seed=args.seed)
@@ -131,24 +139,26 @@ def run_demo(args: argparse.Namespace) -> int:
     similarity_path = out / "design" / SIMILARITY_NAME
     _write_similarity(similarity_path, DEMO_FABRICS, difficulty.pair_confusion)
     print(f"[2/5] fabric similarity (texture-feature 2AFC error of each pair): "
-          f"{similarity_path}")
+          f"{similarity_path}{_since(stage)}")
 
+    stage = time.perf_counter()
     model = SimulationModel(video_share=0.1)
     simulate_participants(out / "design", n, args.seed, out / "data", model,
                           read_confusion(similarity_path), trials=max(1, args.trials),
                           provenance={"similarity": str(similarity_path)})
     print(f"[3/5] {n} simulated participant(s) (agent_kind = simulated, not people), "
-          f"first {max(1, args.trials)} trials of their order: {out / 'data'}")
+          f"first {max(1, args.trials)} trials of their order: {out / 'data'}{_since(stage)}")
 
     protocol = out / "robot-demo.yaml"
     atomic_write_text(protocol, _PROTOCOL.format(seed=args.seed,
                                                  strategies=", ".join(DEMO_STRATEGIES)))
     print(f"[4/5] robot: {', '.join(DEMO_STRATEGIES)} matched to every participant trial "
           f"({protocol})")
+    stage = time.perf_counter()
     summary = run_protocol(protocol, out / "data", matched_to=out / "data",
                            progress=not args.no_progress, workers=max(1, args.workers))
     print(f"      {summary.trials_run} trial(s) run, {summary.trials_skipped} already done; "
-          f"{len(summary.runs)} runs under {out / 'data' / 'robot'}")
+          f"{len(summary.runs)} runs under {out / 'data' / 'robot'}{_since(stage)}")
     print("[5/5] analysis")
     report = _analyze(out / "data", out / "report")
     elapsed = time.perf_counter() - start
