@@ -292,8 +292,12 @@ def validate_protocol(data: dict[str, Any], path: str | Path, kind: str | None =
         lines = []
         for error in exc.errors():
             loc = tuple(error["loc"])
+            path_of = tuple(str(p) for p in loc)
+            # an override at or below the fault (a block's own check, e.g. model: a model
+            # that cannot take its input, counts the overrides inside the block)
             from_set = [text for keys, text in applied.items()
-                        if tuple(str(p) for p in loc[:len(keys)]) == keys]
+                        if path_of[:len(keys)] == keys
+                        or (path_of and keys[:len(path_of)] == path_of)]
             line = _line_of(data, loc)
             dotted = ".".join(str(p) for p in loc) or "(top level)"
             message = error["msg"]

@@ -150,6 +150,17 @@ class LearnerSettings(ProtocolModel):
             object.__setattr__(self, "weights", default)
         return self
 
+    @model_validator(mode="after")
+    def _input_fits_the_model(self) -> LearnerSettings:
+        # at load, not at the first trial: a protocol whose model cannot take its input
+        # is refused before anything runs
+        try:
+            model_spec(self.name).check_input(self.input_size)
+        except ModelError as exc:
+            raise ValueError(f"input_size {self.input_size[0]}x{self.input_size[1]}: "
+                             f"{exc}") from None
+        return self
+
     @field_validator("name")
     @classmethod
     def _registered(cls, name: str) -> str:

@@ -112,8 +112,10 @@ def test_a_registered_model_is_offered_to_classify_and_checked_for_its_input(toy
     options = ClassifyOptions(out="data", models="inception-s,toy-stats")
     assert options.models == ("inception-s", "toy-stats")
     assert options.settings.input_size == DEFAULT_INPUT_SIZE  # 72 x 96 fits both
-    with pytest.raises(ModelError, match=r"toy-stats \(toy\) needs at least 64x64"):
-        Learner(LearnerSettings(name="toy-stats", input_size=(48, 64)), seed=0)
+    # refused with the learner's settings, before a learner or a trial exists
+    with pytest.raises(ValidationError, match=r"input_size 48x64: toy-stats \(toy\) needs at "
+                                              r"least 64x64"):
+        LearnerSettings(name="toy-stats", input_size=(48, 64))
     with pytest.raises(ValidationError, match=r"48x64: toy-stats \(toy\) needs at least 64x64"):
         ClassifyOptions(out="data", models="toy-stats", input_size="48x64")
 

@@ -42,6 +42,18 @@ def test_bad_protocol_is_one_located_line(tmp_path, capsys):
         load_robot_protocol(path)
 
 
+def test_a_model_that_cannot_take_the_input_is_refused_at_load(tmp_path, capsys):
+    # Inception-v3 (inception-ri) needs 75x75; at 48x64 the run stops before any trial
+    path = tmp_path / "run.yaml"
+    path.write_text("kind: robot-run\nname: x\nlayouts: {random: {trials: 2}}\n"
+                    "model: {name: inception-ri, input_size: [48, 64]}\n")
+    assert main(["robot", "run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"{path}: line 4: model: " in err[0], err
+    assert "input_size 48x64: inception-ri (Inception-v3) needs at least 75x75" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
 def replay_dataset(root, fabrics=("A1", "B2", "C3", "D4"), n=3):
     """A tiny replay data set: each fabric a grating of its own frequency."""
     import numpy as np

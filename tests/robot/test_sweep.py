@@ -249,8 +249,8 @@ def test_every_bad_sweep_option_is_one_line_before_any_work(folder, capsys, opti
 
 @pytest.mark.parametrize(("cell", "message"), [
     # Inception-v3 cannot run on the tiny model's 48 x 64 input
-    ("{model.name: inception-ri}", "model.input_size: 48x64: inception-ri (Inception-v3) needs "
-                                   "at least 75x75"),
+    ("{model.name: inception-ri}", "model: Value error, input_size 48x64: inception-ri "
+                                   "(Inception-v3) needs at least 75x75"),
     ("{model.name: filterbank, model.weights: trunk.pt}",
      "model.weights: the filterbank model takes no weights file"),
     ("{model.weights: missing.pt}", "model.weights: {folder}/missing.pt: no such file "
@@ -265,5 +265,8 @@ def test_a_cell_whose_model_cannot_run_is_refused_with_its_line(folder, capsys, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     message = message.format(folder=folder)
-    assert err[0].startswith(f"tart: error: {path}: line 5: cell 'a': {message}"), err[0]
+    # line 5 names the cell; a fault the protocol's own check finds names the line of the
+    # cell's `set:` that caused it (line 6)
+    line = 6 if message.startswith("model: ") else 5
+    assert err[0].startswith(f"tart: error: {path}: line {line}: cell 'a': {message}"), err[0]
     assert not out.exists()
