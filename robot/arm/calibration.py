@@ -42,8 +42,14 @@ from protocols.errors import TartError
 from protocols.protocol import ProtocolModel
 from protocols.records import OBJECTS
 
-__all__ = ["Calibration", "CalibrationError", "PlatformPose", "Workspace", "calibrate_from_poses",
-           "calibrate_interactive", "load_calibration", "write_calibration"]
+__all__ = ["DEFAULT_HOVER_HEIGHT_M", "DEFAULT_MARGIN_M", "Calibration", "CalibrationError",
+           "PlatformPose", "Workspace", "calibrate_from_poses", "calibrate_interactive",
+           "load_calibration", "write_calibration"]
+
+DEFAULT_HOVER_HEIGHT_M = 0.03
+"""How far above a platform's contact the arm hovers by default (m)."""
+DEFAULT_MARGIN_M = 0.10
+"""The workspace's default margin around the platforms, sideways (m)."""
 
 Vector3 = tuple[float, float, float]
 Quaternion = tuple[float, float, float, float]
@@ -109,7 +115,7 @@ class Calibration(ProtocolModel):
     kind: Literal["robot-calibration"] = "robot-calibration"
     robot: str = Field("", description="The robot's host name when it was calibrated")
     platforms: dict[int, PlatformPose]
-    hover_height: float = Field(0.03, gt=0.005, le=0.3)
+    hover_height: float = Field(DEFAULT_HOVER_HEIGHT_M, gt=0.005, le=0.3)
     workspace: Workspace
 
     @field_validator("platforms")
@@ -153,8 +159,8 @@ register_protocol_kind("robot-calibration", Calibration)
 def calibrate_from_poses(
     poses: Sequence[tuple[Sequence[float], Sequence[float]]],
     *,
-    hover_height: float = 0.03,
-    margin: float = 0.10,
+    hover_height: float = DEFAULT_HOVER_HEIGHT_M,
+    margin: float = DEFAULT_MARGIN_M,
     below: float = 0.02,
     above: float = 0.15,
     robot: str = "",

@@ -240,9 +240,11 @@ def register_hardware(robot_sub: argparse._SubParsersAction) -> None:
                     "calibration file that `arm: {kind: franka, calibration: FILE}` names.")
     calibrate.add_argument("--host", required=True, help="the robot's (FCI) address")
     calibrate.add_argument("--out", required=True, metavar="FILE.yaml", help="calibration file")
-    calibrate.add_argument("--hover", type=float, default=0.03,
+    from robot.arm.calibration import DEFAULT_HOVER_HEIGHT_M, DEFAULT_MARGIN_M  # declared there
+
+    calibrate.add_argument("--hover", type=float, default=DEFAULT_HOVER_HEIGHT_M,
                            help="hover height above each platform, m (default: %(default)s)")
-    calibrate.add_argument("--margin", type=float, default=0.10,
+    calibrate.add_argument("--margin", type=float, default=DEFAULT_MARGIN_M,
                            help="workspace margin around the platforms, m (default: %(default)s)")
     calibrate.add_argument("--force", action="store_true", help="replace an existing file")
     calibrate.set_defaults(func=hardware_cli.run_calibrate)
