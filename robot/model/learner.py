@@ -279,7 +279,9 @@ class Learner:
                                  "subtracted touches, and the sensor has no no-contact "
                                  "frame (its no_contact_frame() returned None)")
             self.background = to_tensor(frame).to(self.device)
-        self.net.to(self.device)
+        # channels-last convolutions: oneDNN then needs no layout reorders (measured on one
+        # CPU thread, 50 copies at 72x96 through the tactile-v1 trunk: 0.29 s against 0.45 s)
+        self.net.to(self.device, memory_format=torch.channels_last)
         if settings.train_layers == "all" and settings.batch_norm != "running":
             for bn in self._batch_norms():
                 bn.momentum = None  # cumulative average of the batches seen
