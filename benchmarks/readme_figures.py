@@ -24,6 +24,9 @@ Sections:
 
 - ``demo``: ``tart demo`` at its defaults, from an empty touch cache and again with
   it warm (wall and CPU time, the load average), and the Table II it writes.
+- ``latency``: a replayed budget-9 trial and its round 0 at the default model
+  (``benchmarks/bench_replay_trial.py``).
+- ``suite``: the main test suite's wall time (``python -m pytest -q -n auto``).
 - ``power``: ``tart power --participants 4,5,6,8,10,12,15,20,30 --sims 4000``
   at the defaults (the paper's participants, 66.88 % ± 16.93 % over 32 trials,
   against Variance's 90.00 %), the same against YOTO's 80.63 %
@@ -416,6 +419,119 @@ def demo(measure: bool = True) -> str:
     if measure:
         _measure_demo(results)
     return _render_demo(read_tsv(results))
+
+
+# --- latency ----------------------------------------------------------------------------
+
+def _measure_latency(results: Path) -> None:
+    """``benchmarks/bench_replay_trial.py`` in a child process: its printed figures parsed."""
+    import os
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    printed = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_replay_trial.py"),
+                              "--trials", "12"], check=True, env=env, cwd=ROOT,
+                             stdout=subprocess.PIPE, text=True).stdout
+    numbers = {
+        "trial_s": r"trial wall time: median ([0-9.]+) s",
+        "first_trial_s": r"the process's first trial ([0-9.]+) s",
+        "round0_s": r"round 0: median ([0-9.]+) s",
+        "later_s": r"rounds 1-4: median ([0-9.]+) s",
+        "load": r"load average ([0-9.]+)",
+        "trials": r"([0-9]+) timed trials"}
+    row = {}
+    for name, pattern in numbers.items():
+        found = re.search(pattern, printed)
+        if found is None:
+            raise SystemExit(f"bench_replay_trial.py printed no {name}:\n{printed}")
+        row[name] = found.group(1)
+    write_tsv(results, list(numbers), [row])
+
+
+@section("latency")
+def latency(measure: bool = True) -> str:
+    """README latency block: a replayed budget-9 trial and its rounds at the default model.
+
+    Parameters
+    ----------
+    measure : bool
+        Run ``benchmarks/bench_replay_trial.py`` (about half a minute) and write
+        ``benchmarks/results/readme-latency.tsv`` first; otherwise render from that file.
+
+    Returns
+    -------
+    str
+        The Markdown block between the README's latency markers.
+    """
+    results = RESULTS / "readme-latency.tsv"
+    if measure:
+        _measure_latency(results)
+    row = read_tsv(results)[0]
+    return _wrap(
+        f"Measured by `benchmarks/readme_figures.py --only latency` "
+        f"(`benchmarks/bench_replay_trial.py`, on one torch thread as every trial runs, load "
+        f"average {row['load']}): a replayed Variance trial of 9 touches at the default model "
+        f"takes **{row['trial_s']} s** (median of {row['trials']} layouts; the process's first "
+        f"trial {row['first_trial_s']} s), of which round 0 — the initial update and "
+        f"prediction after the five initial touches — **{row['round0_s']} s** and each later "
+        f"round {row['later_s']} s.")
+
+
+# --- suite ------------------------------------------------------------------------------
+
+def _measure_suite(results: Path) -> None:
+    """The README's test command's pytest part (``python -m pytest -q -n auto``), timed."""
+    import os
+    import subprocess
+    import time
+
+    load_before = _load()
+    started = time.perf_counter()
+    # the check of this very block compares files this run rewrites: left out of the run
+    own_check = ("tests/test_readme_figures.py::"
+                 "test_each_readme_block_is_what_the_script_renders_from_its_results[suite]")
+    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "auto", "-p",
+                           "no:cacheprovider", "--deselect", own_check], cwd=ROOT,
+                          stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True)
+    wall = time.perf_counter() - started
+    summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
+    if done.returncode != 0:
+        raise SystemExit(f"the suite failed, so its time is not written: {summary}")
+    passed = re.search(r"([0-9]+) passed", summary)
+    skipped = re.search(r"([0-9]+) skipped", summary)
+    write_tsv(results, ["wall_s", "passed", "skipped", "workers", "load_before", "load_after"],
+              [{"wall_s": f"{wall:.0f}", "passed": passed.group(1) if passed else "0",
+                "skipped": skipped.group(1) if skipped else "0",
+                "workers": str(os.cpu_count()), "load_before": load_before,
+                "load_after": _load()}])
+
+
+@section("suite")
+def suite(measure: bool = True) -> str:
+    """README suite block: the main test suite's wall time on this machine.
+
+    Parameters
+    ----------
+    measure : bool
+        Run the suite (minutes) and write ``benchmarks/results/readme-suite.tsv`` first
+        (nothing is written when a test fails); otherwise render from that file.
+
+    Returns
+    -------
+    str
+        The Markdown block between the README's suite markers.
+    """
+    results = RESULTS / "readme-suite.tsv"
+    if measure:
+        _measure_suite(results)
+    row = read_tsv(results)[0]
+    return _wrap(
+        f"Measured by `benchmarks/readme_figures.py --only suite` on this machine "
+        f"({row['workers']} CPUs, so {row['workers']} xdist workers; load average "
+        f"{row['load_before']} before, {row['load_after']} after): the main suite "
+        f"(`python -m pytest -q -n auto`) took **{int(row['wall_s']) / 60:.1f} minutes** "
+        f"({row['wall_s']} s), {row['passed']} passed, {row['skipped']} skipped.")
 
 
 def main(argv: list[str] | None = None) -> int:
