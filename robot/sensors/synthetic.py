@@ -428,8 +428,17 @@ class SyntheticSensor(Sensor):
                               f"(known: {known})") from None
 
     def no_contact_frame(self) -> np.ndarray:
-        """taxim's GelSight Mini frame with nothing pressed (see :func:`no_contact_image`)."""
-        return no_contact_image(self.catalogue.render)
+        """taxim's GelSight Mini frame with nothing pressed (see :func:`no_contact_image`),
+        kept in the touch cache like a touch, so a process whose touches are all cached
+        never builds the renderer (~7 s of set-up)."""
+        shadow = bool(getattr(self.catalogue.render, "shadow", False))
+        key = self._key(touch_key(frame="no-contact", shadow=shadow))
+        frame = self.cache.get(key) if self.cache is not None else None
+        if frame is None:
+            frame = no_contact_image(self.catalogue.render)
+            if self.cache is not None:
+                self.cache.put(key, frame)
+        return frame
 
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
         return self.touch_many([(fabric, pose)])[0]

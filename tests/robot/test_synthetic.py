@@ -243,3 +243,22 @@ def test_the_cache_key_names_the_renderer_and_the_libraries_that_render(monkeypa
     assert sensor.key("F01", pose) == key
     monkeypatch.setattr(synthetic, "RENDERER_VERSION", "tart-synthetic-test")
     assert sensor.key("F01", pose) != key and sensor.touch_id("F01", pose) == touch
+
+
+def test_the_no_contact_frame_is_cached_and_a_warm_process_builds_no_renderer(tmp_path):
+    # the frame a background-subtracted trunk needs: rendered once, then read from the
+    # touch cache, so a worker whose touches are all cached never sets up taxim (~7 s)
+    from robot.sensors.synthetic import no_contact_image
+
+    cache = tmp_path / "cache"
+    first = SyntheticSensor(cache_dir=cache).no_contact_frame()
+    assert first.tobytes() == no_contact_image(load_catalogue().render).tobytes()
+    root = Path(__file__).resolve().parents[2]
+    probe = ("import sys\nfrom robot.sensors import synthetic\n"
+             "frame = synthetic.SyntheticSensor(cache_dir=sys.argv[1]).no_contact_frame()\n"
+             "print(synthetic._TAXIM is None, frame.sum())")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(root), os.environ.get("PYTHONPATH")) if p))
+    out = subprocess.run([sys.executable, "-c", probe, str(cache)], check=True, env=env,
+                         cwd=root, capture_output=True, text=True, timeout=300).stdout.split()
+    assert out == ["True", str(int(first.sum()))]
