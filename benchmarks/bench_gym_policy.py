@@ -190,7 +190,7 @@ def js(participants: int, trials: int, workers: int) -> None:
     simulated participants (their first ``trials`` trials), every strategy matched to
     them (``tart robot run --matched-to``, the synthetic sensor, ``MODEL``), and
     ``tart analyze``'s dwell tables; the participant x strategy table is copied to
-    ``benchmarks/results/gym-policy-js.tsv``.
+    ``benchmarks/results/gym-policy-js.csv``.
     """
     import shutil
     import subprocess
@@ -226,7 +226,7 @@ def js(participants: int, trials: int, workers: int) -> None:
     print("\n".join(str(t) for t in tables))
     for table in tables:
         if "simulated" in table.name and table.suffix in (".csv", ".tsv"):
-            shutil.copy(table, RESULTS / "gym-policy-js.tsv")
+            shutil.copy(table, RESULTS / f"gym-policy-js{table.suffix}")
 
 
 def main() -> None:
