@@ -12,7 +12,6 @@ and the duration is the sensor's own (simulated or recorded) one.
 from __future__ import annotations
 
 import importlib
-import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -23,6 +22,7 @@ from pydantic import Field, ValidationError, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from protocols.protocol import ProtocolModel
+from robot.core.plugins import import_package_modules
 from robot.sensors.interface import TactileReading, TouchPose
 
 __all__ = ["ARMS", "Arm", "ArmKind", "ArmSettings", "NoArm", "TouchSettings", "arm_kind",
@@ -176,16 +176,8 @@ def register_arm(kind: str, factory: str | Callable[..., Arm], *,
     ARMS[kind] = ArmKind(factory, settings)
 
 
-_DISCOVERED = False
-
-
 def _discover() -> None:
-    global _DISCOVERED
-    if not _DISCOVERED:
-        _DISCOVERED = True
-        package = importlib.import_module(__name__.rpartition(".")[0])
-        for module in pkgutil.iter_modules(package.__path__):
-            importlib.import_module(f"{package.__name__}.{module.name}")
+    import_package_modules(__name__.rpartition(".")[0])
 
 
 def arm_kinds() -> tuple[str, ...]:

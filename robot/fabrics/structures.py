@@ -40,10 +40,7 @@ Examples
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 import re
-import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -51,6 +48,7 @@ from typing import Any, overload
 
 import numpy as np
 
+from robot.core.plugins import import_package_modules
 from robot.fabrics.textile import SWATCH_PX, FabricIdentity
 
 __all__ = [
@@ -110,18 +108,11 @@ class Structure:
 
 _PACKAGE = __name__.rpartition(".")[0]
 _REGISTRY: dict[str, Structure] = {}
-_discovered = False
 
 
 def _discover() -> None:
     """Import every module of :mod:`robot.fabrics` once, so the built-ins register."""
-    global _discovered
-    if _discovered:
-        return
-    _discovered = True  # first: a module imported below may read the registry
-    for info in pkgutil.iter_modules(sys.modules[_PACKAGE].__path__):
-        if not info.name.startswith("_"):
-            importlib.import_module(f"{_PACKAGE}.{info.name}")
+    import_package_modules(_PACKAGE)
 
 
 def register_structure(name: str, params: type[FabricIdentity], height: HeightMap, *,

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import importlib
 import math
-import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -47,6 +46,7 @@ from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from protocols.protocol import ProtocolModel
 from robot.core.errors import SensorCheckError, SensorError
+from robot.core.plugins import import_package_modules
 
 __all__ = [
     "IMAGE_HEIGHT",
@@ -454,16 +454,8 @@ def register_sensor(kind: str, factory: str | Callable[..., Sensor], *,
     SENSORS[kind] = SensorKind(factory, settings)
 
 
-_DISCOVERED = False
-
-
 def _discover() -> None:
-    global _DISCOVERED
-    if not _DISCOVERED:
-        _DISCOVERED = True
-        package = importlib.import_module(__name__.rpartition(".")[0])
-        for module in pkgutil.iter_modules(package.__path__):
-            importlib.import_module(f"{package.__name__}.{module.name}")
+    import_package_modules(__name__.rpartition(".")[0])
 
 
 def sensor_kinds() -> tuple[str, ...]:

@@ -31,10 +31,8 @@ Examples
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import math
-import pkgutil
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any, ClassVar, Literal, TypeVar
@@ -43,6 +41,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_serializer, model_validator
 
 from protocols.errors import TartError
+from robot.core.plugins import import_package_modules
 
 __all__ = [
     "STRATEGIES",
@@ -183,9 +182,7 @@ def register_strategy(cls: S) -> S:
 
 def discover_strategies() -> None:
     """Import every module of this package, so that each built-in strategy registers itself."""
-    package = importlib.import_module(__name__.rpartition(".")[0])
-    for module in pkgutil.iter_modules(package.__path__):
-        importlib.import_module(f"{package.__name__}.{module.name}")
+    import_package_modules(__name__.rpartition(".")[0])
 
 
 def strategy_names() -> tuple[str, ...]:
