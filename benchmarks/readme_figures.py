@@ -497,7 +497,9 @@ def _measure_suite(results: Path) -> None:
     wall = time.perf_counter() - started
     summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
     if done.returncode != 0:
-        raise SystemExit(f"the suite failed, so its time is not written: {summary}")
+        failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
+        raise SystemExit("\n".join([*failed, f"the suite failed, so its time is not written: "
+                                               f"{summary}"]))
     passed = re.search(r"([0-9]+) passed", summary)
     skipped = re.search(r"([0-9]+) skipped", summary)
     write_tsv(results, ["wall_s", "passed", "skipped", "workers", "load_before", "load_after"],

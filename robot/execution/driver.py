@@ -241,7 +241,8 @@ def resolve_settings(spec: RobotRunProtocol, base: Path) -> LearnerSettings:
     --------
     >>> from robot.runs.run_protocol import RobotRunProtocol
     >>> spec = RobotRunProtocol(kind="robot-run", name="x", layouts={"random": {"trials": 1}},
-    ...                         model={"name": "inception-pt", "weights": "w.pth"})
+    ...                         model={"name": "inception-pt", "weights": "w.pth",
+    ...                                "input_size": [96, 128]})
     >>> resolve_settings(spec, Path("/data")).weights
     '/data/w.pth'
     """
