@@ -51,7 +51,8 @@ def test_an_unknown_trunk_name_is_an_error_listing_the_packaged_ones():
 def test_the_default_model_is_the_packaged_trunk_and_the_paper_regime_is_not():
     assert LearnerSettings().weights == "tactile-v1"
     assert LearnerSettings(train_layers="all").weights is None
-    assert LearnerSettings(name="inception-ri").weights is None
+    # Inception-v3 needs 75x75, so it is asked for at an input it takes
+    assert LearnerSettings(name="inception-ri", input_size=(96, 128)).weights is None
     assert LearnerSettings(weights=None).weights is None
 
 
