@@ -1,10 +1,13 @@
-"""The benchmarks' resumable result files: fsynced TSV appends and reading them back."""
+"""The benchmarks' result files: fsynced TSV appends, whole-file rewrites, reading them back."""
 
 from __future__ import annotations
 
 import csv
+import io
 import os
 from pathlib import Path
+
+from protocols import atomic_write_text
 
 
 def append_rows(path: Path, fields: list[str], rows: list[dict]) -> None:
@@ -19,6 +22,16 @@ def append_rows(path: Path, fields: list[str], rows: list[dict]) -> None:
         writer.writerows(rows)
         handle.flush()
         os.fsync(handle.fileno())
+
+
+def write_rows(path: Path, fields: list[str], rows: list[dict]) -> None:
+    """Write a results file whole, atomically: a reader sees the old file or the new one."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fields, delimiter="\t", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, buffer.getvalue())
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:

@@ -38,8 +38,6 @@ Sections:
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import re
 import shutil
 import sys
@@ -52,6 +50,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from analysis.power_settings import PowerSettings  # noqa: E402
+from benchmarks._tsv import read_rows, write_rows  # noqa: E402
 from protocols import atomic_write_text  # noqa: E402
 
 README = ROOT / "README.md"
@@ -104,14 +103,8 @@ def rewrite_readme(name: str, block: str) -> bool:
     return True
 
 
-def write_tsv(path: Path, fields: list[str], rows: list[dict]) -> None:
-    """Write a results file whole (atomically: the old one or the new one, never half)."""
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fields, delimiter="\t", lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, buffer.getvalue())
+write_tsv = write_rows
+"""Write a results file whole (atomically: the old one or the new one, never half)."""
 
 
 def read_tsv(path: Path) -> list[dict[str, str]]:
@@ -119,8 +112,7 @@ def read_tsv(path: Path) -> list[dict[str, str]]:
     if not path.exists():
         raise SystemExit(f"{path.relative_to(ROOT)}: no results yet; run "
                          f"benchmarks/readme_figures.py --only {path.stem.removeprefix('readme-')}")
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle, delimiter="\t"))
+    return read_rows(path)
 
 
 # --- power ------------------------------------------------------------------------------

@@ -33,9 +33,7 @@ sqrt(s_a^2 / n_a + s_b^2 / n_b)`` (the same normal approximation, with the obser
 from __future__ import annotations
 
 import argparse
-import csv
 import importlib.util
-import io
 import math
 import sys
 from pathlib import Path
@@ -46,6 +44,7 @@ if str(ROOT) not in sys.path:
 
 from scipy import stats  # noqa: E402
 
+from benchmarks._tsv import read_rows, write_rows  # noqa: E402
 from protocols import atomic_write_text  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
@@ -207,22 +206,15 @@ def welch(m_a: float, s_a: float, n_a: int, m_b: float, s_b: float, n_b: int
 
 # --- results files ------------------------------------------------------------------------
 
-def write_tsv(path: Path, fields: list[str], rows: list[dict]) -> None:
-    """Write a results file whole (atomically)."""
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fields, delimiter="\t", lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, buffer.getvalue())
+write_tsv = write_rows
+"""Write a results file whole (atomically)."""
 
 
 def read_tsv(path: Path) -> list[dict[str, str]]:
     """The rows of a results file; one clear line when it is missing."""
     if not path.exists():
         raise SystemExit(f"{path}: no results file; run benchmarks/reproduction.py collect")
-    with open(path, newline="", encoding="utf-8") as handle:
-        return list(csv.DictReader(handle, delimiter="\t"))
+    return read_rows(path)
 
 
 def _g(value: float, digits: int = 4) -> str:
