@@ -33,7 +33,6 @@ sqrt(s_a^2 / n_a + s_b^2 / n_b)`` (the same normal approximation, with the obser
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import math
 import sys
 from pathlib import Path
@@ -842,11 +841,10 @@ def readme_paragraph(yes: list[str], no: list[str], unshown: list[str], not_run:
 
 
 def _readme_helpers():
-    spec = importlib.util.spec_from_file_location("readme_figures",
-                                                  ROOT / "benchmarks" / "readme_figures.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    """benchmarks/readme_figures.py, whose marker helpers write the README's paragraph."""
+    from benchmarks import readme_figures
+
+    return readme_figures
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -8,23 +8,15 @@ README number cannot drift from the measurement it quotes.
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
+from benchmarks import readme_figures as figures
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("readme_figures",
-                                                  ROOT / "benchmarks" / "readme_figures.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-figures = _script()
 
 
 @pytest.mark.parametrize("name", sorted(figures.SECTIONS))

@@ -8,23 +8,15 @@ statistics it uses are checked against published or hand-computed values.
 from __future__ import annotations
 
 import csv
-import importlib.util
 from pathlib import Path
 
 import pytest
 
+from benchmarks import reproduction as repro
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("reproduction",
-                                                  ROOT / "benchmarks" / "reproduction.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-repro = _script()
 
 
 @pytest.fixture(scope="module")
