@@ -386,6 +386,7 @@ class SyntheticSensor(Sensor):
         self.press_speed_mm_s = float(press_speed_mm_s)
         self.hits = 0
         self.misses = 0
+        self._no_contact: np.ndarray | None = None  # the frame, once read or rendered
 
     @property
     def fabrics(self) -> tuple[str, ...]:
@@ -430,7 +431,10 @@ class SyntheticSensor(Sensor):
     def no_contact_frame(self) -> np.ndarray:
         """taxim's GelSight Mini frame with nothing pressed (see :func:`no_contact_image`),
         kept in the touch cache like a touch, so a process whose touches are all cached
-        never builds the renderer (~7 s of set-up)."""
+        never builds the renderer (~7 s of set-up); held by the sensor after that, since
+        every trial's learner asks for it."""
+        if self._no_contact is not None:
+            return self._no_contact
         shadow = bool(getattr(self.catalogue.render, "shadow", False))
         key = self._key(touch_key(frame="no-contact", shadow=shadow))
         frame = self.cache.get(key) if self.cache is not None else None
@@ -438,6 +442,7 @@ class SyntheticSensor(Sensor):
             frame = no_contact_image(self.catalogue.render)
             if self.cache is not None:
                 self.cache.put(key, frame)
+        self._no_contact = frame
         return frame
 
     def touch(self, fabric: str, pose: TouchPose) -> TactileReading:
