@@ -173,7 +173,7 @@ def import_video_coding(
     coding = read_coded(source, fmt, mapping.read_tiers() if mapping else None)
     fmt, events, faults = coding.format, coding.events, list(coding.faults)
     if fmt != "csv" and mapping is None:
-        raise CodingError([f"{source}: a {fmt.upper()} file needs a mapping file (--mapping)"])
+        raise CodingError([f"{source}: {fmt.upper()} files need a mapping file (--mapping)"])
 
     # --- whose events -----------------------------------------------------------------------
     if fmt == "boris":
