@@ -26,7 +26,7 @@ Sections:
   it warm (wall and CPU time, the load average), and the Table II it writes.
 - ``latency``: a replayed budget-9 trial and its round 0 at the default model
   (``benchmarks/bench_replay_trial.py``).
-- ``suite``: the main test suite's wall time (``python -m pytest -q -n auto``).
+- ``suite``: the main test suite's wall time (its two pytest runs, :data:`SUITE_PHASES`).
 - ``power``: ``tart power --participants 4,5,6,8,10,12,15,20,30 --sims 4000``
   at the defaults (the paper's participants, 66.88 % ± 16.93 % over 32 trials,
   against Variance's 90.00 %), the same against YOTO's 80.63 %
@@ -471,34 +471,42 @@ def latency(measure: bool = True) -> str:
 
 # --- suite ------------------------------------------------------------------------------
 
+SUITE_PHASES = (("-n", "auto", "-m", "not ray"), ("-m", "ray"))
+"""The README's test command's two pytest runs: everything but Ray's tests on every core,
+then Ray's tests alone (.ci/run says why)."""
+
+
 def _measure_suite(results: Path) -> None:
-    """The README's test command's pytest part (``python -m pytest -q -n auto``), timed."""
+    """The README's test command's pytest part (:data:`SUITE_PHASES`), each run timed."""
     import os
     import subprocess
     import time
 
     load_before = _load()
-    started = time.perf_counter()
     # the check of this very block compares files this run rewrites: left out of the run
     own_check = ("tests/test_readme_figures.py::"
                  "test_each_readme_block_is_what_the_script_renders_from_its_results[suite]")
-    done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-n", "auto", "-p",
-                           "no:cacheprovider", "--deselect", own_check], cwd=ROOT,
-                          stdout=subprocess.PIPE,
-                          stderr=subprocess.STDOUT, text=True)
-    wall = time.perf_counter() - started
-    summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
-    if done.returncode != 0:
-        failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
-        raise SystemExit("\n".join([*failed, f"the suite failed, so its time is not written: "
-                                               f"{summary}"]))
-    passed = re.search(r"([0-9]+) passed", summary)
-    skipped = re.search(r"([0-9]+) skipped", summary)
-    write_tsv(results, ["wall_s", "passed", "skipped", "workers", "load_before", "load_after"],
-              [{"wall_s": f"{wall:.0f}", "passed": passed.group(1) if passed else "0",
-                "skipped": skipped.group(1) if skipped else "0",
-                "workers": str(os.cpu_count()), "load_before": load_before,
-                "load_after": _load()}])
+    walls, passed, skipped = [], 0, 0
+    for phase in SUITE_PHASES:
+        started = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "pytest", "-q", *phase, "-p",
+                               "no:cacheprovider", "--deselect", own_check], cwd=ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        walls.append(time.perf_counter() - started)
+        summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
+        if done.returncode != 0:
+            failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
+            raise SystemExit("\n".join([*failed, f"the suite failed, so its time is not "
+                                                   f"written: {summary}"]))
+        counts = {k: re.search(rf"([0-9]+) {k}", summary) for k in ("passed", "skipped")}
+        passed += int(counts["passed"].group(1)) if counts["passed"] else 0
+        skipped += int(counts["skipped"].group(1)) if counts["skipped"] else 0
+    write_tsv(results, ["wall_s", "wall_parallel_s", "wall_ray_s", "passed", "skipped",
+                        "workers", "load_before", "load_after"],
+              [{"wall_s": f"{sum(walls):.0f}", "wall_parallel_s": f"{walls[0]:.0f}",
+                "wall_ray_s": f"{walls[1]:.0f}", "passed": str(passed),
+                "skipped": str(skipped), "workers": str(os.cpu_count()),
+                "load_before": load_before, "load_after": _load()}])
 
 
 @section("suite")
@@ -524,8 +532,10 @@ def suite(measure: bool = True) -> str:
         f"Measured by `benchmarks/readme_figures.py --only suite` on this machine "
         f"({row['workers']} CPUs, so {row['workers']} xdist workers; load average "
         f"{row['load_before']} before, {row['load_after']} after): the main suite "
-        f"(`python -m pytest -q -n auto`) took **{int(row['wall_s']) / 60:.1f} minutes** "
-        f"({row['wall_s']} s), {row['passed']} passed, {row['skipped']} skipped.")
+        f"took **{int(row['wall_s']) / 60:.1f} minutes** ({row['wall_s']} s: "
+        f"{row['wall_parallel_s']} s for `python -m pytest -q -n auto -m \"not ray\"`, then "
+        f"{row['wall_ray_s']} s for `python -m pytest -q -m ray`), {row['passed']} passed, "
+        f"{row['skipped']} skipped.")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -57,3 +57,17 @@ def test_rewriting_replaces_only_the_block_between_the_markers(tmp_path, monkeyp
     readme.write_text(f"{start}\nno end marker\n", encoding="utf-8")
     with pytest.raises(SystemExit, match="needs its two markers"):
         figures.readme_block("demo")
+
+
+def test_the_readme_command_ci_and_the_suite_timing_run_the_same_pytest_runs():
+    import shlex
+
+    expected = [["python", "-m", "pytest", "-q", *phase] for phase in figures.SUITE_PHASES]
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    command = next(line for line in readme.splitlines() if "lint-imports &&" in line)
+    in_readme = [shlex.split(part) for part in command.split(" && ")
+                 if part.startswith("python -m pytest")]
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    in_ci = [shlex.split(line) for line in ci if line.startswith("python -m pytest")]
+    assert in_readme == expected
+    assert in_ci == expected

@@ -103,7 +103,9 @@ class RayExecutor:
         os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (root, saved) if p)
         try:
             ray.init(**options)
-        except (ConnectionError, RuntimeError, ValueError) as exc:
+        # Ray raises a bare Exception when its node does not register within its own
+        # (fixed, 30 s) wait, e.g. on an overloaded machine: a user's condition, not a bug
+        except Exception as exc:
             where = f"the Ray cluster at {self.address}" if self.address else "a local Ray"
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise TartError(f"cannot start {where}: {first}") from None

@@ -7,6 +7,7 @@ The Ray side (local Ray, two nodes, killed workers and drivers) is in
 from __future__ import annotations
 
 import sys
+import types
 
 import pytest
 
@@ -134,6 +135,25 @@ def test_without_ray_more_than_one_worker_is_a_one_line_error(folder, capsys, mo
                    'installed: pip install -e ".[sweep]" (or run with --workers 1, in this '
                    'process)']
     assert not (folder / "out").exists()
+
+
+def test_a_local_ray_that_does_not_start_is_a_one_line_error(folder, capsys, monkeypatch):
+    # what Ray 2.x raises (a bare Exception) when its node misses its own startup wait
+    said = ("The current node timed out during startup. This could happen because some of "
+            "the raylet failed to startup or the GCS has become overloaded.")
+
+    def init(**_options):
+        raise Exception(said)
+
+    fake = types.SimpleNamespace(is_initialized=lambda: False, init=init)
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    path = write_sweep(folder, TWO_CELLS)
+    assert main(["robot", "sweep", str(path), "--out", str(folder / "out"),
+                 "--workers", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()  # the cells' progress bars, then:
+    assert err[-1] == f"tart: error: cannot start a local Ray: {said}"
+    assert not any("Traceback" in line for line in err)
+    assert not list((folder / "out").rglob("*.tsv"))  # no trial began
 
 
 @pytest.mark.slow
