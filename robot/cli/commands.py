@@ -388,7 +388,6 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
     The options are :class:`robot.training.settings.PretrainOptions` (defaults and checks
     there; values are left as text here: the model converts and checks them).
     """
-    from robot.fabrics.catalogue import FAMILIES
     from robot.training.settings import PretrainOptions, PretrainSettings
 
     d, o = PretrainSettings(), PretrainOptions.model_fields
@@ -405,7 +404,8 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
     pre.add_argument("--no-background", dest="background", action="store_false",
                      help="train on raw touches (default: subtract the no-contact frame)")
     pre.add_argument("--exclude-family", action="append", default=[], metavar="FAMILY",
-                     help="leave a family out (repeatable): " + ", ".join(FAMILIES))
+                     help="leave a family out (repeatable; an unknown name is refused "
+                          "with the list of known families)")
     pre.add_argument("--fabrics-per-structure", default=o["fabrics_per_structure"].default,
                      metavar="N",
                      help="random fabrics drawn per structure; 0 with --replay trains on the "
