@@ -456,15 +456,17 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
     effects: dict[str, tuple[float, float, float, int, int]] = {}
     paper_da = {s: PAPER_TABLE1["da025"][s] - PAPER_TABLE1["noda"][s] for s in STRATEGIES}
 
-    def effect_row(what: str, paper: str, names: tuple[str, ...], claim: str) -> None:
-        have = all((c, s) in counts for c in ("da025", "noda") for s in names)
+    def effect_row(what: str, paper: str, names: tuple[str, ...], claim: str,
+                   cells: tuple[str, str] = ("da025", "noda"), missing: str = "—") -> None:
+        """Cell ``cells[0]`` minus cell ``cells[1]``, the strategies ``names`` pooled."""
+        have = all((c, s) in counts for c in cells for s in names)
         if not have:
-            rows.append([what, paper, NOT_RUN, f"`{FULL_TABLE1}`", "—", "—"])
+            rows.append([what, paper, NOT_RUN, f"`{FULL_TABLE1}`", missing, "—"])
             return
-        k1 = sum(counts["da025", s][0] for s in names)
-        n1 = sum(counts["da025", s][1] for s in names)
-        k2 = sum(counts["noda", s][0] for s in names)
-        n2 = sum(counts["noda", s][1] for s in names)
+        k1 = sum(counts[cells[0], s][0] for s in names)
+        n1 = sum(counts[cells[0], s][1] for s in names)
+        k2 = sum(counts[cells[1], s][0] for s in names)
+        n2 = sum(counts[cells[1], s][1] for s in names)
         d, lo, hi = newcombe(k1, n1, k2, n2)
         effects[what] = (d, lo, hi, n1, n2)
         if claim == "up":
@@ -483,15 +485,25 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
                f"{sum(paper_da[s] for s in ('variance', 'entropy', 'random')) / 3:+.2f} points "
                "(mean; \"about 20 %\")", ("variance", "entropy", "random"), "up")
     effect_row("DA effect, YOTO", f"{paper_da['yoto']:+.2f} points (none)", ("yoto",), "none")
-    dr = {"dr05": "DR=0.5", "dr015": "DR=0.15", "dr005": "DR=0.05"}
-    for cell, label in dr.items():
-        paper = "; ".join(f"{TITLE[s]} {PAPER_TABLE1[cell][s] - PAPER_TABLE1['da025'][s]:+.2f}"
-                          for s in ("variance", "entropy", "random"))
-        have = all((c, s) in counts for c in (cell, "da025") for s in STRATEGIES)
-        if not have:
-            rows.append([f"DR effect, {label} vs DR=0.25", paper + " points", NOT_RUN,
-                         f"`{FULL_TABLE1}`", "not testable here (the DR cells were not run)",
-                         "—"])
+    # The paper on DR: "the smaller DR results in a higher average accuracy, though the
+    # improvement is minor in the range DR <= 0.25"; "a relatively smaller influence, well
+    # within the standard error range". Each DR cell against DR=0.25, the three active
+    # strategies pooled (claim: no effect), and the trend's two ends (claim: 0.05 above 0.5).
+    active = ("variance", "entropy", "random")
+    not_run = "not testable here (the DR cells were not run)"
+
+    def paper_gap(a: str, b: str) -> str:
+        gaps = [PAPER_TABLE1[a][s] - PAPER_TABLE1[b][s] for s in active]
+        each = "; ".join(f"{TITLE[s]} {g:+.2f}" for s, g in zip(active, gaps, strict=True))
+        return f"{each} points (mean {sum(gaps) / 3:+.2f})"
+
+    for cell, label in {"dr05": "DR=0.5", "dr015": "DR=0.15", "dr005": "DR=0.05"}.items():
+        effect_row(f"DR effect, {label} vs DR=0.25, the three active strategies pooled",
+                   paper_gap(cell, "da025") + "; \"minor\"", active, "none",
+                   cells=(cell, "da025"), missing=not_run)
+    effect_row("DR trend, DR=0.05 above DR=0.5, the three active strategies pooled",
+               paper_gap("dr005", "dr05") + "; \"the smaller DR results in a higher average "
+               "accuracy\"", active, "up", cells=("dr005", "dr05"), missing=not_run)
     return counts, effects
 
 

@@ -74,6 +74,28 @@ def test_the_da_effect_row_quotes_the_counts_of_the_trials_file(rendered):
     assert f"{diff:+.1f} points" in line and f"(n = {n1} vs {n2})" in line
 
 
+def test_the_dr_rows_pool_the_three_active_strategies_against_dr_025(tmp_path):
+    # a results folder with Table I's trials alone: DR=0.5 right 21 of 30 times over
+    # Variance, Entropy and Random (8 + 6 + 7 of 10), DR=0.25 15 of 30 (5 of 10 each);
+    # YOTO, left out of the pooled rows, right every time in DR=0.5 and never in DR=0.25
+    wins = {("dr05", "variance"): 8, ("dr05", "entropy"): 6, ("dr05", "random"): 7,
+            ("dr05", "yoto"): 10, ("da025", "variance"): 5, ("da025", "entropy"): 5,
+            ("da025", "random"): 5, ("da025", "yoto"): 0}
+    lines = ["configuration\tstrategy\ttrial\tcorrect"]
+    for (cell, strategy), k in wins.items():
+        lines += [f"{cell}\t{strategy}\t{t}\t{int(t < k)}" for t in range(10)]
+    (tmp_path / repro.FILES["table1"]).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    page, _ = repro.render(tmp_path)
+    line = next(x for x in page.splitlines()
+                if x.startswith("| DR effect, DR=0.5 vs DR=0.25, the three active"))
+    # 21/30 - 15/30 = +20.0 points, on 30 trials a side
+    assert "+20.0 points" in line and "(n = 30 vs 30)" in line
+    # the paper's gaps, by hand from its Table I: 55.94 - 68.13, 80.94 - 78.44, 79.06 - 81.87
+    assert "Variance -12.19; Entropy +2.50; Random -2.81 points (mean -4.17)" in line
+    trend = next(x for x in page.splitlines() if x.startswith("| DR trend, DR=0.05 above"))
+    assert repro.NOT_RUN in trend  # DR=0.05 was not in this folder
+
+
 def test_the_rows_not_run_give_the_command():
     page, _ = repro.render()
     for line in page.splitlines():
