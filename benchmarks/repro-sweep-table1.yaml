@@ -3,20 +3,20 @@
 # run on the 2-core development machine: the five cells of
 # protocols/robot-sweep-ablation.yaml (DA, DR=0.25; No DA; DR=0.5, 0.15, 0.05),
 # with the same cell labels, the four strategies at budget 25, on the synthetic
-# fabrics with the fast default model, 32 random trials per cell and strategy
-# (one repetition; docs/reproduction.md gives each n). Every cell writes under
-# its own label with its own seeds, so the grid may be run in several processes,
-# a cell or a few each (a copy of this file with fewer cells, same --out), with
-# the same records. The full grid at the issue's size (5 cells x 4 strategies x
-# >= 100 trials) is
-#   tart robot sweep robot-sweep-ablation --out ablation --set seeds=4
-# (32 trials x 4 repetitions = 128 trials a cell and strategy).
+# fabrics with the fast default model, 100 random trials per cell and strategy
+# (one repetition; docs/reproduction.md gives each n). The first 32 layouts are
+# those of a 32-trial run (one random stream), so a 32-trial run's records are
+# resumed, not redone. Every cell writes under its own label with its own seeds,
+# so the grid may be run in several processes, a cell or a few each (a copy of
+# this file with fewer cells, same --out), with the same records. The paper's own
+# size (32 trials x 10 repetitions = 320 a cell and strategy) is
+#   tart robot sweep robot-sweep-ablation --out ablation
 kind: robot-sweep
 name: repro-table1-da
-description: "Table I (DA and DR cells), reduced to 32 trials a cell and strategy"
+description: "Table I (DA and DR cells), 100 trials a cell and strategy"
 base: robot-default
 set:
-  layouts: {random: {trials: 32}}
+  layouts: {random: {trials: 100}}
   strategies: [variance, entropy, random, yoto]
   budgets: [25]
   seeds: 1

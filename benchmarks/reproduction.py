@@ -309,7 +309,9 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
         comp = comp[comp["participant"].isin(robot_parts)]
         runs["matched"] = {"set": "matched", "command": MATCHED_COMMAND,
                            "n": f"{len(robot_parts)} of {participants} simulated participants "
-                                f"run ({len(comp)} trials)", "where": where,
+                                f"run ({(comp['agent_kind'] != 'robot').sum()} participant "
+                                f"trials, {(comp['agent_kind'] == 'robot').sum()} robot trials "
+                                f"matched to them)", "where": where,
                            "n_participants": str(len(robot_parts))}
         rows = []
         for group, part in comp.groupby("group", sort=False):
