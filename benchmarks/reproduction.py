@@ -428,17 +428,22 @@ SWEEP_CONDITIONS = ("synthetic fabrics (random layouts over F01–F06, F08, F09)
 def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
     trials = data["table1"] or []
     counts: dict[tuple[str, str], list[int]] = {}
+    outcome: dict[tuple[str, str], dict[int, int]] = {}  # (cell, strategy) -> trial -> correct
     for r in trials:
         c = counts.setdefault((r["configuration"], r["strategy"]), [0, 0])
         c[0] += int(r["correct"])
         c[1] += 1
+        outcome.setdefault((r["configuration"], r["strategy"]), {})[int(r["trial"])] = int(
+            r["correct"])
     rows = page.group(
         "The ablation (the paper's `table:experiment_acc_newdata`, the suite's \"Table I\")",
         "The paper ran it on the Active Clothing Perception data set (yuan2018active), 8 random "
         "fabrics, 32 trials, budget 25; the suite on its synthetic fabrics (no replay of that data "
         "set is available here). The paper's ± are SDs over single trials (46–51 points), so "
         "its percentages carry no interval; the suite's interval is Wilson's over the cell's "
-        "trials. Effects are DA minus No DA with Newcombe's interval.")
+        "trials. Effects are one cell minus another over the trials both ran (trial t is the "
+        "same layout and seeds in every cell), with Newcombe's interval, which ignores that "
+        "pairing (with positively correlated outcomes it errs wide, not narrow).")
     for cell, label in TABLE1_CELLS.items():
         for s in STRATEGIES:
             paper = f"{PAPER_TABLE1[cell][s]:.2f} %"
@@ -465,10 +470,13 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
         if not have:
             rows.append([what, paper, NOT_RUN, f"`{FULL_TABLE1}`", missing, "—"])
             return
-        k1 = sum(counts[cells[0], s][0] for s in names)
-        n1 = sum(counts[cells[0], s][1] for s in names)
-        k2 = sum(counts[cells[1], s][0] for s in names)
-        n2 = sum(counts[cells[1], s][1] for s in names)
+        # the trials both cells ran, strategy by strategy: trial t is the same layout and
+        # seeds in every cell, so a cell that has run more of its trials weighs no more
+        common = {s: sorted(outcome[cells[0], s].keys() & outcome[cells[1], s].keys())
+                  for s in names}
+        k1 = sum(outcome[cells[0], s][t] for s in names for t in common[s])
+        k2 = sum(outcome[cells[1], s][t] for s in names for t in common[s])
+        n1 = n2 = sum(len(common[s]) for s in names)
         d, lo, hi = newcombe(k1, n1, k2, n2)
         effects[what] = (d, lo, hi, n1, n2)
         if claim == "up":

@@ -60,18 +60,17 @@ def test_the_da_effect_row_quotes_the_counts_of_the_trials_file(rendered):
     path = ROOT / "benchmarks" / "results" / repro.FILES["table1"]
     with open(path, newline="", encoding="utf-8") as handle:
         trials = list(csv.DictReader(handle, delimiter="\t"))
-    counts: dict[tuple[str, str], list[int]] = {}
+    outcome: dict[tuple[str, str], dict[str, int]] = {}
     for r in trials:
-        c = counts.setdefault((r["configuration"], r["strategy"]), [0, 0])
-        c[0] += int(r["correct"])
-        c[1] += 1
-    if ("noda", "variance") not in counts:
+        outcome.setdefault((r["configuration"], r["strategy"]), {})[r["trial"]] = int(r["correct"])
+    if ("noda", "variance") not in outcome:
         assert "| DA effect, Variance | +18.13 points | " + repro.NOT_RUN in page
         return
-    (k1, n1), (k2, n2) = counts["da025", "variance"], counts["noda", "variance"]
-    diff = 100 * (k1 / n1 - k2 / n2)  # the difference of the two shares, by hand
+    da, noda = outcome["da025", "variance"], outcome["noda", "variance"]
+    both = da.keys() & noda.keys()  # the trials both cells ran: the same layouts
+    diff = 100 * (sum(da[t] for t in both) - sum(noda[t] for t in both)) / len(both)
     line = next(x for x in page.splitlines() if x.startswith("| DA effect, Variance |"))
-    assert f"{diff:+.1f} points" in line and f"(n = {n1} vs {n2})" in line
+    assert f"{diff:+.1f} points" in line and f"(n = {len(both)} vs {len(both)})" in line
 
 
 def test_the_dr_rows_pool_the_three_active_strategies_against_dr_025(tmp_path):
@@ -84,6 +83,8 @@ def test_the_dr_rows_pool_the_three_active_strategies_against_dr_025(tmp_path):
     lines = ["configuration\tstrategy\ttrial\tcorrect"]
     for (cell, strategy), k in wins.items():
         lines += [f"{cell}\t{strategy}\t{t}\t{int(t < k)}" for t in range(10)]
+    # DR=0.25's Variance ran 5 trials more (all wrong); DR=0.5 has not run them: not counted
+    lines += [f"da025\tvariance\t{t}\t0" for t in range(10, 15)]
     (tmp_path / repro.FILES["table1"]).write_text("\n".join(lines) + "\n", encoding="utf-8")
     page, _ = repro.render(tmp_path)
     line = next(x for x in page.splitlines()
