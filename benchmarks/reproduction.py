@@ -299,8 +299,10 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
         written.append(path)
         cells = sweep.groupby(["configuration", "group"]).size()
         runs["table1"] = {"set": "table1", "command": TABLE1_COMMAND,
-                          "n": f"{len(sweep)} trials; {cells.min()}–{cells.max()} per cell "
-                               f"and strategy", "where": where}
+                          "n": f"{len(sweep)} trials; " + (
+                              f"{cells.min()}" if cells.min() == cells.max()
+                              else f"{cells.min()}–{cells.max()}") + " per cell and strategy",
+                          "where": where}
     if matched is not None:
         rec = load_records(matched)
         comp, _ = comparison_set(rec.trials)
