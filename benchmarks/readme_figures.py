@@ -486,7 +486,7 @@ def _measure_suite(results: Path) -> None:
     # the check of this very block compares files this run rewrites: left out of the run
     own_check = ("tests/test_readme_figures.py::"
                  "test_each_readme_block_is_what_the_script_renders_from_its_results[suite]")
-    walls, passed, skipped = [], 0, 0
+    walls, passed, skips = [], 0, {}
     for phase in SUITE_PHASES:
         started = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "pytest", "-q", *phase, "-p",
@@ -498,14 +498,19 @@ def _measure_suite(results: Path) -> None:
             failed = [line for line in done.stdout.splitlines() if line.startswith("FAILED ")]
             raise SystemExit("\n".join([*failed, f"the suite failed, so its time is not "
                                                    f"written: {summary}"]))
-        counts = {k: re.search(rf"([0-9]+) {k}", summary) for k in ("passed", "skipped")}
-        passed += int(counts["passed"].group(1)) if counts["passed"] else 0
-        skipped += int(counts["skipped"].group(1)) if counts["skipped"] else 0
+        found = re.search(r"([0-9]+) passed", summary)
+        passed += int(found.group(1)) if found else 0
+        # "-ra" lists skips as "SKIPPED [n] path:line: reason"; a module skipped at import
+        # (no PsychoPy) is skipped by both runs: counted once
+        for line in done.stdout.splitlines():
+            skip = re.match(r"SKIPPED \[([0-9]+)\] (.*)", line)
+            if skip:
+                skips[skip.group(2)] = int(skip.group(1))
     write_tsv(results, ["wall_s", "wall_parallel_s", "wall_ray_s", "passed", "skipped",
                         "workers", "load_before", "load_after"],
               [{"wall_s": f"{sum(walls):.0f}", "wall_parallel_s": f"{walls[0]:.0f}",
                 "wall_ray_s": f"{walls[1]:.0f}", "passed": str(passed),
-                "skipped": str(skipped), "workers": str(os.cpu_count()),
+                "skipped": str(sum(skips.values())), "workers": str(os.cpu_count()),
                 "load_before": load_before, "load_after": _load()}])
 
 
