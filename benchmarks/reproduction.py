@@ -592,8 +592,12 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
         "number of touches. The participants here are simulated (`tart simulate participants`, "
         "drawn at the paper's 66.88 % ± 16.93 %, touches from the behavioural model), so no "
         "human finding can be tested; the robot side can. Robot intervals are Wilson's over "
-        "the pooled trials; the robot-vs-participants comparison is against the paper's human "
-        "mean (a fixed number).")
+        "the pooled trials, as if independent: every participant's 32 trials are the design's "
+        "32 layouts, each played with that participant's own trial seeds (other poses, other "
+        "images), so a layout recurs ten times and, where layouts differ in difficulty, the "
+        "interval is too narrow; the ± over participants is the spread of the independent "
+        "units. The robot-vs-participants comparison is against the paper's human mean (a "
+        "fixed number).")
     info = runs.get("matched", {})
     n_part = info.get("n_participants", "?")
     cond = (f"synthetic fabrics F01–F08, the human-study design, {n_part} of 10 simulated "
