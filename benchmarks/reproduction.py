@@ -507,7 +507,7 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
     def paper_gap(a: str, b: str) -> str:
         gaps = [PAPER_TABLE1[a][s] - PAPER_TABLE1[b][s] for s in active]
         each = "; ".join(f"{TITLE[s]} {g:+.2f}" for s, g in zip(active, gaps, strict=True))
-        return f"{each} points (mean {sum(gaps) / 3:+.2f})"
+        return f"{each} points (mean {sum(gaps) / len(gaps):+.2f})"
 
     for cell, label in {"dr05": "DR=0.5", "dr015": "DR=0.15", "dr005": "DR=0.05"}.items():
         effect_row(f"DR effect, {label} vs DR=0.25, the three active strategies pooled",

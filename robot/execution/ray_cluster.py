@@ -104,8 +104,12 @@ class RayExecutor:
         try:
             ray.init(**options)
         # Ray raises a bare Exception when its node does not register within its own
-        # (fixed, 30 s) wait, e.g. on an overloaded machine: a user's condition, not a bug
+        # (fixed, 30 s) wait, e.g. on an overloaded machine: a user's condition, not a bug.
+        # Any other exception class (a TypeError of ours, say) keeps its traceback.
         except Exception as exc:
+            if (type(exc) is not Exception
+                    and not isinstance(exc, (ConnectionError, RuntimeError, ValueError))):
+                raise
             where = f"the Ray cluster at {self.address}" if self.address else "a local Ray"
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise TartError(f"cannot start {where}: {first}") from None

@@ -156,6 +156,18 @@ def test_a_local_ray_that_does_not_start_is_a_one_line_error(folder, capsys, mon
     assert not list((folder / "out").rglob("*.tsv"))  # no trial began
 
 
+def test_a_bug_under_ray_init_keeps_its_traceback(folder, monkeypatch):
+    # only Ray's own start-up failures become one line; anything else is a bug
+    def init(**_options):
+        raise TypeError("init() got an unexpected keyword argument 'num_gpu'")
+
+    monkeypatch.setitem(sys.modules, "ray", types.SimpleNamespace(
+        is_initialized=lambda: False, init=init))
+    path = write_sweep(folder, TWO_CELLS)
+    with pytest.raises(TypeError, match="num_gpu"):
+        main(["robot", "sweep", str(path), "--out", str(folder / "out"), "--workers", "2"])
+
+
 @pytest.mark.slow
 def test_in_process_sweep_equals_the_cells_run_alone_and_resumes(folder, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "ray", None)  # --workers 1 must not need Ray
