@@ -53,7 +53,6 @@ from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field
-from scipy.ndimage import gaussian_filter
 
 from robot.fabrics.structures import register_structure, uniform
 from robot.fabrics.textile import (
@@ -125,6 +124,8 @@ def felt_swatch(params: FeltParams, size: int) -> np.ndarray:
         np.maximum.at(flat, (row * size + col)[ok], z[ok])
     height = flat.reshape(size, size)
     height = np.where(np.isfinite(height), height, -params.loft_mm - 2.0 * r)
+    from scipy.ndimage import gaussian_filter
+
     height = gaussian_filter(height, 0.7, mode="nearest")
     height = finish_surface(height, rng, params.hairiness_mm, params.waviness_mm)
     return height.astype(np.float32)

@@ -35,7 +35,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
-from scipy.ndimage import gaussian_filter, gaussian_filter1d
 
 __all__ = [
     "MIN_FOOTPRINT_PX",
@@ -115,6 +114,8 @@ def centres(pitch_px: float, jitter: float, size: int, rng: np.random.Generator)
     Successive spacings are ``pitch_px * exp(jitter * N(0, 1))``, half of each
     smoothed with its neighbours (real spacing irregularity is correlated).
     """
+    from scipy.ndimage import gaussian_filter1d  # here: every tart command reads the catalogue
+
     n = int(np.ceil(size / pitch_px)) + 6
     steps = pitch_px * np.exp(jitter * rng.standard_normal(n))
     if jitter > 0 and n > 3:
@@ -222,6 +223,8 @@ def finish_surface(height: np.ndarray, rng: np.random.Generator, hairiness_mm: f
 
     The same operations, in the same order of random draws, as the woven model's.
     """
+    from scipy.ndimage import gaussian_filter
+
     size = height.shape[0]
     if hairiness_mm > 0:
         hair = gaussian_filter(rng.standard_normal((size, size)), 0.8, mode="wrap")

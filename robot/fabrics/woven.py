@@ -47,7 +47,6 @@ from typing import Any, Literal
 
 import numpy as np
 from pydantic import ConfigDict, Field
-from scipy.ndimage import gaussian_filter1d
 
 from robot.fabrics.structures import register_structure, uniform
 from robot.fabrics.textile import MM_PER_PX, FabricIdentity, centres, finish_surface
@@ -171,6 +170,8 @@ def _superellipse(u: np.ndarray, exponent: float) -> np.ndarray:
 
 def _along_noise(rng: np.random.Generator, n_yarns: int, size: int, sigma_px: float) -> np.ndarray:
     """Unit-SD noise along each yarn, correlation length ``sigma_px``: shape (n_yarns, size)."""
+    from scipy.ndimage import gaussian_filter1d
+
     raw = rng.standard_normal((n_yarns, size))
     smooth = gaussian_filter1d(raw, max(sigma_px, 0.5), axis=1, mode="wrap")
     sd = smooth.std(axis=1, keepdims=True)
