@@ -60,6 +60,8 @@ FILES = {
     "matched": "repro-matched-accuracy.tsv",
     "js": "repro-js.tsv",
     "most_touched": "repro-most-touched.tsv",
+    "classify": "repro-classify.tsv",
+    "models_cost": "models-trial-cost.tsv",
     "runs": "repro-runs.tsv",
 }
 """The results files the page reads (under benchmarks/results/); ``runs`` says how each
@@ -68,7 +70,8 @@ set of records was made (command, n, CPU conditions)."""
 Z_ALPHA = float(stats.norm.ppf(0.975))
 Z_POWER = float(stats.norm.ppf(0.80))
 STRATEGIES = ("variance", "entropy", "random", "yoto")
-TITLE = {"variance": "Variance", "entropy": "Entropy", "random": "Random", "yoto": "YOTO",
+TITLE = {"inception-s": "Inception-S", "inception-ri": "Inception-RI",
+         "variance": "Variance", "entropy": "Entropy", "random": "Random", "yoto": "YOTO",
          "simulated": "Simulated participants"}
 TABLE1_CELLS = {"da025": "DA, DR=0.25", "noda": "No DA", "dr05": "DR=0.5", "dr015": "DR=0.15",
                 "dr005": "DR=0.05"}
@@ -234,13 +237,22 @@ def complete_participants(comp) -> list[str]:
                   if all(done.loc[p, g] == own.get(p, -1) for g in strategies))
 
 
+FIG2_FABRICS = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
+FIG2_SETTINGS = {"steps": 150, "input_size": [96, 128], "train_per_fabric": 10,
+                 "val_per_fabric": 20}
+"""The supervised experiment the page reports (``collect --classify`` refuses others)."""
+FIG2_CONDITIONS = "8 synthetic fabrics (F01–F06, F08, F09), 96×128 input, 150 steps"
+FIG2_COMMAND = ("tart robot classify --out fig2-MODEL --models MODEL --fabrics "
+                f"{','.join(FIG2_FABRICS)} --runs 5 --steps 150 --eval-every 15 --threads 1 "
+                "--input-size 96x128")
+
 TABLE1_COMMAND = ("tart robot sweep benchmarks/repro-sweep-table1.yaml --out ablation "
                   "--workers 1")
 MATCHED_COMMAND = FULL_MATCHED
 
 
 def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
-            where: str = "") -> list[Path]:
+            where: str = "", classify: list[Path] | None = None) -> list[Path]:
     """Read the records and write the repro-*.tsv results files; return the paths written.
 
     Parameters
@@ -254,6 +266,9 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
         Where the results files go.
     where : str
         How and where the records were made (machine, code, wall time), for the page.
+    classify : list of path, optional
+        Data folders of ``tart robot classify`` runs of the page's supervised experiment
+        (:data:`FIG2_SETTINGS` on :data:`FIG2_FABRICS`; a folder per model is fine).
 
     Returns
     -------
@@ -347,12 +362,46 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
              "credit": _g(float(r.credit)), "share": _g(float(r.share))}
             for r in touched.itertuples()])
         written.append(path)
+    if classify:
+        rows, models = [], {}
+        for folder in classify:
+            rows += _classify_records(folder)
+        for r in rows:
+            models.setdefault(r["model"], set()).add(r["run"])
+        path = results / FILES["classify"]
+        write_tsv(path, ["model", "run", "step", "split", "accuracy"], rows)
+        written.append(path)
+        runs["classify"] = {"set": "classify", "command": FIG2_COMMAND, "where": where,
+                            "n": ", ".join(f"{m}: {len(r)} run{'s' * (len(r) != 1)}"
+                                          for m, r in models.items())}
     if runs:
         path = results / FILES["runs"]
         write_tsv(path, ["set", "command", "n", "where", "n_participants"],
                   [{"n_participants": "", **r} for r in runs.values()])
         written.append(path)
     return written
+
+
+def _classify_records(folder: Path) -> list[dict[str, str]]:
+    """The rows of one classify data folder, checked to be the page's experiment."""
+    import json
+
+    record = folder / "robot" / "classify" / "fig2_classify.tsv"
+    try:
+        key = json.loads(record.with_suffix(".json").read_text(encoding="utf-8"))
+        rows = read_tsv(record)
+    except (OSError, ValueError) as err:
+        raise SystemExit(f"{record}: no readable classify record ({err})") from None
+    settings = key.get("settings", {})
+    wrong = [f"{k} {settings.get(k)!r} (the page's: {v!r})" for k, v in FIG2_SETTINGS.items()
+             if settings.get(k) != v]
+    if key.get("fabrics") != FIG2_FABRICS:
+        wrong.append(f"fabrics {key.get('fabrics')!r} (the page's: {FIG2_FABRICS!r})")
+    if key.get("touches") != "synthetic:wovens":
+        wrong.append(f"touches {key.get('touches')!r} (the page's: the synthetic wovens)")
+    if wrong:
+        raise SystemExit(f"{record}: not the page's supervised experiment: {'; '.join(wrong)}")
+    return rows
 
 
 # --- the page -----------------------------------------------------------------------------
@@ -725,12 +774,14 @@ def _classify_rows(page: Page, results: Path) -> None:
         "The supervised experiment (the paper's Fig. 2, `fig:imgclass_perf`) and the models in "
         "the active task (Fig. 3, `fig:active_perf_models`)",
         "The paper: 25 fabrics, 10 training and 20 validation images each, dropout 0, five runs; "
-        "final validation accuracy. The suite's records are those of docs/robot-pretraining.md "
-        "(benchmarks/results/classify-*.tsv), with fewer runs; Inception-PT needs ImageNet "
-        "weights as a local file, which this machine does not have. Intervals: t over runs.")
+        "final validation accuracy. The suite's records: the 25-fabric run of "
+        "docs/robot-pretraining.md (benchmarks/results/classify-25-fabrics.tsv, 3 runs) and "
+        "the 8-fabric experiment made for this page (benchmarks/results/repro-classify.tsv, "
+        "five runs a model as in the paper); Inception-PT needs ImageNet weights as a local "
+        "file, which this machine does not have. Intervals: t over runs.")
     final: dict[tuple[str, str], list[float]] = {}
     conds = {"classify-25-fabrics.tsv": "25 synthetic woven fabrics, 72×96 input, 300 steps",
-             "classify-8-fabrics-96x128.tsv": "8 synthetic fabrics, 96×128 input, 150 steps"}
+             FILES["classify"]: FIG2_CONDITIONS}
     for name in conds:
         path = results / name
         if not path.exists():
@@ -754,7 +805,7 @@ def _classify_rows(page: Page, results: Path) -> None:
             rows.append([f"{model} final validation accuracy", f"{paper:.1f} % (5 runs)",
                          f"{_pct(m)} {_interval_pct(lo, hi)} (n = {n} runs)", conds[name],
                          "— (a level; other fabrics and input)", "—"])
-    key = "classify-8-fabrics-96x128.tsv"
+    key = FILES["classify"]
     if (key, "inception-ri") in final and (key, "inception-s") in final:
         ri, s = final[key, "inception-ri"], final[key, "inception-s"]
         mr, ms_ = sum(ri) / len(ri), sum(s) / len(s)
@@ -765,13 +816,31 @@ def _classify_rows(page: Page, results: Path) -> None:
                      f"{_pts(d)} points [{_pts(lo)}, {_pts(hi)}] (n = {len(ri)} vs {len(s)} runs)",
                      conds[key], _verdict_greater(lo, hi) + "; at 96×128 and 150 steps",
                      f"{100 * mde_means(sr, len(ri), ss_, len(s)):.1f} points (normal "
-                     "approximation; with 2 runs a t-based one is far larger)"])
+                     f"approximation; with {min(len(ri), len(s))} runs a t-based one is "
+                     "larger)"])
     rows.append(["Inception-PT learns fastest (supervised)", "yes", NOT_RUN + "; no ImageNet "
                  "weights file here", f"`{FULL_FIG2}`", "not testable here", "—"])
     rows.append(["The three models perform alike in the active task (Fig. 3)",
-                 "PT ≈ RI ≈ S (no figure)", NOT_RUN, f"`{FULL_MODELS}` (PT needs the weights "
-                 "file; RI and S at every layer trained are minutes a round on a CPU)",
-                 "not testable here", "—"])
+                 "PT ≈ RI ≈ S (no figure)", NOT_RUN + _models_cost(results),
+                 f"`{FULL_MODELS}` (PT needs the weights file)", "not testable here", "—"])
+
+
+def _models_cost(results: Path) -> str:
+    """What the models sweep would cost here, from benchmarks/bench_models_cost.py's file."""
+    path = results / FILES["models_cost"]
+    if not path.exists():
+        return ""
+    rows = read_tsv(path)
+    per_trial = ", ".join(f"{TITLE.get(r['model'], r['model'])} "
+                          f"{float(r['trial_s']) / 60:.0f} min" for r in rows)
+    trials = 100 * len(STRATEGIES)
+    core_days = sum(float(r["trial_s"]) for r in rows) * trials / 86400
+    first = rows[0]
+    return (f": one trial to budget 25 (every layer trained, {first['input'].replace('x', '×')}, "
+            f"{first['threads']} thread) takes {per_trial} here (extrapolated from measured "
+            f"training steps, benchmarks/bench_models_cost.py; load {first['load']}), so 100 "
+            f"trials × {len(STRATEGIES)} strategies × {len(rows)} models would take "
+            f"{core_days:.0f} core-days")
 
 
 def _runs_table(runs: dict) -> str:
@@ -882,16 +951,19 @@ def main(argv: list[str] | None = None) -> int:
     c = sub.add_parser("collect", help="records -> benchmarks/results/repro-*.tsv")
     c.add_argument("--table1", type=Path, help="data folder of the Table I sweep")
     c.add_argument("--matched", type=Path, help="data folder of the matched design")
+    c.add_argument("--classify", type=Path, action="append", default=[], metavar="DIR",
+                   help="data folder of tart robot classify runs (repeat for each)")
     c.add_argument("--where", default="", help="how and where the records were made")
     parser.add_argument("--check", action="store_true",
                         help="exit 1 when docs/reproduction.md or the README block is stale")
     args = parser.parse_args(argv)
     if args.command == "collect":
-        for folder in (args.table1, args.matched):
+        for folder in (args.table1, args.matched, *args.classify):
             if folder is not None and not folder.is_dir():
                 print(f"{folder}: no such data folder", file=sys.stderr)
                 return 2
-        for path in collect(args.table1, args.matched, where=args.where):
+        for path in collect(args.table1, args.matched, where=args.where,
+                            classify=args.classify):
             print(f"wrote {path.relative_to(ROOT)}")
         return 0
     page, block = render()

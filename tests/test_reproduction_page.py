@@ -126,3 +126,48 @@ def test_smallest_detectable_difference_inverts_the_two_proportion_formula():
 def test_collect_refuses_a_missing_folder(tmp_path, capsys):
     assert repro.main(["collect", "--table1", str(tmp_path / "nope")]) == 2
     assert "no such data folder" in capsys.readouterr().err
+
+
+def _classify_folder(root: Path, model: str, runs: int, **settings) -> Path:
+    """A data folder in the layout ``tart robot classify`` writes (record + settings key)."""
+    import json
+
+    key = {"settings": {"train_per_fabric": 10, "val_per_fabric": 20, "steps": 150,
+                        "eval_every": 15, "batch_size": 32, "lr": 0.001,
+                        "input_size": [96, 128], "seed": 0, "device": "cpu", **settings},
+           "fabrics": ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"],
+           "touches": "synthetic:wovens", "trunk": "tactile-v1", "imagenet_weights": None}
+    folder = root / model / "robot" / "classify"
+    folder.mkdir(parents=True)
+    (folder / "fig2_classify.json").write_text(json.dumps(key), encoding="utf-8")
+    lines = ["model\trun\tstep\tsplit\taccuracy"]
+    for run in range(runs):
+        for step in (0, 150):
+            lines += [f"{model}\t{run}\t{step}\ttrain\t0.5", f"{model}\t{run}\t{step}\tval\t0.25"]
+    (folder / "fig2_classify.tsv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return root / model
+
+
+def test_collect_classify_joins_the_models_folders_and_counts_their_runs(tmp_path):
+    s = _classify_folder(tmp_path, "inception-s", 2)
+    ri = _classify_folder(tmp_path, "inception-ri", 1)
+    results = tmp_path / "results"
+    results.mkdir()
+    repro.collect(None, None, results=results, where="here", classify=[s, ri])
+    with open(results / "repro-classify.tsv", newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle, delimiter="\t"))
+    assert len(rows) == 2 * 4 + 1 * 4
+    assert {(r["model"], r["run"]) for r in rows} == {
+        ("inception-s", "0"), ("inception-s", "1"), ("inception-ri", "0")}
+    with open(results / "repro-runs.tsv", newline="", encoding="utf-8") as handle:
+        runs = {r["set"]: r for r in csv.DictReader(handle, delimiter="\t")}
+    assert runs["classify"]["n"] == "inception-s: 2 runs, inception-ri: 1 run"
+    assert runs["classify"]["where"] == "here"
+
+
+def test_collect_classify_refuses_another_experiment_naming_the_setting(tmp_path):
+    other = _classify_folder(tmp_path, "inception-s", 1, steps=300)
+    with pytest.raises(SystemExit, match=r"fig2_classify\.tsv: not the page's supervised "
+                                         r"experiment: steps 300 \(the page's: 150\)"):
+        repro.collect(None, None, results=tmp_path, classify=[other])
+    assert not (tmp_path / "repro-classify.tsv").exists()
