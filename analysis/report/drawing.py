@@ -32,7 +32,7 @@ def _workers(n_plots: int) -> int:
     A CPU that other work keeps busy gives nothing to a second process but its
     overhead (measured: on 2 cores at a load of 4, two processes took 30 % longer
     than one), so the count is the CPUs this process may use, plus one for itself,
-    less the 1-minute load average.
+    less the tasks running now (:func:`_running_tasks`).
     """
     import multiprocessing
     import os
@@ -40,8 +40,33 @@ def _workers(n_plots: int) -> int:
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    idle = round((cpus or 1) + 1 - os.getloadavg()[0])
+    idle = round((cpus or 1) + 1 - _running_tasks())
     return max(1, min(4, cpus or 1, n_plots, idle))
+
+
+def _running_tasks(reads: int = 5) -> float:
+    """The tasks running or runnable now, this process included.
+
+    Linux: the median of a few reads of ``/proc/loadavg``'s running count, 5 ms apart
+    (one read can catch a task that runs for a moment). Elsewhere the 1-minute load
+    average, which lags: after a demo's robot trials it stays near 2 for a minute on
+    an idle machine, and read that way it cost the next analysis its second process
+    (6.8 s where two processes took 5.0 s).
+    """
+    import os
+    import statistics
+    import time
+
+    counts = []
+    for i in range(reads):
+        try:
+            with open("/proc/loadavg", encoding="ascii") as handle:
+                counts.append(int(handle.read().split()[3].split("/")[0]))
+        except (OSError, ValueError, IndexError):
+            return os.getloadavg()[0]
+        if i < reads - 1:
+            time.sleep(0.005)
+    return statistics.median(counts)
 
 
 def _answer(work, conn) -> None:  # in a figure worker: send back the widths or the failure
