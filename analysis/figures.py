@@ -22,7 +22,6 @@ from matplotlib.figure import Figure
 
 from analysis.groups import PALETTE, group_colours, group_title
 from analysis.learning import CURVE_MEASURES
-from analysis.pdf_fonts import lean_pdf_fonts
 from protocols.records import INITIAL_TOUCHES
 
 __all__ = [
@@ -65,12 +64,10 @@ def save_figure(fig: Figure, stem: str | Path) -> list[Path]:
     The constrained layout is computed once (unless the figure was laid out to fit its
     labels and has not changed since), and both files are drawn with it: matplotlib
     would otherwise lay the figure out again, with an extra pass over every artist,
-    for each file it saves. The PDF's fonts are subset from copies without their
-    layout tables (:mod:`analysis.pdf_fonts`): the same glyphs, in less time.
+    for each file it saves.
     """
     stem = Path(stem)
     png, pdf = stem.with_suffix(".png"), stem.with_suffix(".pdf")
-    lean_pdf_fonts()  # the PDF's fonts subset without their layout tables: same glyphs, faster
     engine = fig.get_layout_engine()
     with matplotlib.rc_context(RC):
         try:

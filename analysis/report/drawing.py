@@ -19,7 +19,9 @@ __all__ = ["draw_figures"]
 def _save_plot(plot: Plot, folder: Path) -> int:
     """Draw one figure, write its PNG and PDF; return its width on the page (px)."""
     from analysis.figures import save_figure
+    from analysis.report.pdf_fonts import lean_pdf_fonts
 
+    lean_pdf_fonts()  # the PDF's fonts subset without their layout tables: same glyphs, faster
     fig = plot.draw()
     width = round(fig.get_size_inches()[0] * 110)
     save_figure(fig, folder / plot.name)

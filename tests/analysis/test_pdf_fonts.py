@@ -12,7 +12,7 @@ from matplotlib.backends import _backend_pdf_ps as pdf_ps
 from matplotlib.ft2font import FT2Font
 
 from analysis.figures import save_figure
-from analysis.pdf_fonts import LAYOUT_TABLES, lean_copy, lean_pdf_fonts
+from analysis.report.pdf_fonts import LAYOUT_TABLES, lean_copy, lean_pdf_fonts
 
 TEXT = "Accuracy ± 95 % CI – Variance, Entropy; fabric F01…F09 (n = 320)"
 
@@ -73,6 +73,7 @@ def test_a_collection_or_a_font_without_layout_tables_is_left_alone(tmp_path):
 def test_a_saved_figure_embeds_its_font_in_the_pdf(tmp_path):
     from matplotlib.figure import Figure
 
+    lean_pdf_fonts()
     fig = Figure(figsize=(3, 2))
     fig.subplots().set_title(TEXT)
     _, pdf = save_figure(fig, tmp_path / "figure")
