@@ -13,3 +13,14 @@ if _WORKERS > 1:
     _share = str(max(1, (os.cpu_count() or 1) // _WORKERS))
     for _name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ.setdefault(_name, _share)
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked ``slow`` first, the rest in their order.
+
+    pytest-xdist hands tests out in collection order, so a long test collected late
+    runs on one worker while the others, done with theirs, wait for it; started
+    first, it overlaps the many short ones. The same order in every worker (a
+    stable sort), as xdist requires.
+    """
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shlex
 import shutil
 import sys
 import tempfile
@@ -471,7 +472,7 @@ def latency(measure: bool = True) -> str:
 
 # --- suite ------------------------------------------------------------------------------
 
-SUITE_PHASES = (("-n", "auto", "-m", "not ray"), ("-m", "ray"))
+SUITE_PHASES = (("-n", "auto", "--dist", "worksteal", "-m", "not ray"), ("-m", "ray"))
 """The README's test command's two pytest runs: everything but Ray's tests on every core,
 then Ray's tests alone (.ci/run says why)."""
 
@@ -533,13 +534,14 @@ def suite(measure: bool = True) -> str:
     if measure:
         _measure_suite(results)
     row = read_tsv(results)[0]
+    parallel, ray = (shlex.join(["python", "-m", "pytest", "-q", *p]) for p in SUITE_PHASES)
     return _wrap(
         f"Measured by `benchmarks/readme_figures.py --only suite` on this machine "
         f"({row['workers']} CPUs, so {row['workers']} xdist workers; load average "
         f"{row['load_before']} before, {row['load_after']} after): the main suite "
         f"took **{int(row['wall_s']) / 60:.1f} minutes** ({row['wall_s']} s: "
-        f"{row['wall_parallel_s']} s for `python -m pytest -q -n auto -m \"not ray\"`, then "
-        f"{row['wall_ray_s']} s for `python -m pytest -q -m ray`), {row['passed']} passed, "
+        f"{row['wall_parallel_s']} s for `{parallel}`, then "
+        f"{row['wall_ray_s']} s for `{ray}`), {row['passed']} passed, "
         f"{row['skipped']} skipped.")
 
 

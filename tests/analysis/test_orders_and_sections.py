@@ -160,6 +160,7 @@ def test_a_new_section_is_one_registered_function(small_records):
     assert table.data.set_index("unit").loc["01", "trials"] == 16
 
 
+@pytest.mark.slow
 def test_figures_are_the_same_files_whichever_process_draws_them(small_records, tmp_path):
     report = build_report(small_records)
     one, two = tmp_path / "one", tmp_path / "two"

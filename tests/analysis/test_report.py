@@ -6,6 +6,8 @@ import json
 import shutil
 from pathlib import Path
 
+import pytest
+
 from analysis.report import build_report
 from analysis.synthetic import write_synthetic_records
 from protocols import read_table
@@ -17,6 +19,7 @@ def files_of(root: Path) -> dict[str, bytes]:
             if p.is_file()}
 
 
+@pytest.mark.slow
 def test_analyze_writes_every_table_and_figure_deterministically(small_records, tmp_path,
                                                                   capsys):
     out1, out2 = tmp_path / "r1", tmp_path / "r2"

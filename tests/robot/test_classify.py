@@ -47,6 +47,7 @@ def test_training_and_validation_touches_are_distinct_and_seeded():
     assert len({row.tobytes() for row in flat}) == 14  # no touch in both sets
 
 
+@pytest.mark.slow
 def test_a_model_learns_the_fabrics_from_a_few_touches():
     torch.set_num_threads(1)
     settings = ClassifySettings(train_per_fabric=4, val_per_fabric=6, steps=40, eval_every=20,
@@ -93,6 +94,7 @@ SMALL = ["--train", "2", "--val", "3", "--steps", "4", "--eval-every", "2",
          "--input-size", "48x64", "--threads", "1", "--no-progress", "--models", "inception-s"]
 
 
+@pytest.mark.slow
 def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys):
     from analysis.synthetic import write_synthetic_records
     from tart.cli import main

@@ -38,6 +38,7 @@ def capture() -> TactileReading:
     return TactileReading(IMAGE, 0.0, {"fabric": "F01", "pose": {}, "source": "test"})
 
 
+@pytest.mark.slow
 def test_the_gel_scene_gives_newtons_per_millimetre():
     """The harness itself: pressed 1 and 2 mm past first contact, the pad pushes back a few
     newtons per millimetre (a stiff box gives ten times that within a fraction of one)."""
@@ -63,6 +64,7 @@ def test_the_gel_scene_gives_newtons_per_millimetre():
     assert 2.0 < one < 6.0 and 2.0 < two - one < 6.0, forces
 
 
+@pytest.mark.slow
 def test_twenty_presses_across_the_force_range_stay_near_their_thresholds():
     settings = TouchSettings(dwell_s=0.05, dynamics_factor=0.3)  # default press: 2 mm/s
     low, high = settings.force_range_n

@@ -122,6 +122,7 @@ def protocol(tmp_path, budget: int = 7, arm: str = ARM) -> str:
     return str(path)
 
 
+@pytest.mark.slow
 def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
     from tart.cli import main
 
@@ -313,6 +314,7 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
     assert path[:, 2].min() > PLATFORM_TOP  # never touched: 3 cm of lie, 8 mm of press
 
 
+@pytest.mark.slow
 def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeypatch, capsys):
     """``tart robot calibrate`` as an operator runs it: the command connects to the robot and
     reads its pose on each Enter typed on stdin; before each Enter a "hand" (here the

@@ -89,7 +89,8 @@ FINE = (0.25, 0.35, 0.5, 0.7)
 
 
 @pytest.mark.parametrize(("train_layers", "name", "frequencies"),
-                         [("head", "inception-s", FREQUENCIES), ("all", "inception-s", FREQUENCIES),
+                         [("head", "inception-s", FREQUENCIES),
+                          pytest.param("all", "inception-s", FREQUENCIES, marks=pytest.mark.slow),
                           ("head", "filterbank", FINE)])
 def test_both_regimes_learn_a_separable_trial_after_the_initial_touches(train_layers, name,
                                                                         frequencies):
@@ -114,6 +115,7 @@ def test_the_filterbank_model_takes_no_weights_file():
         Learner(LearnerSettings(name="filterbank", weights="trunk.pt"), seed=0)
 
 
+@pytest.mark.slow
 def test_running_batch_norm_statistics_collapse_in_all_mode():
     # The reason for the fix, kept as a regression check of the diagnosis: PyTorch's
     # momentum-0.1 running statistics give the same platform whatever the match.

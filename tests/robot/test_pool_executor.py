@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from robot.execution.driver import run_protocol
 from tests.robot.test_run_protocol import TINY_SET, replay_dataset
@@ -18,6 +19,7 @@ def tables(root):
     return out
 
 
+@pytest.mark.slow
 def test_two_worker_processes_write_the_records_of_one(tmp_path):
     replay_dataset(tmp_path / "ds")
     path = tmp_path / "run.yaml"

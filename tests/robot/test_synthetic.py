@@ -157,6 +157,7 @@ def test_a_damaged_cache_entry_is_rendered_again(sensor):
     assert sensor.touch("F07", pose).metadata["cached"]
 
 
+@pytest.mark.slow
 def test_batched_touches_equal_single_touches(tmp_path):
     rng = np.random.default_rng(21)
     requests = [(f, sample_pose(rng)) for f in ("F01", "F12", "F16") for _ in range(4)]
@@ -206,6 +207,7 @@ np.save(sys.argv[1], np.stack(images))
 
 @pytest.mark.skipif(len(getattr(os, "sched_getaffinity", lambda _: ())(0)) < 2,
                     reason="needs two CPUs to compare with a process on one")
+@pytest.mark.slow
 def test_a_process_on_one_cpu_renders_the_same_images(eight_in_a_batch, tmp_path):
     # issue 27: with XLA's threads following the CPUs (a Ray worker, a pinned job), the
     # batch above gave F06 another image on one CPU than on two

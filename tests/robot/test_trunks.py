@@ -56,6 +56,7 @@ def test_the_default_model_is_the_packaged_trunk_and_the_paper_regime_is_not():
     assert LearnerSettings(weights=None).weights is None
 
 
+@pytest.mark.slow
 @pytest.mark.sim
 def test_the_default_learner_tells_unseen_fabrics_apart():
     # The default settings (tactile-v1, frozen; head trained) play YOTO on four fabrics of
