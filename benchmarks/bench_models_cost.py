@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from benchmarks._tsv import write_rows
-from robot.model.learner import Learner, LearnerSettings
+from benchmarks.bench_robot import training_cost
+from robot.model.learner import LearnerSettings
 
 FIELDS = ["model", "input", "threads", "image_pass_ms", "predict_s", "round0_s", "round20_s",
           "trial_s", "load", "measured"]
@@ -34,29 +33,7 @@ ROUNDS = 20  # budget 25: five initial touches, then 20 rounds
 def trial_cost(model: str, input_size: tuple[int, int], steps: int) -> dict[str, float]:
     """Seconds per training image-pass and per prediction; round and trial extrapolations."""
     settings = LearnerSettings(name=model, train_layers="all", input_size=input_size)
-    rng = np.random.default_rng(0)
-    learner = Learner(settings, seed=0)
-    for platform in range(5):
-        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
-    inputs = torch.cat(learner.train_x)
-    labels = torch.cat([torch.full((len(x),), y) for x, y in
-                        zip(learner.train_x, learner.train_y, strict=True)])
-    net, opt = learner.net, learner.optimizer
-    net.train()
-    batch = settings.batch_size
-    step = torch.randint(0, len(labels), (batch,))  # one warm-up step: allocations, kernels
-    torch.nn.functional.cross_entropy(net(inputs[step]), labels[step]).backward()
-    start = time.perf_counter()
-    for _ in range(steps):
-        idx = torch.randint(0, len(labels), (batch,))
-        loss = torch.nn.functional.cross_entropy(net(inputs[idx]), labels[idx])
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-    image_pass = (time.perf_counter() - start) / (steps * batch)
-    start = time.perf_counter()
-    learner.predict()
-    predict = time.perf_counter() - start
+    image_pass, predict = training_cost(settings, steps)
 
     def round_s(r: int) -> float:
         epochs = settings.epochs_initial if r == 0 else settings.epochs_per_round

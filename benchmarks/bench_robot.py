@@ -79,9 +79,12 @@ def default_rounds(trials: int, name: str = "default",
     return {r: float(np.median(v)) for r, v in rows.items()}
 
 
-def paper_rounds(steps: int) -> dict[int, float]:
+def training_cost(settings: LearnerSettings, steps: int) -> tuple[float, float]:
+    """Seconds per training image-pass and per MC-dropout prediction of a learner with
+    ``settings`` after the five initial touches, measured over ``steps`` training steps
+    (after one warm-up step: allocations, kernels)."""
     rng = np.random.default_rng(0)
-    learner = Learner(PAPER, seed=0)
+    learner = Learner(settings, seed=0)
     for platform in range(5):
         learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
     inputs = torch.cat(learner.train_x)
@@ -89,9 +92,10 @@ def paper_rounds(steps: int) -> dict[int, float]:
                         zip(learner.train_x, learner.train_y, strict=True)])
     net, opt = learner.net, learner.optimizer
     net.train()
-    batch = PAPER.batch_size
-    start = time.perf_counter()
-    for _ in range(steps):
+    batch = settings.batch_size
+    for step in range(steps + 1):
+        if step == 1:
+            start = time.perf_counter()
         idx = torch.randint(0, len(labels), (batch,))
         loss = torch.nn.functional.cross_entropy(net(inputs[idx]), labels[idx])
         opt.zero_grad()
@@ -100,9 +104,13 @@ def paper_rounds(steps: int) -> dict[int, float]:
     per_image = (time.perf_counter() - start) / (steps * batch)
     start = time.perf_counter()
     learner.predict()
-    predict_s = time.perf_counter() - start
+    return per_image, time.perf_counter() - start
+
+
+def paper_rounds(steps: int) -> dict[int, float]:
+    per_image, predict_s = training_cost(PAPER, steps)
     print(f"paper configuration: {per_image * 1000:.0f} ms per training image-pass "
-          f"(measured over {steps} steps of {batch}), prediction {predict_s:.2f} s; "
+          f"(measured over {steps} steps of {PAPER.batch_size}), prediction {predict_s:.2f} s; "
           f"peak RSS {peak_mib():.0f} MiB")
     out = {}
     print("| round | training copies | round latency (s, extrapolated) |")
