@@ -16,11 +16,21 @@ if _WORKERS > 1:
 
 
 def pytest_collection_modifyitems(config, items):
-    """The tests marked ``slow`` first, the rest in their order.
+    """Each xdist worker's queue starts with its share of the tests marked ``slow``.
 
-    pytest-xdist hands tests out in collection order, so a long test collected late
-    runs on one worker while the others, done with theirs, wait for it; started
-    first, it overlaps the many short ones. The same order in every worker (a
-    stable sort), as xdist requires.
+    ``--dist worksteal`` hands worker k the k-th contiguous part of this order and
+    lets an idle worker take the tail of a busy one's queue. In collection order the
+    slow tests fell into one worker's part: it ran them one after another (330 s)
+    while the other did the rest, and the run lasted as long as they did. Here
+    part k is every n-th slow test (n workers), then its slice of the others, so the
+    slow ones run side by side from the start and the short ones fill in. The same
+    order in every worker, as xdist requires.
     """
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    workers = max(1, _WORKERS)
+    slow = [item for item in items if item.get_closest_marker("slow") is not None]
+    rest = [item for item in items if item.get_closest_marker("slow") is None]
+    order = []
+    for k in range(workers):
+        part = slice(k * len(rest) // workers, (k + 1) * len(rest) // workers)
+        order += slow[k::workers] + rest[part]
+    items[:] = order
