@@ -44,6 +44,17 @@ def lean_copy(path: str) -> str | None:
 
     None when the file is a collection or has none of those tables (nothing to gain),
     or when fontTools cannot read it.
+
+    Examples
+    --------
+    >>> from fontTools.ttLib import TTFont
+    >>> from matplotlib import font_manager
+    >>> full = str(font_manager.findfont("DejaVu Sans"))
+    >>> lean = lean_copy(full)
+    >>> "GSUB" in TTFont(full), "GSUB" in TTFont(lean)
+    (True, False)
+    >>> TTFont(lean).getGlyphOrder() == TTFont(full).getGlyphOrder()  # same glyphs, same indices
+    True
     """
     if not path.lower().endswith((".ttf", ".otf")):
         return None
