@@ -363,11 +363,20 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
             for r in touched.itertuples()])
         written.append(path)
     if classify:
-        rows, models = [], {}
+        rows, models, made_with, first = [], {}, None, None
         for folder in classify:
-            rows += _classify_records(folder)
-        for r in rows:
-            models.setdefault(r["model"], set()).add(r["run"])
+            key, found = _classify_records(folder)
+            if made_with is None:
+                made_with, first = key, folder
+            elif key != made_with:
+                raise SystemExit(f"{folder}: made with other settings than {first}; a run "
+                                 "of one cannot stand beside the runs of the other")
+            for model, run in dict.fromkeys((r["model"], r["run"]) for r in found):
+                if run in models.setdefault(model, set()):
+                    raise SystemExit(f"{folder}: {model} run {run} is in another folder too; "
+                                     "one run counted twice is not two runs")
+                models[model].add(run)
+            rows += found
         path = results / FILES["classify"]
         write_tsv(path, ["model", "run", "step", "split", "accuracy"], rows)
         written.append(path)
@@ -382,8 +391,9 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
     return written
 
 
-def _classify_records(folder: Path) -> list[dict[str, str]]:
-    """The rows of one classify data folder, checked to be the page's experiment."""
+def _classify_records(folder: Path) -> tuple[dict, list[dict[str, str]]]:
+    """The settings key and the rows of one classify data folder, checked to be the page's
+    experiment."""
     import json
 
     record = folder / "robot" / "classify" / "fig2_classify.tsv"
@@ -401,7 +411,7 @@ def _classify_records(folder: Path) -> list[dict[str, str]]:
         wrong.append(f"touches {key.get('touches')!r} (the page's: the synthetic wovens)")
     if wrong:
         raise SystemExit(f"{record}: not the page's supervised experiment: {'; '.join(wrong)}")
-    return rows
+    return key, rows
 
 
 # --- the page -----------------------------------------------------------------------------
@@ -778,7 +788,10 @@ def _classify_rows(page: Page, results: Path) -> None:
         "docs/robot-pretraining.md (benchmarks/results/classify-25-fabrics.tsv, 3 runs) and "
         "the 8-fabric experiment made for this page (benchmarks/results/repro-classify.tsv, "
         "five runs a model as in the paper); Inception-PT needs ImageNet weights as a local "
-        "file, which this machine does not have. Intervals: t over runs.")
+        "file, which this machine does not have. Intervals: t over runs; the runs of one model "
+        "differ in their initial weights and batches and share one set of touches (pose seed "
+        "0), as the paper's five runs share one data set, so an interval says how far the "
+        "figure moves with training, not with other touches of the fabrics.")
     final: dict[tuple[str, str], list[float]] = {}
     conds = {"classify-25-fabrics.tsv": "25 synthetic woven fabrics, 72×96 input, 300 steps",
              FILES["classify"]: FIG2_CONDITIONS}

@@ -171,3 +171,14 @@ def test_collect_classify_refuses_another_experiment_naming_the_setting(tmp_path
                                          r"experiment: steps 300 \(the page's: 150\)"):
         repro.collect(None, None, results=tmp_path, classify=[other])
     assert not (tmp_path / "repro-classify.tsv").exists()
+
+
+def test_collect_classify_refuses_a_run_given_twice_or_folders_of_other_settings(tmp_path):
+    first = _classify_folder(tmp_path / "a", "inception-s", 2)
+    again = _classify_folder(tmp_path / "b", "inception-s", 1)  # run 0 once more
+    with pytest.raises(SystemExit, match=r"inception-s run 0 is in another folder too"):
+        repro.collect(None, None, results=tmp_path, classify=[first, again])
+    other = _classify_folder(tmp_path / "c", "inception-ri", 1, lr=0.01)
+    with pytest.raises(SystemExit, match=r"made with other settings than"):
+        repro.collect(None, None, results=tmp_path, classify=[first, other])
+    assert not (tmp_path / "repro-classify.tsv").exists()
