@@ -19,9 +19,10 @@ def pytest_collection_modifyitems(config, items):
     """Each xdist worker's queue starts with its share of the tests marked ``slow``.
 
     ``--dist worksteal`` hands worker k the k-th contiguous part of this order and
-    lets an idle worker take the tail of a busy one's queue. In collection order the
-    slow tests fell into one worker's part: it ran them one after another (330 s)
-    while the other did the rest, and the run lasted as long as they did. Here
+    lets an idle worker take the tail of a busy one's queue. With the slow tests
+    simply moved to the front, they all fell into worker 0's part: it ran them one
+    after another (330 s) while the other did the rest, and the run lasted as long
+    as they did. Here
     part k is every n-th slow test (n workers), then its slice of the others, so the
     slow ones run side by side from the start and the short ones fill in. The same
     order in every worker, as xdist requires.
