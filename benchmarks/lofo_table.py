@@ -12,11 +12,16 @@ first N layouts of every cell, so representations run on fewer layouts (the pape
 configuration) are compared on the same trials. The last rows are the mean over
 families with the SE over families (the families are the independent samples).
 
-``--paired-with random`` adds, per representation and budget, the exact McNemar test of
-every strategy against that one over the layouts both played (all families pooled; the
-strategies meet the same layouts with the same seeds, so the trials are paired), and
-names the strategy with the highest mean over families (chosen after the fact: its p is
-not corrected for the choice). ``--out`` writes the cells (and the tests) as TSV.
+``--paired-with random`` adds, per representation and budget, two paired tests of every
+strategy against that one over the layouts both played (the strategies meet the same
+layouts with the same seeds, so the trials are paired): the exact McNemar test, all
+families pooled, which counts every layout as independent; and the test whose units are
+the fabrics (:func:`robot.training.probe.paired_fabric_test`: the mean over families of
+the paired difference, its SE from each family's jackknife over its fabrics, a t test on
+Satterthwaite's degrees of freedom), with Holm's adjustment over the strategies tested at
+that budget. It names the strategy with the highest mean over families (chosen after
+the fact: Holm's adjustment covers testing every strategy, the choice of the best among
+them is not otherwise corrected). ``--out`` writes the cells (and the tests) as TSV.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from robot.training.probe import fabric_jackknife_se
+from robot.training.probe import fabric_jackknife_se, paired_fabric_test
 
 STRATEGIES = ("yoto", "variance", "entropy", "random", "toptwo", "eig", "eig:reference=choose")
 FAMILY_ORDER = ("woven", "knit", "pile", "nonwoven", "mesh")
@@ -72,26 +77,44 @@ def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
 
 
 def paired_tests(trials: pd.DataFrame, summary: pd.DataFrame, against: str) -> pd.DataFrame:
-    """McNemar (exact) of every strategy against ``against`` per representation and budget,
-    over the layouts (family, trial) both played, all families pooled."""
+    """Every strategy against ``against`` per representation and budget, over the layouts
+    (family, trial) both played: exact McNemar (pooled) and the fabric-unit t test, with
+    Holm's adjustment of the latter over the strategies of that budget."""
+    from pingouin import multicomp
+
     out = []
     for (rep, budget), g in trials.groupby(["representation", "budget"]):
         wide = g.pivot_table(index=["family", "trial"], columns="strategy", values="correct")
         if against not in wide:
             continue
+        fabrics = g.drop_duplicates(["family", "trial"]).set_index(["family", "trial"])[
+            "comparisons"]
         means = summary[(summary["representation"] == rep) & (summary["budget"] == budget)
                         ].groupby("strategy")["accuracy"].mean()
         others = [s for s in wide.columns if s != against]
         best = max(others, key=lambda s: means.get(s, -1.0)) if others else None
+        rows = []
         for strategy in others:
             both = wide[[strategy, against]].dropna()
             wins, losses, p = mcnemar_exact(both[strategy].to_numpy(), both[against].to_numpy())
-            out.append({"representation": rep, "budget": int(budget), "strategy": strategy,
-                        "against": against, "layouts": len(both),
-                        "accuracy": float(both[strategy].mean()),
-                        "accuracy_against": float(both[against].mean()),
-                        "wins": wins, "losses": losses, "p_mcnemar": p,
-                        "best": strategy == best})
+            clustered = paired_fabric_test(
+                (both[strategy] - both[against]).to_numpy(),
+                [set(fabrics.loc[key].split(",")) for key in both.index],
+                [family for family, _ in both.index])
+            rows.append({"representation": rep, "budget": int(budget), "strategy": strategy,
+                         "against": against, "layouts": len(both),
+                         "families": clustered["groups"],
+                         "accuracy": float(both[strategy].mean()),
+                         "accuracy_against": float(both[against].mean()),
+                         "wins": wins, "losses": losses, "p_mcnemar": p,
+                         "difference": clustered["difference"], "se": clustered["se"],
+                         "df": clustered["df"], "p_fabrics": clustered["p"],
+                         "best": strategy == best})
+        if rows:
+            _, holm = multicomp([r["p_fabrics"] for r in rows], method="holm")
+            for r, adjusted in zip(rows, holm, strict=True):
+                r["p_fabrics_holm"] = float(adjusted)
+        out.extend(rows)
     return pd.DataFrame(out)
 
 
@@ -158,15 +181,18 @@ def main() -> None:
     if args.paired_with:
         tests = paired_tests(trials[trials["representation"].isin(reps)], summary,
                              args.paired_with)
-        print(f"\npaired against {args.paired_with} (exact McNemar, all families pooled; "
+        print(f"\npaired against {args.paired_with} (accuracy: pooled over the layouts; "
+              "difference: mean over families, SE from the jackknife over fabrics; "
               "* = highest mean over families, chosen after the fact):")
         print("| representation | budget | strategy | layouts | accuracy | "
-              f"{args.paired_with} | wins / losses | p |")
-        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+              f"{args.paired_with} | difference (SE) | df | p (fabrics) | p Holm | "
+              "wins / losses | p McNemar |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for t in tests.itertuples():
             print(f"| {t.representation} | {t.budget} | {t.strategy}{' *' if t.best else ''} | "
                   f"{t.layouts} | {t.accuracy:.3f} | {t.accuracy_against:.3f} | "
-                  f"{t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+                  f"{t.difference:+.3f} ({t.se:.3f}) | {t.df:.1f} | {t.p_fabrics:.3g} | "
+                  f"{t.p_fabrics_holm:.3g} | {t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         summary.to_csv(args.out, sep="\t", index=False, float_format="%.4f")

@@ -36,7 +36,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["fabric_jackknife_se", "probe_accuracy", "probe_trials"]
+__all__ = ["fabric_jackknife_se", "paired_fabric_test", "probe_accuracy", "probe_trials"]
 
 
 def fabric_jackknife_se(hits: Sequence[float], involved: Sequence[set]) -> float:
@@ -59,6 +59,53 @@ def fabric_jackknife_se(hits: Sequence[float], involved: Sequence[set]) -> float
                           for name in names])
     k = len(names)
     return float(np.sqrt((k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)))
+
+
+def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
+                       groups: Sequence[str]) -> dict[str, float]:
+    """Test a paired difference of trials that share fabrics, over groups of fabrics.
+
+    ``differences[t]`` is ``a_t - b_t`` on trial ``t`` (two strategies on one layout
+    with one seed: ``-1``, ``0`` or ``1``); ``involved[t]`` its fabrics; ``groups[t]``
+    its group (the held-out family, whose fabrics no other group shares). Per group
+    ``g``: the mean difference ``d_g`` and its :func:`fabric_jackknife_se` ``s_g`` over
+    the group's ``k_g`` fabrics. Over the ``G`` groups (weighted alike, as a table's
+    mean of families is): ``D = mean_g d_g``, ``SE = sqrt(sum_g s_g^2) / G``, and
+    ``t = D / SE`` on the Welch-Satterthwaite degrees of freedom
+    ``df = (sum_g s_g^2)^2 / sum_g (s_g^4 / (k_g - 1))``; ``p`` is two-sided. Unlike
+    McNemar's test, which counts every trial as independent, the fabrics are the
+    units here: two layouts of the same fabrics are not two pieces of evidence.
+
+    Examples
+    --------
+    >>> r = paired_fabric_test([1, 0, 1, 0, 0, -1],
+    ...                        [{"a", "b"}, {"b", "c"}, {"a", "c"},
+    ...                         {"x", "y"}, {"y", "z"}, {"x", "z"}],
+    ...                        ["A", "A", "A", "B", "B", "B"])
+    >>> round(r["difference"], 4), round(r["se"], 4), round(r["df"], 2), round(r["t"], 4)
+    (0.1667, 0.4714, 4.0, 0.3536)
+    """
+    from scipy.stats import t as student_t
+
+    differences = np.asarray(differences, dtype=np.float64)
+    groups = np.asarray(groups)
+    means, variances, dfs = [], [], []
+    for g in dict.fromkeys(groups.tolist()):
+        rows = np.flatnonzero(groups == g)
+        fabrics = [involved[i] for i in rows]
+        se = fabric_jackknife_se(differences[rows], fabrics)
+        means.append(differences[rows].mean())
+        variances.append(se ** 2)
+        dfs.append(len({name for trial in fabrics for name in trial}) - 1)
+    variances = np.asarray(variances)
+    diff = float(np.mean(means))
+    se = float(np.sqrt(variances.sum()) / len(means))
+    denominator = float(np.sum(variances ** 2 / np.asarray(dfs)))
+    df = float(variances.sum() ** 2 / denominator) if denominator > 0 else np.inf
+    t = diff / se if se > 0 else (0.0 if diff == 0 else np.copysign(np.inf, diff))
+    p = float(2 * student_t.sf(abs(t), df)) if np.isfinite(df) else float(t == 0)
+    return {"difference": diff, "se": se, "df": df, "t": float(t), "p": p,
+            "groups": len(means), "trials": len(differences)}
 
 
 def probe_trials(fabrics: Sequence, shots: int, trials: int, seed: int

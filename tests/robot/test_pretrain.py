@@ -9,10 +9,11 @@ import math
 import numpy as np
 import pytest
 import torch
+from scipy import stats
 
 from robot.model.filterbank import FilterBankNet, gabor_bank
 from robot.training.pretrain import PretrainSettings, load_trunk, nt_xent, pretrain, save_trunk
-from robot.training.probe import probe_accuracy, probe_trials
+from robot.training.probe import paired_fabric_test, probe_accuracy, probe_trials
 from robot.training.representations import embed, make_trunk
 from robot.training.touchset import TouchSet, pooled
 
@@ -327,3 +328,21 @@ def test_pretrain_refuses_a_folder_as_its_output_file(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"tart: error: --out: {folder}: is a folder")
     assert list(folder.iterdir()) == []
+
+
+def test_the_paired_fabric_test_by_hand():
+    # family A: fabrics a, b, c; B: x, y, z; three layouts each. Leaving a fabric out of
+    # A leaves one trial: d = 0, 1, 1 (mean of the leave-outs 2/3); the jackknife SE is
+    # sqrt(2/3 * ((2/3)^2 + 2 (1/3)^2)) = 2/3, and likewise for B (d = 0, -1, 0)
+    result = paired_fabric_test([1, 0, 1, 0, 0, -1],
+                                [{"a", "b"}, {"b", "c"}, {"a", "c"},
+                                 {"x", "y"}, {"y", "z"}, {"x", "z"}],
+                                ["A", "A", "A", "B", "B", "B"])
+    assert result["difference"] == pytest.approx((2 / 3 - 1 / 3) / 2)
+    assert result["se"] == pytest.approx(np.sqrt(4 / 9 + 4 / 9) / 2)
+    # Satterthwaite: (8/9)^2 / (2 * (4/9)^2 / 2) = 4
+    assert result["df"] == pytest.approx(4.0)
+    t = (1 / 6) / (np.sqrt(2) / 3)
+    assert result["t"] == pytest.approx(t)
+    assert result["p"] == pytest.approx(2 * stats.t.sf(t, 4))
+    assert (result["groups"], result["trials"]) == (2, 6)

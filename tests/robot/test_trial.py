@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from protocols import ROUNDS, TRIALS, human_path, read_sidecar, read_table, write_table
+from protocols import ROUNDS, TOUCHES, TRIALS, human_path, read_sidecar, read_table, write_table
 from robot.arm.interface import NoArm
 from robot.core.seeds import trial_seeds
 from robot.execution.driver import execute_plan
@@ -227,3 +227,23 @@ def test_seeds_repeat_a_matched_run_independently(tmp_path):
     plan = plan_matched(spec, tmp_path / "data")
     assert sorted(plan.runs) == ["yotom07s0r0", "yotom07s0r1", "yotom08s0r0", "yotom08s0r1"]
     assert len({t.seeds for t in plan.trials}) == 8  # 2 participants x 2 repetitions x 2 trials
+
+
+def test_a_matched_robot_that_retouches_the_reference_spends_the_humans_touch_count(tmp_path):
+    # EIG with reference: choose may spend touches on the reference; a matched trial still
+    # gets exactly the participant's touch count, every touch (reference ones too) recorded
+    human_trials(tmp_path / "data", [7, 12, 9])
+    spec = RobotRunProtocol(kind="robot-run", name="m", layouts={"random": {"trials": 1}},
+                            strategies=[{"name": "eig", "reference": "choose"}])
+    found = plan_matched(spec, tmp_path / "data")
+    execute(found, TINY, GratingSensor(), tmp_path / "out", progress=False)
+    (folder,) = (tmp_path / "out" / "robot").iterdir()
+    label = folder.name
+    trials = read_table(folder / f"run-{label}_task-fabric4afc_beh.tsv", TRIALS)
+    touches = read_table(folder / f"run-{label}_task-fabric4afc_events.tsv", TOUCHES)
+    assert trials["n_touches"].tolist() == [7, 12, 9]
+    assert touches.groupby("trial").size().tolist() == [7, 12, 9]
+    # the initial phase touches the reference once; later reference touches are choices
+    later = touches.groupby("trial").apply(lambda t: (t["object"].iloc[5:] == 0).sum())
+    assert later.sum() > 0
+    assert set(touches["object"]) <= {0, 1, 2, 3, 4}
