@@ -36,29 +36,57 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-__all__ = ["fabric_jackknife_se", "paired_fabric_test", "probe_accuracy", "probe_trials"]
+__all__ = ["fabric_jackknife_se", "fabric_jackknife_variance", "paired_fabric_test",
+           "probe_accuracy", "probe_trials"]
+
+
+def fabric_jackknife_variance(hits: Sequence[float], involved: Sequence[set]
+                              ) -> tuple[float, float]:
+    """``(V, s^2 / N)``: :func:`fabric_jackknife_se`'s variance before its floor, and the floor.
+
+    ``V`` may be below the floor, or negative, where the trials' noise swamps the
+    fabrics' part: a sum of several such variances is floored once, after summing.
+    """
+    hits = np.asarray(hits, dtype=np.float64)
+    n = len(hits)
+    names = sorted({name for trial in involved for name in trial})
+    k = len(names)
+    weights = np.array([[name not in trial for trial in involved] for name in names],
+                       dtype=np.float64)
+    weights /= weights.sum(axis=1, keepdims=True)
+    leave_out = weights @ hits
+    jackknife = (k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)
+    surplus = (k - 1) / k * np.sum((weights - weights.mean(axis=0)) ** 2) - 1 / n
+    noise = hits.var(ddof=1) if n > 1 else 0.0
+    return float(jackknife - surplus * noise), float(noise / n)
 
 
 def fabric_jackknife_se(hits: Sequence[float], involved: Sequence[set]) -> float:
-    """Jackknife standard error over fabrics of the mean of ``hits``.
+    """Standard error over fabrics of the mean of ``hits``: the jackknife, less its trial noise.
 
     Each fabric is left out in turn with every trial it takes part in
-    (``involved[t]``: the fabrics of trial ``t``); the SE is the jackknife's
-    ``sqrt((k - 1) / k * sum((mean_-f - mean(mean_-f))^2))`` over the ``k`` fabrics.
+    (``involved[t]``: the fabrics of trial ``t``), giving ``k`` leave-out means
+    ``mean_-f = w_f . hits`` (``w_f``: weight ``1 / N_f`` on the ``N_f`` trials without
+    ``f``). The jackknife ``V_J = (k - 1) / k * sum_f (mean_-f - mean(mean_-f))^2``
+    measures how the mean moves with the fabrics, so it carries to other fabrics of
+    the family, but when a trial holds ``r`` of the ``k`` fabrics, leaving one out drops
+    ``r / k`` of the trials (half, for 4 of 8), and the trials' own noise then enters
+    ``V_J`` inflated: by ``G N`` where ``G = (k - 1) / k * sum_f ||w_f - mean_f w_f||^2``
+    (``G = 1 / N`` for the ordinary jackknife, one trial per unit; about
+    ``(k - 1) r / ((k - r) N)``, 7 / N for 4 of 8 fabrics). The SE removes that
+    surplus, ``V = V_J - (G - 1 / N) s^2`` with ``s^2`` the trials' variance, and is
+    never below the binomial-like ``s / sqrt(N)`` of independent trials.
+
     Use it when trials share a finite set of fabrics: they are then not independent
-    evidence, and the binomial SE over trials would understate the uncertainty.
+    evidence, and the SE of independent trials would understate the uncertainty.
 
     Examples
     --------
     >>> round(fabric_jackknife_se([1, 0, 1], [{"a", "b"}, {"b", "c"}, {"a", "c"}]), 4)
-    0.6667
+    0.3333
     """
-    hits = np.asarray(hits, dtype=np.float64)
-    names = sorted({name for trial in involved for name in trial})
-    leave_out = np.array([hits[[name not in trial for trial in involved]].mean()
-                          for name in names])
-    k = len(names)
-    return float(np.sqrt((k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)))
+    variance, floor = fabric_jackknife_variance(hits, involved)
+    return float(np.sqrt(max(variance, floor)))
 
 
 def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
@@ -68,13 +96,15 @@ def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
     ``differences[t]`` is ``a_t - b_t`` on trial ``t`` (two strategies on one layout
     with one seed: ``-1``, ``0`` or ``1``); ``involved[t]`` its fabrics; ``groups[t]``
     its group (the held-out family, whose fabrics no other group shares). Per group
-    ``g``: the mean difference ``d_g`` and its :func:`fabric_jackknife_se` ``s_g`` over
-    the group's ``k_g`` fabrics. Over the ``G`` groups (weighted alike, as a table's
-    mean of families is): ``D = mean_g d_g``, ``SE = sqrt(sum_g s_g^2) / G``, and
-    ``t = D / SE`` on the Welch-Satterthwaite degrees of freedom
-    ``df = (sum_g s_g^2)^2 / sum_g (s_g^4 / (k_g - 1))``; ``p`` is two-sided. Unlike
-    McNemar's test, which counts every trial as independent, the fabrics are the
-    units here: two layouts of the same fabrics are not two pieces of evidence.
+    ``g``: the mean difference ``d_g`` and its variance ``V_g``
+    (:func:`fabric_jackknife_variance`, over the group's ``k_g`` fabrics). Over the ``G``
+    groups (weighted alike, as a table's mean of families is): ``D = mean_g d_g`` and
+    ``SE = sqrt(max(sum_g V_g, sum_g s_g^2 / N_g)) / G`` (floored once, on the sum: never
+    below the SE of independent trials), ``t = D / SE`` on the Welch-Satterthwaite
+    degrees of freedom ``df = (sum_g V_g)^2 / sum_g (V_g^2 / (k_g - 1))``; ``p`` is
+    two-sided. Unlike McNemar's test, which counts every trial as independent, this
+    lets the difference vary with the fabrics: two layouts of the same fabrics are not
+    two independent pieces of evidence.
 
     Examples
     --------
@@ -83,25 +113,27 @@ def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
     ...                         {"x", "y"}, {"y", "z"}, {"x", "z"}],
     ...                        ["A", "A", "A", "B", "B", "B"])
     >>> round(r["difference"], 4), round(r["se"], 4), round(r["df"], 2), round(r["t"], 4)
-    (0.1667, 0.4714, 4.0, 0.3536)
+    (0.1667, 0.2357, 4.0, 0.7071)
     """
     from scipy.stats import t as student_t
 
     differences = np.asarray(differences, dtype=np.float64)
     groups = np.asarray(groups)
-    means, variances, dfs = [], [], []
+    means, variances, floors, dfs = [], [], [], []
     for g in dict.fromkeys(groups.tolist()):
         rows = np.flatnonzero(groups == g)
         fabrics = [involved[i] for i in rows]
-        se = fabric_jackknife_se(differences[rows], fabrics)
+        variance, floor = fabric_jackknife_variance(differences[rows], fabrics)
         means.append(differences[rows].mean())
-        variances.append(se ** 2)
+        variances.append(variance)
+        floors.append(floor)
         dfs.append(len({name for trial in fabrics for name in trial}) - 1)
     variances = np.asarray(variances)
+    total = max(float(variances.sum()), float(np.sum(floors)))
     diff = float(np.mean(means))
-    se = float(np.sqrt(variances.sum()) / len(means))
+    se = float(np.sqrt(total) / len(means))
     denominator = float(np.sum(variances ** 2 / np.asarray(dfs)))
-    df = float(variances.sum() ** 2 / denominator) if denominator > 0 else np.inf
+    df = float(total ** 2 / denominator) if denominator > 0 else np.inf
     t = diff / se if se > 0 else (0.0 if diff == 0 else np.copysign(np.inf, diff))
     p = float(2 * student_t.sf(abs(t), df)) if np.isfinite(df) else float(t == 0)
     return {"difference": diff, "se": se, "df": df, "t": float(t), "p": p,

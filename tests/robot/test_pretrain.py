@@ -13,7 +13,12 @@ from scipy import stats
 
 from robot.model.filterbank import FilterBankNet, gabor_bank
 from robot.training.pretrain import PretrainSettings, load_trunk, nt_xent, pretrain, save_trunk
-from robot.training.probe import paired_fabric_test, probe_accuracy, probe_trials
+from robot.training.probe import (
+    fabric_jackknife_se,
+    paired_fabric_test,
+    probe_accuracy,
+    probe_trials,
+)
 from robot.training.representations import embed, make_trunk
 from robot.training.touchset import TouchSet, pooled
 
@@ -60,10 +65,22 @@ def test_probe_is_at_chance_without_signal_and_perfect_with_it():
     assert result["fabrics"].item() == 8
 
 
+def jackknife_by_hand(hits: np.ndarray, members: list[set], names: list) -> float:
+    """The docstring's estimator written out with loops: V_J less the trials' surplus noise."""
+    k, n = len(names), len(hits)
+    kept = [[f not in m for m in members] for f in names]
+    out = np.array([hits[row].mean() for row in map(np.array, kept)])
+    v_j = (k - 1) / k * np.sum((out - out.mean()) ** 2)
+    w = np.array([[float(x) / sum(row) for x in row] for row in kept])
+    g = (k - 1) / k * sum(np.sum((w[f] - w.mean(axis=0)) ** 2) for f in range(k))
+    s2 = hits.var(ddof=1)
+    return float(np.sqrt(max(v_j - (g - 1 / n) * s2, s2 / n)))
+
+
 def test_probe_standard_error_is_the_jackknife_over_fabrics():
     # a planted outcome: fabric 0's touches are noise, the other four fabrics are perfectly
-    # separable, so the trials' success depends on which fabrics they draw; the jackknife
-    # (worked out here from its definition) then exceeds the binomial SE of 300 trials
+    # separable, so the trials' success depends on which fabrics they draw; the SE (worked
+    # out here from its definition) then exceeds the SE of 300 independent trials
     rng = np.random.default_rng(5)
     fabrics = np.repeat(np.arange(5), 3)
     features = np.eye(5)[fabrics] * 5.0
@@ -77,10 +94,40 @@ def test_probe_standard_error_is_the_jackknife_over_fabrics():
         hits.append(np.argmax(c @ (z[reference] / np.linalg.norm(z[reference]))) == match)
     hits = np.array(hits, dtype=float)
     members = [set(fabrics[c[:, 0]]) for c, _, _ in plan]
-    out = np.array([hits[[f not in m for m in members]].mean() for f in range(5)])
     assert result.accuracy == pytest.approx(hits.mean())
-    assert result.se == pytest.approx(np.sqrt(4 / 5 * np.sum((out - out.mean()) ** 2)))
+    assert result.se == pytest.approx(jackknife_by_hand(hits, members, list(range(5))))
     assert result.se > np.sqrt(result.accuracy * (1 - result.accuracy) / 300)
+
+
+def shared_fabric_trials(rng, fabric_sd: float, trials: int = 200, k: int = 8):
+    """Trials of 4 of ``k`` fabrics whose success depends on the fabrics' drawn effects."""
+    effect = rng.normal(0.0, fabric_sd, k)
+    members = [rng.choice(k, 4, replace=False) for _ in range(trials)]
+    p = 1 / (1 + np.exp(-(1.5 + 2 * np.array([effect[m].mean() for m in members]))))
+    return (rng.random(trials) < p).astype(float), [set(m.tolist()) for m in members]
+
+
+@pytest.mark.parametrize("fabric_sd", [0.5, 1.0])
+def test_the_fabric_se_is_the_spread_of_the_mean_over_fabrics_of_the_family(fabric_sd):
+    # new fabrics of the family are drawn every repetition: the SE should be the SD of the
+    # mean over repetitions, which with fabric effects is 2-4 times the SE of independent
+    # trials; leaving out one of 8 fabrics drops half the trials, so the plain jackknife
+    # counts the trials' own noise about 7 times (1.4x the true SD at fabric_sd 0.5)
+    rng = np.random.default_rng(11)
+    runs = [shared_fabric_trials(rng, fabric_sd) for _ in range(300)]
+    means = np.array([hits.mean() for hits, _ in runs])
+    se = np.array([fabric_jackknife_se(hits, members) for hits, members in runs])
+    independent = np.array([hits.std(ddof=1) / np.sqrt(len(hits)) for hits, _ in runs])
+    assert means.std() > 2 * independent.mean()
+    assert se.mean() == pytest.approx(means.std(), rel=0.15)
+
+
+def test_without_fabric_effects_the_fabric_se_stays_near_the_independent_se():
+    rng = np.random.default_rng(12)
+    runs = [shared_fabric_trials(rng, 0.0) for _ in range(300)]
+    means = np.array([hits.mean() for hits, _ in runs])
+    se = np.array([fabric_jackknife_se(hits, members) for hits, members in runs])
+    assert means.std() <= se.mean() < 1.6 * means.std()  # the plain jackknife: ~2.5x
 
 
 def test_probe_reference_touch_is_never_a_comparison_touch():
@@ -332,17 +379,40 @@ def test_pretrain_refuses_a_folder_as_its_output_file(tmp_path, capsys):
 
 def test_the_paired_fabric_test_by_hand():
     # family A: fabrics a, b, c; B: x, y, z; three layouts each. Leaving a fabric out of
-    # A leaves one trial: d = 0, 1, 1 (mean of the leave-outs 2/3); the jackknife SE is
-    # sqrt(2/3 * ((2/3)^2 + 2 (1/3)^2)) = 2/3, and likewise for B (d = 0, -1, 0)
+    # A leaves one trial: d = 0, 1, 1, so V_J = 2/3 ((2/3)^2 + 2 (1/3)^2) = 4/9; each
+    # leave-out's weights are one-hot, ||w_f - mean w||^2 = 2/3, G = 2/3 * 3 * 2/3 = 4/3;
+    # s^2 = 1/3, so V = 4/9 - (4/3 - 1/3) / 3 = 1/9 (= s^2 / N, the floor); B (d = 0, 0, -1)
+    # alike
     result = paired_fabric_test([1, 0, 1, 0, 0, -1],
                                 [{"a", "b"}, {"b", "c"}, {"a", "c"},
                                  {"x", "y"}, {"y", "z"}, {"x", "z"}],
                                 ["A", "A", "A", "B", "B", "B"])
     assert result["difference"] == pytest.approx((2 / 3 - 1 / 3) / 2)
-    assert result["se"] == pytest.approx(np.sqrt(4 / 9 + 4 / 9) / 2)
-    # Satterthwaite: (8/9)^2 / (2 * (4/9)^2 / 2) = 4
+    assert result["se"] == pytest.approx(np.sqrt(1 / 9 + 1 / 9) / 2)
+    # Satterthwaite: (2/9)^2 / (2 * (1/9)^2 / 2) = 4
     assert result["df"] == pytest.approx(4.0)
-    t = (1 / 6) / (np.sqrt(2) / 3)
+    t = (1 / 6) / (np.sqrt(2) / 6)
     assert result["t"] == pytest.approx(t)
     assert result["p"] == pytest.approx(2 * stats.t.sf(t, 4))
     assert (result["groups"], result["trials"]) == (2, 6)
+
+
+def test_the_paired_fabric_test_keeps_its_level_and_finds_a_real_difference():
+    rng = np.random.default_rng(13)
+
+    def families(gain: float) -> float:
+        d, members, groups = [], [], []
+        for family in range(5):
+            effect = rng.normal(0.0, 0.5, 8)
+            for _ in range(200):
+                m = rng.choice(8, 4, replace=False)
+                p = 1 / (1 + np.exp(-(1.5 + 2 * effect[m].mean())))
+                d.append(float(rng.random() < p + gain) - float(rng.random() < p))
+                members.append({f"{family}-{i}" for i in m})
+                groups.append(family)
+        return paired_fabric_test(d, members, groups)["p"]
+
+    null = np.array([families(0.0) for _ in range(100)])
+    assert np.mean(null < 0.05) <= 0.05 + 2 * np.sqrt(0.05 * 0.95 / 100)
+    better = np.array([families(0.08) for _ in range(40)])  # 8 points on ~0.8 accuracy
+    assert np.mean(better < 0.05) > 0.5
