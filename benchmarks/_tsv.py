@@ -14,6 +14,12 @@ def append_rows(path: Path, fields: list[str], rows: list[dict]) -> None:
     """Append ``rows`` to the TSV at ``path`` (header first if new) and fsync before
     returning, so a benchmark stopped at any moment keeps every finished result."""
     new = not path.exists()
+    if not new:
+        with open(path, newline="", encoding="utf-8") as handle:
+            header = handle.readline().rstrip("\r\n").split("\t")
+        if header != list(fields):
+            raise SystemExit(f"{path}: its columns ({', '.join(header)}) are not this "
+                             f"benchmark's ({', '.join(fields)}); use another --work folder")
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "a", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fields, delimiter="\t")

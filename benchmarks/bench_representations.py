@@ -42,7 +42,10 @@ from robot.training.representations import embed, make_trunk
 from robot.training.touchset import TouchSet, synthetic_touchset
 
 FIELDS = ["held_out", "representation", "shots", "trials", "fabrics", "correct", "accuracy",
-          "se", "train_s"]
+          "se", "train_s", "se_method"]
+SE_METHOD = "fabric jackknife"
+"""Rows before issue 24 carry ``plain jackknife``: the same leave-a-fabric-out jackknife
+without the removal of the trials' surplus noise (larger SEs, same accuracies)."""
 
 
 def touchset(path: Path, structures: list[str], per_structure: int, touches: int,
@@ -134,7 +137,8 @@ def main() -> None:
                          "trials": int(result.trials), "fabrics": int(result.fabrics),
                      "correct": int(result.correct),
                          "accuracy": round(float(result.accuracy), 4),
-                         "se": round(float(result.se), 4), "train_s": round(train_s, 1)})
+                         "se": round(float(result.se), 4), "train_s": round(train_s, 1),
+                         "se_method": SE_METHOD})
         append_rows(table, FIELDS, rows)
         print(f"{family:9s} {name:15s} " + "  ".join(
             f"{r['shots']} shot {r['accuracy']:.3f} ({r['se']:.3f})" for r in rows)
