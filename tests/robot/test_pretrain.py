@@ -102,8 +102,8 @@ def test_probe_standard_error_is_the_jackknife_over_fabrics():
 def shared_fabric_trials(rng, fabric_sd: float, trials: int = 200, k: int = 8):
     """Trials of 4 of ``k`` fabrics whose success depends on the fabrics' drawn effects."""
     effect = rng.normal(0.0, fabric_sd, k)
-    members = [rng.choice(k, 4, replace=False) for _ in range(trials)]
-    p = 1 / (1 + np.exp(-(1.5 + 2 * np.array([effect[m].mean() for m in members]))))
+    members = np.argsort(rng.random((trials, k)), axis=1)[:, :4]  # 4 distinct fabrics
+    p = 1 / (1 + np.exp(-(1.5 + 2 * effect[members].mean(axis=1))))
     return (rng.random(trials) < p).astype(float), [set(m.tolist()) for m in members]
 
 
@@ -404,12 +404,12 @@ def test_the_paired_fabric_test_keeps_its_level_and_finds_a_real_difference():
         d, members, groups = [], [], []
         for family in range(5):
             effect = rng.normal(0.0, 0.5, 8)
-            for _ in range(200):
-                m = rng.choice(8, 4, replace=False)
-                p = 1 / (1 + np.exp(-(1.5 + 2 * effect[m].mean())))
-                d.append(float(rng.random() < p + gain) - float(rng.random() < p))
-                members.append({f"{family}-{i}" for i in m})
-                groups.append(family)
+            chosen = np.argsort(rng.random((200, 8)), axis=1)[:, :4]
+            p = 1 / (1 + np.exp(-(1.5 + 2 * effect[chosen].mean(axis=1))))
+            d.extend((rng.random(200) < p + gain).astype(float)
+                     - (rng.random(200) < p).astype(float))
+            members.extend({f"{family}-{i}" for i in m} for m in chosen)
+            groups.extend([family] * 200)
         return paired_fabric_test(d, members, groups)["p"]
 
     null = np.array([families(0.0) for _ in range(100)])
