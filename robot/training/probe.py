@@ -51,10 +51,9 @@ def fabric_jackknife_variance(hits: Sequence[float], involved: Sequence[set]
     n = len(hits)
     names = sorted({name for trial in involved for name in trial})
     k = len(names)
-    weights = np.array([[name not in trial for trial in involved] for name in names],
-                       dtype=np.float64)
-    weights /= weights.sum(axis=1, keepdims=True)
-    leave_out = weights @ hits
+    kept = np.array([[name not in trial for trial in involved] for name in names])
+    leave_out = np.array([hits[row].mean() for row in kept])  # exact when all hits agree
+    weights = kept / kept.sum(axis=1, keepdims=True)
     jackknife = (k - 1) / k * np.sum((leave_out - leave_out.mean()) ** 2)
     surplus = (k - 1) / k * np.sum((weights - weights.mean(axis=0)) ** 2) - 1 / n
     noise = hits.var(ddof=1) if n > 1 else 0.0
