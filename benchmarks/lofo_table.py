@@ -15,7 +15,8 @@ families with the SE over families (the families are the independent samples).
 ``--paired-with random`` adds, per representation and budget, two paired tests of every
 strategy against that one over the layouts both played (the strategies meet the same
 layouts with the same seeds, so the trials are paired): the exact McNemar test, all
-families pooled, which counts every layout as independent; and the test whose units are
+families pooled, a test for these fabrics (given the data set, each layout's seeds are
+its own); and the test whose units are
 the fabrics (:func:`robot.training.probe.paired_fabric_test`: the mean over families of
 the paired difference, its SE from each family's jackknife over its fabrics, a t test on
 Satterthwaite's degrees of freedom), with Holm's adjustment over the strategies tested at
@@ -40,9 +41,21 @@ KEY = ["family", "representation", "strategy", "trial", "budget"]
 
 
 def read_trials(paths: list[Path]) -> pd.DataFrame:
-    """The rows of every trials file (a trial in two files is counted once)."""
-    rows = pd.concat([pd.read_csv(p, sep="\t") for p in paths], ignore_index=True)
-    return rows.drop_duplicates(KEY, keep="first")
+    """The rows of every trials file (a trial in two files is counted once).
+
+    A missing file, or one without the trial columns, is a one-line ``SystemExit``.
+    """
+    frames = []
+    for path in paths:
+        if not Path(path).is_file():
+            raise SystemExit(f"{path}: no such file")
+        frame = pd.read_csv(path, sep="\t")
+        missing = [c for c in [*KEY, "correct", "comparisons"] if c not in frame]
+        if missing:
+            raise SystemExit(f"{path}: not a bench_lofo_active.py trials file "
+                             f"(no column {', '.join(missing)})")
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True).drop_duplicates(KEY, keep="first")
 
 
 def cells(trials: pd.DataFrame) -> pd.DataFrame:
@@ -60,6 +73,25 @@ def cells(trials: pd.DataFrame) -> pd.DataFrame:
             row["reference_touches"] = float(g["reference_touches"].mean())
         out.append(row)
     return pd.DataFrame(out)
+
+
+def reference_touch_breakdown(trials: pd.DataFrame) -> str:
+    """For strategies that re-touch the reference: its mean touches per family, and the
+    accuracy of the trials by how often they touched it (pooled over families)."""
+    lines = []
+    retouching = trials[trials.get("reference_touches", pd.Series(1, trials.index)) > 1]
+    for (rep, strategy, budget), g in trials[trials["strategy"].isin(
+            set(retouching["strategy"]))].groupby(["representation", "strategy", "budget"]):
+        per_family = g.groupby("family")["reference_touches"].mean()
+        bins = pd.cut(g["reference_touches"], [0, 1, 3, 6, np.inf],
+                      labels=["1", "2-3", "4-6", "7+"])
+        by_count = g.groupby(bins, observed=True)["correct"].agg(["mean", "size"])
+        lines.append(f"  {rep} {strategy} @{budget}: reference touches per family "
+                     + ", ".join(f"{f} {v:.2f}" for f, v in per_family.items())
+                     + "; accuracy by reference touches "
+                     + ", ".join(f"{b}: {r['mean']:.3f} (n={int(r['size'])})"
+                                 for b, r in by_count.iterrows()))
+    return "\n".join(["", "trials that re-touch the reference:", *lines]) if lines else ""
 
 
 def mcnemar_exact(a: np.ndarray, b: np.ndarray) -> tuple[int, int, float]:
@@ -162,6 +194,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, help="write the cells (and tests) here as TSV")
     args = parser.parse_args()
     trials = read_trials(args.trials_files)
+    if args.paired_with and args.paired_with not in set(trials["strategy"]):
+        raise SystemExit(f"--paired-with: no trials of {args.paired_with!r} (strategies: "
+                         f"{', '.join(sorted(set(trials['strategy'])))})")
     if args.trials:
         trials = trials[trials["trial"] <= args.trials]
     reps = (args.representations.split(",") if args.representations
@@ -177,6 +212,7 @@ def main() -> None:
         print("\nmean touches of the reference (the initial one included), mean of families:")
         for (rep, strategy, budget), value in touched.items():
             print(f"  {rep} {strategy} @{budget}: {value:.2f}")
+        print(reference_touch_breakdown(trials[trials["representation"].isin(reps)]))
     tests = pd.DataFrame()
     if args.paired_with:
         tests = paired_tests(trials[trials["representation"].isin(reps)], summary,

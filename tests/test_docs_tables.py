@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from benchmarks.lofo_table import cells, paired_tests, read_trials, wide_table
@@ -58,3 +59,55 @@ def test_the_paired_table_is_rendered_from_the_reference_trials():
                            f"{t.difference:+.3f} ({t.se:.3f})", f"{t.df:.1f}",
                            f"{t.p_fabrics:.3g}", f"{t.p_fabrics_holm:.3g}",
                            f"{t.wins} / {t.losses}", f"{t.p_mcnemar:.3g}"]
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["no/such.tsv"], "no/such.tsv: no such file"),
+    (["README.md"], "README.md: not a bench_lofo_active.py trials file (no column family"),
+    ([str(RESULTS / "lofo-active-reference-trials.tsv"), "--paired-with", "nosuch"],
+     "--paired-with: no trials of 'nosuch' (strategies: eig, eig:reference=choose, entropy"),
+])
+def test_lofo_table_refuses_bad_input_in_one_line(args, message, monkeypatch, capsys):
+    import sys
+
+    from benchmarks import lofo_table
+
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(sys, "argv", ["lofo_table.py", *args])
+    with pytest.raises(SystemExit) as exit_:
+        lofo_table.main()
+    assert str(exit_.value).startswith(message) and "\n" not in str(exit_.value)
+    assert capsys.readouterr().out == ""
+
+
+def test_the_reference_touch_figures_of_the_text_are_the_trials():
+    trials = read_trials([RESULTS / "lofo-active-reference-trials.tsv"])
+    eig = trials[trials["strategy"] == "eig:reference=choose"]
+    touches = eig.groupby(["budget", "family"])["reference_touches"].mean()
+    mean = eig.groupby(["budget", "family"])["reference_touches"].mean().groupby("budget").mean()
+    text = " ".join(DOC.read_text(encoding="utf-8").split())
+    assert (f"**{mean[9]:.2f} of 9 and {mean[15]:.2f} of 15** (felt: "
+            f"{touches[9, 'nonwoven']:.2f} and {touches[15, 'nonwoven']:.2f}; leno, the fewest: "
+            f"{touches[9, 'mesh']:.2f} and {touches[15, 'mesh']:.2f})") in text
+    at9 = eig[eig["budget"] == 9]
+    once = at9[at9["reference_touches"] == 1]["correct"].mean()
+    four_to_six = at9[at9["reference_touches"].between(4, 6)]["correct"].mean()
+    assert (f"one reference touch were right {once:.0%} of the time at 9 touches, those with "
+            f"4–6 reference touches {four_to_six:.0%}").replace("%", " %") in text
+
+
+def test_the_readme_sentence_on_strategies_is_the_trials():
+    trials = read_trials([RESULTS / "lofo-active-reference-trials.tsv"])
+    summary = cells(trials)
+    tests = paired_tests(trials, summary, "random")
+    random = summary[summary["strategy"] == "random"].groupby("budget")["accuracy"].mean()
+    best = tests[tests["best"]]  # the highest mean over families at each budget
+    closest = best["difference"].abs().max()
+    variance = tests[(tests["strategy"] == "variance") & (tests["budget"] == 9)].iloc[0]
+    text = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert (f"Random scores {random[9]:.2f} at 9 touches and {random[15]:.2f} at 15"
+            in text)
+    assert f"within {100 * closest:.1f} points of it (McNemar p ≥ " \
+           f"{np.floor(100 * best['p_mcnemar'].min()) / 100:.2f})" in text
+    assert (f"Variance is {-100 * variance['difference']:.1f} points below "
+            f"(p = {variance['p_mcnemar']:.1g})") in text

@@ -101,9 +101,9 @@ def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
     ``SE = sqrt(max(sum_g V_g, sum_g s_g^2 / N_g)) / G`` (floored once, on the sum: never
     below the SE of independent trials), ``t = D / SE`` on the Welch-Satterthwaite
     degrees of freedom ``df = (sum_g V_g)^2 / sum_g (V_g^2 / (k_g - 1))``; ``p`` is
-    two-sided. Unlike McNemar's test, which counts every trial as independent, this
-    lets the difference vary with the fabrics: two layouts of the same fabrics are not
-    two independent pieces of evidence.
+    two-sided. McNemar's exact test on the same pairs is a test for these fabrics; this
+    one lets the difference vary with the fabrics, so it asks whether the difference
+    carries to other fabrics of the groups.
 
     Examples
     --------
@@ -134,7 +134,7 @@ def paired_fabric_test(differences: Sequence[float], involved: Sequence[set],
     denominator = float(np.sum(variances ** 2 / np.asarray(dfs)))
     df = float(total ** 2 / denominator) if denominator > 0 else np.inf
     t = diff / se if se > 0 else (0.0 if diff == 0 else np.copysign(np.inf, diff))
-    p = float(2 * student_t.sf(abs(t), df)) if np.isfinite(df) else float(t == 0)
+    p = float(2 * student_t.sf(abs(t), df))  # df = inf: the normal
     return {"difference": diff, "se": se, "df": df, "t": float(t), "p": p,
             "groups": len(means), "trials": len(differences)}
 
