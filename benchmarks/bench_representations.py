@@ -15,7 +15,9 @@ seed) of X's structures. The representations:
 - ``filterbank`` and ``filterbank-bg``: fixed Gabor-energy statistics, on raw and on
   background-subtracted touches;
 - ``<objective>`` and ``<objective>-bg`` for each objective: trunks pretrained
-  without X, on raw / background-subtracted touches.
+  without X, on raw / background-subtracted touches; with ``--augment`` their views
+  also vary in pressure, lighting and gel wear (``robot.training.augment``), and their
+  names end in ``-aug``.
 
 Every representation is probed on the same trials (same layouts and touches) at
 1, 2 and 3 touches per comparison fabric. Rendered touch sets and trained trunks are
@@ -76,6 +78,8 @@ def main() -> None:
     parser.add_argument("--objectives", default="simclr,supervised")
     parser.add_argument("--background", default="raw,bg",
                         help="which inputs the pretrained trunks get: raw, bg or both")
+    parser.add_argument("--augment", action="store_true",
+                        help="pretrain with pressure, lighting and gel-wear augmentation")
     parser.add_argument("--fabrics-per-structure", type=int, default=16)
     parser.add_argument("--touches", type=int, default=8)
     parser.add_argument("--eval-fabrics", type=int, default=10, help="per structure")
@@ -101,16 +105,16 @@ def main() -> None:
     kinds = [k for k in args.background.split(",") if k]
     families = args.families.split(",")
     fixed = ["random", "filterbank", "filterbank-bg"]
-    trained = [(f"{o}{'-bg' if k == 'bg' else ''}", o)
+    tag = "-aug" if args.augment else ""
+    trained = [(f"{o}{'-bg' if k == 'bg' else ''}{tag}", o, k == "bg")
                for o in args.objectives.split(",") if o for k in kinds]
     # the fixed representations of every family first (cheap), then the trained trunks
-    cells = [(family, name, None) for family in families for name in fixed]
-    cells += [(family, name, o) for family in families for name, o in trained]
-    for family, name, objective in cells:
+    cells = [(family, name, None, name.endswith("-bg")) for family in families for name in fixed]
+    cells += [(family, name, o, bg) for family in families for name, o, bg in trained]
+    for family, name, objective, background in cells:
         evaluation = held.subset(np.asarray(held.families) == family)
         if (family, name) in done:
             continue
-        background = name.endswith("-bg")
         started = time.perf_counter()
         if objective is None:
             net = make_trunk(name.removesuffix("-bg"))
@@ -122,7 +126,7 @@ def main() -> None:
                 settings = PretrainSettings(objective=objective, background=background,
                                             steps=args.steps,
                                             batch_fabrics=args.batch_fabrics,
-                                            seed=args.seed)
+                                            seed=args.seed, augment=args.augment)
                 model = pretrain(subset, settings)
                 save_trunk(model, weights, command="benchmarks/bench_representations.py")
             net, calibrate = make_trunk(weights), False

@@ -379,7 +379,8 @@ _PRETRAIN_OPTIONS = {
     "touches": "--touches", "threads": "--threads", "cache_dir": "--cache-dir",
     "progress": "--no-progress", "settings.objective": "--objective",
     "settings.background": "--no-background", "settings.steps": "--steps",
-    "settings.batch_fabrics": "--batch-fabrics", "settings.seed": "--seed"}
+    "settings.batch_fabrics": "--batch-fabrics", "settings.seed": "--seed",
+    "settings.augment": "--augment"}
 
 
 def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
@@ -403,6 +404,9 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
                           "identity (default: %(default)s)")
     pre.add_argument("--no-background", dest="background", action="store_false",
                      help="train on raw touches (default: subtract the no-contact frame)")
+    pre.add_argument("--augment", action="store_true",
+                     help="vary each view's pressure, lighting and gel wear as a GelSight's "
+                          "do (default: rotation only)")
     pre.add_argument("--exclude-family", action="append", default=[], metavar="FAMILY",
                      help="leave a family out (repeatable; an unknown name is refused "
                           "with the list of known families)")
@@ -437,7 +441,7 @@ def run_pretrain(args: argparse.Namespace) -> int:
         "cache_dir": args.cache_dir, "progress": not args.no_progress,
         "settings": {"objective": args.objective, "background": args.background,
                      "steps": args.steps, "batch_fabrics": args.batch_fabrics,
-                     "seed": args.seed}}, _PRETRAIN_OPTIONS)
+                     "seed": args.seed, "augment": args.augment}}, _PRETRAIN_OPTIONS)
     return pretrain_command(options, command=["tart", *getattr(args, "argv", [])])
 
 

@@ -8,7 +8,8 @@ Inception-S's trunk (every stage up to the pooled 768 features) on a
 - ``simclr``: self-supervised contrastive learning (Chen et al. 2020) with the
   tactile twist of Sparsh (Higuera et al., CoRL 2024): the two views of a positive
   pair are two *different touches of one fabric* (other pose, yaw, depth), each
-  randomly rotated; every other fabric's views in the batch are negatives. The loss
+  randomly rotated (and, with ``augment``, pressed, lit and worn differently:
+  :mod:`robot.training.augment`); every other fabric's views in the batch are negatives. The loss
   is NT-Xent (:func:`nt_xent`) on a two-layer projection of the features.
 - ``supervised``: cross-entropy over the fabric identities of the touch set through
   a linear layer that is thrown away after training.
@@ -47,6 +48,7 @@ from torch import Tensor, nn
 from robot.model.inception import InceptionNet, ModelError
 from robot.model.learner import rotated_crops
 from robot.model.trunk_file import load_trunk
+from robot.training.augment import gelsight_views
 from robot.training.settings import PretrainSettings
 from robot.training.touchset import TouchSet
 
@@ -92,8 +94,12 @@ def images_to_tensor(images: np.ndarray, background: np.ndarray | None) -> Tenso
 
 
 def _views(x: Tensor, index: np.ndarray, rng: np.random.Generator,
-           size: tuple[int, int]) -> Tensor:
-    return torch.cat([rotated_crops(x[i], rng.uniform(0.0, 360.0, 1), size) for i in index])
+           settings: PretrainSettings) -> Tensor:
+    size = settings.input_size
+    views = torch.cat([rotated_crops(x[i], rng.uniform(0.0, 360.0, 1), size) for i in index])
+    if settings.augment:
+        views = gelsight_views(views, rng, background=settings.background)
+    return views
 
 
 def pretrain(touches: TouchSet, settings: PretrainSettings | None = None, *,
@@ -139,7 +145,7 @@ def pretrain(touches: TouchSet, settings: PretrainSettings | None = None, *,
     for step in range(settings.steps):
         fabrics = rng.choice(usable, size=per_batch, replace=False)
         pairs = np.array([rng.choice(by_fabric[f], size=2, replace=False) for f in fabrics])
-        views = _views(x, np.concatenate([pairs[:, 0], pairs[:, 1]]), rng, settings.input_size)
+        views = _views(x, np.concatenate([pairs[:, 0], pairs[:, 1]]), rng, settings)
         h = net.features(views)
         if settings.objective == "simclr":
             loss = nt_xent(head(h), settings.temperature)

@@ -129,6 +129,10 @@ class PretrainSettings(_Model):
         ``(rows, cols)`` of the rotate-then-crop copies (the learner's ``input_size``).
     seed : int
         Seeds the weights, the batches and the rotations (at least 0).
+    augment : bool
+        Also vary each view's pressure, lighting and gel wear
+        (:mod:`robot.training.augment`); off, nothing more is drawn, so a recipe
+        without it keeps its weights.
     """
 
     objective: Objective = "simclr"
@@ -140,6 +144,7 @@ class PretrainSettings(_Model):
     temperature: float = Field(0.2, gt=0)
     input_size: tuple[int, int] = DEFAULT_INPUT_SIZE
     seed: int = Field(0, ge=0)
+    augment: bool = False
 
     _input_size = field_validator("input_size", mode="before")(classmethod(
         lambda cls, v: parse_input_size(v)))
