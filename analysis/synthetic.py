@@ -23,6 +23,7 @@ What is written under ``root``:
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -98,7 +99,9 @@ def _round_probs(match: int, strength: float, forced: int | None,
                  rng: np.random.Generator) -> np.ndarray:
     logits = rng.gumbel(size=N_COMPARISONS)
     logits[match - 1] += strength
-    p = np.exp(logits - logits.max())
+    # math's scalar exp and log, not numpy's: numpy's float64 exp/log take AVX-512 code
+    # where the CPU has it, and its last bits differ, so one seed wrote other records
+    p = np.array([math.exp(v) for v in logits - logits.max()])
     p /= p.sum()
     if forced is not None:
         best = int(np.argmax(p))
@@ -123,7 +126,7 @@ def _robot_trial(agent: str, session: str, trial: int, layout: Mapping, strategy
                      "prediction": int(np.argmax(p)) + 1,
                      **{f"p_{i}": float(p[i - 1]) for i in _POSITIONS},
                      **{f"var_{i}": float(var[i - 1]) for i in _POSITIONS},
-                     "entropy": float(-(p * np.log(p)).sum()),
+                     "entropy": -sum(float(q) * math.log(q) for q in p),
                      "correct": int(np.argmax(p)) + 1 == match})
     response = rows[-1]["prediction"]
     target = response if hit else int(rng.choice([q for q in _POSITIONS if q != response]))

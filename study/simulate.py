@@ -208,7 +208,9 @@ def simulate_participant(design: pd.DataFrame, label: str, index: int, seed: int
     reverse = rng.random() < model.right_to_left
     preference = rng.dirichlet(np.full(4, model.style_concentration))
     dwell_base = math.exp(rng.normal(math.log(model.dwell_median), model.dwell_person_sd))
-    dwell_object = np.exp(rng.normal(0.0, model.dwell_object_sd, size=5))
+    # math.exp, not np.exp: numpy's AVX-512 exp differs in the last bit (see
+    # robot.fabrics.structures.log_uniform)
+    dwell_object = np.array([math.exp(v) for v in rng.normal(0.0, model.dwell_object_sd, 5)])
     sim = _similarity_rows(similarity)
 
     trials, touches, responses = [], [], []

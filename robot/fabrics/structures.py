@@ -40,6 +40,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -252,8 +253,13 @@ def uniform(rng: np.random.Generator, low: float, high: float) -> float:
 
 
 def log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
-    """One draw whose logarithm is U(log low, log high), for a sampler."""
-    return float(np.exp(rng.uniform(np.log(low), np.log(high))))
+    """One draw whose logarithm is U(log low, log high), for a sampler.
+
+    ``math``'s scalar ``log``/``exp``, not numpy's: numpy dispatches float64 ``exp``/``log``
+    to AVX-512 code where the CPU has it, whose last bit differs, so one seed drew other
+    fabrics on another machine.
+    """
+    return math.exp(rng.uniform(math.log(low), math.log(high)))
 
 
 # --------------------------------------------------------------------------- read-only views
