@@ -17,7 +17,7 @@ seed) of X's structures. The representations:
 - ``<objective>`` and ``<objective>-bg`` for each objective: trunks pretrained
   without X, on raw / background-subtracted touches; with ``--augment`` their views
   also vary in pressure, lighting and gel wear (``robot.training.augment``), and their
-  names end in ``-aug``.
+  names end in ``-aug`` (``-aug-lighting-wear`` with ``--augment lighting,wear``).
 
 Every representation is probed on the same trials (same layouts and touches) at
 1, 2 and 3 touches per comparison fabric. Rendered touch sets and trained trunks are
@@ -78,8 +78,8 @@ def main() -> None:
     parser.add_argument("--objectives", default="simclr,supervised")
     parser.add_argument("--background", default="raw,bg",
                         help="which inputs the pretrained trunks get: raw, bg or both")
-    parser.add_argument("--augment", action="store_true",
-                        help="pretrain with pressure, lighting and gel-wear augmentation")
+    parser.add_argument("--augment", nargs="?", const="pressure,lighting,wear", default="",
+                        help="pretrain with these GelSight augmentations (alone: all three)")
     parser.add_argument("--fabrics-per-structure", type=int, default=16)
     parser.add_argument("--touches", type=int, default=8)
     parser.add_argument("--eval-fabrics", type=int, default=10, help="per structure")
@@ -105,7 +105,8 @@ def main() -> None:
     kinds = [k for k in args.background.split(",") if k]
     families = args.families.split(",")
     fixed = ["random", "filterbank", "filterbank-bg"]
-    tag = "-aug" if args.augment else ""
+    kinds = PretrainSettings(augment=args.augment).augment
+    tag = "" if not kinds else "-aug" if len(kinds) == 3 else "-aug-" + "-".join(kinds)
     trained = [(f"{o}{'-bg' if k == 'bg' else ''}{tag}", o, k == "bg")
                for o in args.objectives.split(",") if o for k in kinds]
     # the fixed representations of every family first (cheap), then the trained trunks

@@ -404,9 +404,10 @@ def register_pretrain(robot_sub: argparse._SubParsersAction) -> None:
                           "identity (default: %(default)s)")
     pre.add_argument("--no-background", dest="background", action="store_false",
                      help="train on raw touches (default: subtract the no-contact frame)")
-    pre.add_argument("--augment", action="store_true",
-                     help="vary each view's pressure, lighting and gel wear as a GelSight's "
-                          "do (default: rotation only)")
+    pre.add_argument("--augment", nargs="?", const="pressure,lighting,wear", default="",
+                     metavar="KINDS",
+                     help="also vary each view as a GelSight's touches vary: a comma list of "
+                          "pressure, lighting, wear (alone: all three; default: rotation only)")
     pre.add_argument("--exclude-family", action="append", default=[], metavar="FAMILY",
                      help="leave a family out (repeatable; an unknown name is refused "
                           "with the list of known families)")

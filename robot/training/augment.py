@@ -39,7 +39,10 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor
 
-__all__ = ["blur", "dead_patch", "gelsight_views", "lighting", "pressure"]
+__all__ = ["KINDS", "blur", "dead_patch", "gelsight_views", "lighting", "pressure"]
+
+KINDS = ("pressure", "lighting", "wear")
+"""The augmentations :func:`gelsight_views` can apply (``wear``: blur, dead patch, noise)."""
 
 PRESSURE = 1.3
 """Largest factor ``p`` of the pressure scaling (and ``1 / p`` the smallest)."""
@@ -113,7 +116,8 @@ def dead_patch(views: Tensor, centres: np.ndarray, radius: float, fill: Tensor,
     return out
 
 
-def gelsight_views(views: Tensor, rng: np.random.Generator, *, background: bool) -> Tensor:
+def gelsight_views(views: Tensor, rng: np.random.Generator, *, background: bool,
+                   kinds: tuple[str, ...] = KINDS) -> Tensor:
     """Pressure, lighting and gel wear drawn per view (see the module docstring).
 
     Parameters
@@ -124,7 +128,13 @@ def gelsight_views(views: Tensor, rng: np.random.Generator, *, background: bool)
         Draws every random number, in a fixed order.
     background
         Whether the views are background-subtracted (their no-contact level is 0).
+    kinds
+        Which of :data:`KINDS` to apply. Every number is drawn whichever are, so two
+        choices of ``kinds`` see the same pressures, gains and patches.
     """
+    unknown = set(kinds) - set(KINDS)
+    if unknown:
+        raise ValueError(f"augmentations {sorted(unknown)}: not among {', '.join(KINDS)}")
     n, channels, rows, cols = views.shape
     scale = np.exp(rng.uniform(-np.log(PRESSURE), np.log(PRESSURE), n))
     gain = rng.uniform(1 - LIGHT, 1 + LIGHT, (n, channels))
@@ -135,9 +145,11 @@ def gelsight_views(views: Tensor, rng: np.random.Generator, *, background: bool)
     noise_sd = rng.uniform(0.0, NOISE, n)
     noise = rng.standard_normal((n, channels, rows, cols)).astype(np.float32)
     centre = _centre(views, background)
-    out = pressure(views, scale, centre)
-    out = lighting(out, gain, ramp)
-    out = blur(out, sigma)
-    out = dead_patch(out, centres, rows / 8, centre, which)
-    sd = torch.as_tensor(noise_sd, dtype=torch.float32).view(-1, 1, 1, 1)
-    return out + sd * torch.from_numpy(noise)
+    out = pressure(views, scale, centre) if "pressure" in kinds else views
+    if "lighting" in kinds:
+        out = lighting(out, gain, ramp)
+    if "wear" in kinds:
+        out = dead_patch(blur(out, sigma), centres, rows / 8, centre, which)
+        out = out + torch.as_tensor(noise_sd, dtype=torch.float32).view(-1, 1, 1, 1) \
+            * torch.from_numpy(noise)
+    return out

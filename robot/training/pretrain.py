@@ -98,7 +98,8 @@ def _views(x: Tensor, index: np.ndarray, rng: np.random.Generator,
     size = settings.input_size
     views = torch.cat([rotated_crops(x[i], rng.uniform(0.0, 360.0, 1), size) for i in index])
     if settings.augment:
-        views = gelsight_views(views, rng, background=settings.background)
+        views = gelsight_views(views, rng, background=settings.background,
+                               kinds=settings.augment)
     return views
 
 

@@ -56,6 +56,18 @@ DEFAULT_THREADS = 2
 """Torch threads of the training commands (the suite's two-core machines)."""
 
 Objective = Literal["simclr", "supervised"]
+Augmentation = Literal["pressure", "lighting", "wear"]
+
+
+def _augmentations(value: Any) -> Any:
+    """``true``/``false``, ``"pressure,lighting"`` or a list: the augmentations, in order."""
+    if value is True:
+        return ("pressure", "lighting", "wear")
+    if value is False or value is None:
+        return ()
+    if isinstance(value, str):
+        return tuple(v.strip() for v in value.split(",") if v.strip())
+    return value
 
 
 class _Model(BaseModel):
@@ -129,10 +141,11 @@ class PretrainSettings(_Model):
         ``(rows, cols)`` of the rotate-then-crop copies (the learner's ``input_size``).
     seed : int
         Seeds the weights, the batches and the rotations (at least 0).
-    augment : bool
-        Also vary each view's pressure, lighting and gel wear
-        (:mod:`robot.training.augment`); off, nothing more is drawn, so a recipe
-        without it keeps its weights.
+    augment : tuple of str
+        Which GelSight augmentations also vary each view: any of ``pressure``,
+        ``lighting``, ``wear`` (:mod:`robot.training.augment`); ``true`` means all
+        three. Empty (the default), nothing more is drawn, so a recipe without them
+        keeps its weights.
     """
 
     objective: Objective = "simclr"
@@ -144,10 +157,12 @@ class PretrainSettings(_Model):
     temperature: float = Field(0.2, gt=0)
     input_size: tuple[int, int] = DEFAULT_INPUT_SIZE
     seed: int = Field(0, ge=0)
-    augment: bool = False
+    augment: tuple[Augmentation, ...] = ()
 
     _input_size = field_validator("input_size", mode="before")(classmethod(
         lambda cls, v: parse_input_size(v)))
+    _augment = field_validator("augment", mode="before")(classmethod(
+        lambda cls, v: _augmentations(v)))
 
     @field_validator("input_size")
     @classmethod

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from robot.training.augment import blur, dead_patch, gelsight_views, lighting, pressure
@@ -81,10 +82,48 @@ def test_without_augment_pretraining_draws_nothing_more():
     touches = grating_touchset(per_fabric=2)
     torch.set_num_threads(1)
     plain = PretrainSettings(steps=2, batch_fabrics=3, input_size=(48, 64), seed=1)
-    assert plain.augment is False
+    assert plain.augment == ()
     a = pretrain(touches, plain).net.state_dict()
     b = pretrain(touches, plain).net.state_dict()
     c = pretrain(touches, plain.model_copy(update={"augment": True})).net.state_dict()
     name = "Mixed_6e.branch1x1.conv.weight"
     assert torch.equal(a[name], b[name])
     assert not torch.equal(a[name], c[name])  # the augmented views teach something else
+
+
+def test_kinds_choose_the_pieces_and_every_choice_draws_the_same_numbers():
+    views = torch.randn(4, 3, 16, 16, generator=torch.Generator().manual_seed(2))
+    assert torch.equal(gelsight_views(views, np.random.default_rng(3), background=True,
+                                      kinds=()), views)
+    # pressure alone: the first four numbers drawn are the log-scales, U(-log 1.3, log 1.3)
+    scale = np.exp(np.random.default_rng(3).uniform(-np.log(1.3), np.log(1.3), 4))
+    out = gelsight_views(views, np.random.default_rng(3), background=True, kinds=("pressure",))
+    assert torch.allclose(out, views * torch.tensor(scale, dtype=torch.float32).view(-1, 1, 1, 1))
+    # lighting and wear see the same gains and patches whether pressure is applied or not
+    rng = np.random.default_rng(3)
+    rng.uniform(size=4)  # the scales
+    gain, ramp = rng.uniform(0.9, 1.1, (4, 3)), rng.uniform(-0.05, 0.05, (4, 2))
+    out = gelsight_views(views, np.random.default_rng(3), background=True, kinds=("lighting",))
+    assert torch.allclose(out, lighting(views, gain, ramp), atol=1e-6)
+    with pytest.raises(ValueError, match=r"\['gel'\]: not among pressure, lighting, wear"):
+        gelsight_views(views, np.random.default_rng(3), background=True, kinds=("gel",))
+
+
+def test_the_settings_read_true_a_comma_list_or_nothing():
+    from robot.training.settings import PretrainSettings
+
+    assert PretrainSettings(augment=True).augment == ("pressure", "lighting", "wear")
+    assert PretrainSettings(augment="lighting, wear").augment == ("lighting", "wear")
+    assert PretrainSettings(augment="").augment == () == PretrainSettings().augment
+    with pytest.raises(ValueError, match="'pressure', 'lighting' or 'wear'"):
+        PretrainSettings(augment="pressure,gel")
+
+
+def test_a_bad_augment_option_is_one_line(tmp_path, capsys):
+    from tart.cli import main
+
+    code = main(["robot", "pretrain", "--out", str(tmp_path / "t.pt"), "--augment", "gel",
+                 "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "--augment" in err and "gel" in err and "\n" not in err, err
+    assert not (tmp_path / "t.pt").exists()
