@@ -85,7 +85,8 @@ def test_without_augment_pretraining_draws_nothing_more():
     assert plain.augment == ()
     a = pretrain(touches, plain).net.state_dict()
     b = pretrain(touches, plain).net.state_dict()
-    c = pretrain(touches, plain.model_copy(update={"augment": True})).net.state_dict()
+    augmented = PretrainSettings(**{**plain.model_dump(), "augment": True})
+    c = pretrain(touches, augmented).net.state_dict()
     name = "Mixed_6e.branch1x1.conv.weight"
     assert torch.equal(a[name], b[name])
     assert not torch.equal(a[name], c[name])  # the augmented views teach something else
