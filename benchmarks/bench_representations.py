@@ -105,8 +105,8 @@ def main() -> None:
     kinds = [k for k in args.background.split(",") if k]
     families = args.families.split(",")
     fixed = ["random", "filterbank", "filterbank-bg"]
-    kinds = PretrainSettings(augment=args.augment).augment
-    tag = "" if not kinds else "-aug" if len(kinds) == 3 else "-aug-" + "-".join(kinds)
+    augment = PretrainSettings(augment=args.augment).augment
+    tag = "" if not augment else "-aug" if len(augment) == 3 else "-aug-" + "-".join(augment)
     trained = [(f"{o}{'-bg' if k == 'bg' else ''}{tag}", o, k == "bg")
                for o in args.objectives.split(",") if o for k in kinds]
     # the fixed representations of every family first (cheap), then the trained trunks
