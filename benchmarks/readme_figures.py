@@ -507,11 +507,14 @@ def _measure_suite(results: Path) -> None:
             skip = re.match(r"SKIPPED \[([0-9]+)\] (.*)", line)
             if skip:
                 skips[skip.group(2)] = int(skip.group(1))
+    from conftest import pytest_xdist_auto_num_workers
+
     write_tsv(results, ["wall_s", "wall_parallel_s", "wall_ray_s", "passed", "skipped",
-                        "workers", "load_before", "load_after"],
+                        "cpus", "workers", "load_before", "load_after"],
               [{"wall_s": f"{sum(walls):.0f}", "wall_parallel_s": f"{walls[0]:.0f}",
                 "wall_ray_s": f"{walls[1]:.0f}", "passed": str(passed),
-                "skipped": str(sum(skips.values())), "workers": str(os.cpu_count()),
+                "skipped": str(sum(skips.values())), "cpus": str(os.cpu_count()),
+                "workers": str(pytest_xdist_auto_num_workers(None)),
                 "load_before": load_before, "load_after": _load()}])
 
 
@@ -537,7 +540,8 @@ def suite(measure: bool = True) -> str:
     parallel, ray = (shlex.join(["python", "-m", "pytest", "-q", *p]) for p in SUITE_PHASES)
     return _wrap(
         f"Measured by `benchmarks/readme_figures.py --only suite` on this machine "
-        f"({row['workers']} CPUs, so {row['workers']} xdist workers; load average "
+        f"({row['cpus']} CPUs: {row['workers']} xdist workers, one of them for the tests "
+        f"that wait on the simulated Franka's clock; load average "
         f"{row['load_before']} before, {row['load_after']} after): the main suite "
         f"took **{int(row['wall_s']) / 60:.1f} minutes** ({row['wall_s']} s: "
         f"{row['wall_parallel_s']} s for `{parallel}`, then "
