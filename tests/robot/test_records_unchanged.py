@@ -76,10 +76,7 @@ def write_replay_dataset(root: Path) -> Path:
 
 def table_digest(path: Path) -> str:
     """SHA-256 of a TSV with its timing columns removed (the rest of every line kept as is)."""
-    lines = path.read_text(encoding="utf-8").splitlines()
-    header = lines[0].split("\t")
-    keep = [i for i, name in enumerate(header) if name not in TIMING]
-    text = "\n".join("\t".join(line.split("\t")[i] for i in keep) for line in lines)
+    text = table_without_timing(path).removesuffix("\n")
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -93,6 +90,7 @@ def rounds_file(name: str) -> Path:
 
 
 def table_without_timing(path: Path) -> str:
+    """The TSV's text without its timing columns."""
     lines = path.read_text(encoding="utf-8").splitlines()
     header = lines[0].split("\t")
     keep = [i for i, column in enumerate(header) if column not in TIMING]
@@ -136,19 +134,7 @@ def record_tables(folder: Path) -> dict[str, Path]:
 
 def record_digests(folder: Path) -> dict[str, str]:
     """Run both protocols under ``folder``; digest of every records table by relative path."""
-    from robot.execution.driver import run_protocol  # what `tart robot run` calls
-
-    folder.mkdir(parents=True, exist_ok=True)
-    write_replay_dataset(folder / "ds")
-    digests = {}
-    for name, text in (("synthetic", SYNTHETIC), ("replay", REPLAY)):
-        path = folder / f"{name}.yaml"
-        path.write_text(text, encoding="utf-8")
-        out = folder / f"out-{name}"
-        run_protocol(path, out, overrides=TINY_SET, progress=False)
-        for tsv in sorted(out.rglob("*.tsv")):
-            digests[f"{name}/{tsv.relative_to(out).as_posix()}"] = table_digest(tsv)
-    return digests
+    return {name: table_digest(path) for name, path in record_tables(folder).items()}
 
 
 def test_records_are_unchanged(tmp_path, monkeypatch):
