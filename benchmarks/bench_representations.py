@@ -2,7 +2,8 @@
 
 Run:  PYTHONPATH=. python benchmarks/bench_representations.py
           [--families woven,knit,pile,nonwoven,mesh] [--objectives simclr,supervised]
-          [--steps 400] [--work benchmarks/results/representations]
+          [--steps 400] [--augment [KINDS]] [--trunk-seed N]
+          [--work benchmarks/results/representations]
 
 For each held-out family X: trunks are pretrained (``robot.training.pretrain``) on random
 fabrics of every *other* family, then every representation is probed
@@ -89,6 +90,9 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=400, help="probe trials per cell")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--trunk-seed", type=int,
+                        help="seed of the pretraining alone (default: --seed); the touch sets "
+                             "and probe trials stay --seed's, the trunks' names end in -tN")
     parser.add_argument("--work", type=Path, default=Path("benchmarks/results/representations"))
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
@@ -107,6 +111,8 @@ def main() -> None:
     fixed = ["random", "filterbank", "filterbank-bg"]
     augment = PretrainSettings(augment=args.augment).augment
     tag = "" if not augment else "-aug" if len(augment) == 3 else "-aug-" + "-".join(augment)
+    trunk_seed = args.seed if args.trunk_seed is None else args.trunk_seed
+    tag += "" if trunk_seed == args.seed else f"-t{trunk_seed}"
     trained = [(f"{o}{'-bg' if k == 'bg' else ''}{tag}", o, k == "bg")
                for o in args.objectives.split(",") if o for k in kinds]
     # the fixed representations of every family first (cheap), then the trained trunks
@@ -127,7 +133,7 @@ def main() -> None:
                 settings = PretrainSettings(objective=objective, background=background,
                                             steps=args.steps,
                                             batch_fabrics=args.batch_fabrics,
-                                            seed=args.seed, augment=args.augment)
+                                            seed=trunk_seed, augment=args.augment)
                 model = pretrain(subset, settings)
                 save_trunk(model, weights, command="benchmarks/bench_representations.py")
             net, calibrate = make_trunk(weights), False
