@@ -111,3 +111,27 @@ def test_the_readme_sentence_on_strategies_is_the_trials():
            f"{np.floor(100 * best['p_mcnemar'].min()) / 100:.2f})" in text
     assert (f"Variance is {-100 * variance['difference']:.1f} points below "
             f"(p = {variance['p_mcnemar']:.1g})") in text
+
+
+FIVE = ["simclr-bg", "simclr-bg-aug", "simclr-bg-aug-lighting-wear", "simclr-bg-aug-lighting",
+        "simclr-bg-aug-wear"]
+FELT = ["simclr-bg", "simclr-bg-aug", "simclr-bg-aug-lighting", "simclr-bg-aug-wear"]
+
+
+def doc_block(first_line: str) -> str:
+    """The doc's table that starts with ``first_line``, as text."""
+    lines = DOC.read_text(encoding="utf-8").splitlines()
+    start = lines.index(first_line)
+    end = next(i for i in range(start, len(lines) + 1)
+               if i == len(lines) or not lines[i].startswith("|"))
+    return "\n".join(lines[start:end])
+
+
+def test_the_augmentation_probe_tables_are_rendered_from_their_probe_rows():
+    from benchmarks.probe_table import read_probe, seed_probe_table, wide_probe_table
+
+    probe = read_probe(RESULTS / "representations-probe-augment.tsv")
+    five = wide_probe_table(probe[probe["representation"].isin(FIVE)], FIVE)
+    assert doc_block(five.splitlines()[0]) == five
+    felt = seed_probe_table(probe, "nonwoven", FELT)
+    assert doc_block(felt.splitlines()[0]) == felt
