@@ -90,6 +90,8 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=400, help="probe trials per cell")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tag", default="",
+                        help="appended to the trained trunks' names (e.g. --tag=-16x8)")
     parser.add_argument("--trunk-seed", type=int,
                         help="seed of the pretraining alone (default: --seed); the touch sets "
                              "and probe trials stay --seed's, the trunks' names end in -tN")
@@ -112,7 +114,7 @@ def main() -> None:
     augment = PretrainSettings(augment=args.augment).augment
     tag = "" if not augment else "-aug" if len(augment) == 3 else "-aug-" + "-".join(augment)
     trunk_seed = args.seed if args.trunk_seed is None else args.trunk_seed
-    tag += "" if trunk_seed == args.seed else f"-t{trunk_seed}"
+    tag += args.tag + ("" if trunk_seed == args.seed else f"-t{trunk_seed}")
     trained = [(f"{o}{'-bg' if k == 'bg' else ''}{tag}", o, k == "bg")
                for o in args.objectives.split(",") if o for k in kinds]
     # the fixed representations of every family first (cheap), then the trained trunks
