@@ -21,9 +21,9 @@ For each held-out family X:
    - ``tactile``: the SimCLR trunk pretrained *without X*, read from
      ``--trunks``/``simclr-bg-without-X-300-s0.pt`` (``benchmarks/bench_representations.py``
      writes them; the shipped ``tactile-v1`` is the same recipe on every family);
-   - ``tactile-aug``, ``tactile-aug-lighting-wear``...: the same with GelSight
-     augmentations, read from the one ``--trunks``/``simclr-bg-aug...-without-X-<steps>-s0.pt``
-     (``bench_representations.py --augment [KINDS]``);
+   - ``tactile-<name>`` (``tactile-aug``, ``tactile-16x8``...): another recipe's trunk
+     without X, the one ``--trunks``/``simclr-bg-<name>-without-X-<steps>-s0.pt``
+     (``bench_representations.py --augment [KINDS]`` or ``--tag=-<name>``);
    - ``filterbank``: the fixed Gabor-energy statistics (``model.name: filterbank``);
    - ``paper``: the paper's algorithm (every layer trained), about 30x the compute.
 
@@ -71,7 +71,7 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
     if representation == "tactile":
         return base.model_copy(update={
             "weights": str(trunks / f"simclr-bg-without-{family}-300-s0.pt")})
-    if representation.startswith("tactile-aug"):
+    if representation.startswith("tactile-"):
         pattern = f"simclr-bg-{representation.removeprefix('tactile-')}-without-{family}-*-s0.pt"
         found = sorted(trunks.glob(pattern))
         if len(found) != 1:
@@ -82,7 +82,7 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
     if representation == "paper":
         return base.model_copy(update={"train_layers": "all"})
     raise SystemExit(f"--representations: unknown {representation!r} "
-                     "(random, tactile, tactile-aug[-KINDS], filterbank, paper)")
+                     "(random, tactile, tactile-<name>, filterbank, paper)")
 
 
 _SENSORS: dict[str, ReplaySensor] = {}

@@ -150,6 +150,16 @@ def paired_tests(trials: pd.DataFrame, summary: pd.DataFrame, against: str) -> p
     return pd.DataFrame(out)
 
 
+def paired_representations(trials: pd.DataFrame, against: str) -> pd.DataFrame:
+    """Every representation against ``against`` per strategy and budget, over the layouts
+    both played (the representations meet the same layouts with the same seeds):
+    :func:`paired_tests` with the roles of representation and strategy swapped; Holm's
+    adjustment runs over the representations tested at each strategy and budget."""
+    swap = {"representation": "strategy", "strategy": "representation"}
+    swapped = trials.rename(columns=swap)
+    return paired_tests(swapped, cells(swapped), against).rename(columns=swap)
+
+
 def wide_table(summary: pd.DataFrame, representations: list[str]) -> str:
     """The markdown table (families x representations by strategy @ budget)."""
     columns = sorted({(s, b) for s, b in zip(summary["strategy"], summary["budget"],
@@ -185,12 +195,27 @@ def wide_table(summary: pd.DataFrame, representations: list[str]) -> str:
     return "\n".join(lines)
 
 
+def trunk_test_table(tests: pd.DataFrame) -> str:
+    """Markdown of :func:`paired_representations`' tests, a row per strategy and budget."""
+    lines = ["| strategy | budget | representation | layouts | accuracy | against | "
+             "difference (SE) | df | p (fabrics) | wins / losses | p McNemar |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for t in tests.sort_values(["budget", "strategy"]).itertuples():
+        lines.append(f"| {t.strategy} | {t.budget} | {t.representation} | {t.layouts} | "
+                     f"{t.accuracy:.3f} | {t.accuracy_against:.3f} | "
+                     f"{t.difference:+.3f} ({t.se:.3f}) | {t.df:.1f} | {t.p_fabrics:.3g} | "
+                     f"{t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("trials_files", nargs="+", type=Path)
     parser.add_argument("--trials", type=int, help="keep the first N layouts of every cell")
     parser.add_argument("--representations", help="rows to show, in order (default: all)")
     parser.add_argument("--paired-with", help="strategy every other is tested against (McNemar)")
+    parser.add_argument("--paired-trunks", metavar="REPRESENTATION",
+                        help="also test every representation against this one, per strategy")
     parser.add_argument("--out", type=Path, help="write the cells (and tests) here as TSV")
     args = parser.parse_args()
     trials = read_trials(args.trials_files)
@@ -229,6 +254,13 @@ def main() -> None:
                   f"{t.layouts} | {t.accuracy:.3f} | {t.accuracy_against:.3f} | "
                   f"{t.difference:+.3f} ({t.se:.3f}) | {t.df:.1f} | {t.p_fabrics:.3g} | "
                   f"{t.p_fabrics_holm:.3g} | {t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+    if args.paired_trunks:
+        if args.paired_trunks not in reps:
+            raise SystemExit(f"--paired-trunks: no trials of {args.paired_trunks!r} "
+                             f"(representations: {', '.join(reps)})")
+        print(f"\npaired against the {args.paired_trunks} trunk (as above, per strategy):")
+        print(trunk_test_table(paired_representations(
+            trials[trials["representation"].isin(reps)], args.paired_trunks)))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         summary.to_csv(args.out, sep="\t", index=False, float_format="%.4f")

@@ -114,7 +114,7 @@ def test_the_readme_sentence_on_strategies_is_the_trials():
 
 
 FIVE = ["simclr-bg", "simclr-bg-aug", "simclr-bg-aug-lighting-wear", "simclr-bg-aug-lighting",
-        "simclr-bg-aug-wear"]
+        "simclr-bg-aug-wear", "simclr-bg-16x8"]
 FELT = ["simclr-bg", "simclr-bg-aug", "simclr-bg-aug-lighting", "simclr-bg-aug-wear"]
 
 
@@ -135,3 +135,27 @@ def test_the_augmentation_probe_tables_are_rendered_from_their_probe_rows():
     assert doc_block(five.splitlines()[0]) == five
     felt = seed_probe_table(probe, "nonwoven", FELT)
     assert doc_block(felt.splitlines()[0]) == felt
+
+
+def test_trunks_are_paired_per_strategy_on_the_layouts_both_played():
+    import pandas as pd
+
+    from benchmarks.lofo_table import paired_representations
+
+    rows = []
+    # B right where A is wrong on two layouts, the reverse on none; a third layout only A
+    # played (not paired); by hand: 2 wins, 0 losses, exact McNemar p = 2 * 0.5**2 = 0.5
+    for family, trial, a, b in (("knit", 1, 0, 1), ("knit", 2, 1, 1), ("mesh", 1, 0, 1),
+                                ("mesh", 2, 1, 1), ("mesh", 3, 0, None)):
+        for rep, correct in (("A", a), ("B", b)):
+            if correct is not None:
+                rows.append({"family": family, "representation": rep, "strategy": "random",
+                             "trial": trial, "budget": 9, "correct": correct,
+                             "comparisons": ",".join(f"{family}{4 * trial + k}"
+                                                     for k in range(4))})
+    tests = paired_representations(pd.DataFrame(rows), "A")
+    assert len(tests) == 1
+    t = tests.iloc[0]
+    assert (t.representation, t.strategy, t.budget, t.layouts) == ("B", "random", 9, 4)
+    assert (t.wins, t.losses, t.p_mcnemar) == (2, 0, 0.5)
+    assert (t.accuracy, t.accuracy_against) == (1.0, 0.5)
