@@ -93,7 +93,7 @@ def seed_probe_table(probe: pd.DataFrame, family: str, recipes: list[str]) -> st
             tail = name.removeprefix(recipe + "-t")
             if name.startswith(recipe + "-t") and tail.isdigit():
                 found[int(tail)] = name
-        return found
+        return dict(sorted(found.items()))  # summed in seed order: the same digits every run
 
     runs = {r: seeds_of(r) for r in recipes}
     seeds = sorted({k for found in runs.values() for k in found})

@@ -36,6 +36,8 @@ def body(rows: list[list[str]], skip: int) -> list[list[str]]:
      "| held-out family | trunk | yoto @5 |"),
     ("lofo-active-reference-trials.tsv", ["tactile"],
      "| held-out family | trunk | variance @9 |"),
+    ("lofo-active-16x8-trials.tsv", ["tactile", "tactile-16x8"],
+     "| held-out family | trunk | random @9 |"),
 ])
 def test_each_lofo_table_is_rendered_from_its_trials(results, representations, header):
     trials = read_trials([RESULTS / results])
@@ -159,3 +161,11 @@ def test_trunks_are_paired_per_strategy_on_the_layouts_both_played():
     assert (t.representation, t.strategy, t.budget, t.layouts) == ("B", "random", 9, 4)
     assert (t.wins, t.losses, t.p_mcnemar) == (2, 0, 0.5)
     assert (t.accuracy, t.accuracy_against) == (1.0, 0.5)
+
+
+def test_the_trunk_pairing_table_is_rendered_from_the_16x8_trials():
+    from benchmarks.lofo_table import paired_representations, trunk_test_table
+
+    trials = read_trials([RESULTS / "lofo-active-16x8-trials.tsv"])
+    rendered = trunk_test_table(paired_representations(trials, "tactile"))
+    assert doc_block(rendered.splitlines()[0]) == rendered
