@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+import pytest
+
 # Under pytest-xdist each worker gets its share of the cores. Left alone, torch and
 # OpenMP start one thread per core in every worker, and the oversubscribed
 # convolutions ran five times slower (measured on 2 cores: the Inception-S 'all'
@@ -18,6 +20,7 @@ if _WORKERS > 1:
         os.environ.setdefault(_name, _share)
 
 
+@pytest.hookimpl(optionalhook=True)  # xdist's hook: the GUI venv runs without xdist
 def pytest_xdist_auto_num_workers(config):
     """``-n auto``: one worker per core, and one more for the tests that wait on the clock.
 
