@@ -169,3 +169,58 @@ def test_the_trunk_pairing_table_is_rendered_from_the_16x8_trials():
     trials = read_trials([RESULTS / "lofo-active-16x8-trials.tsv"])
     rendered = trunk_test_table(paired_representations(trials, "tactile"))
     assert doc_block(rendered.splitlines()[0]) == rendered
+
+
+def _prose() -> str:
+    return " ".join(DOC.read_text(encoding="utf-8").split())
+
+
+def _span(values, scale: float = 100.0, digits: int = 1) -> str:
+    low, high = min(values) * scale, max(values) * scale
+    return f"{low:.{digits}f}–{high:.{digits}f}"
+
+
+def test_the_trunk_recipe_prose_quotes_its_results():
+    """The figures the augmentation and larger-set paragraphs quote, recomputed from the
+    results files (the probe's means, felt's seeds, the paired active-task tests)."""
+    from scipy.stats import mannwhitneyu
+
+    from benchmarks.lofo_table import paired_representations
+    from benchmarks.probe_table import read_probe
+
+    text = _prose()
+    probe = read_probe(RESULTS / "representations-probe-augment.tsv")
+    means = probe[probe["representation"].isin(FIVE)].groupby(
+        ["representation", "shots"])["accuracy"].mean().unstack()
+    gap = means.loc["simclr-bg"] - means.drop(index=["simclr-bg", "simclr-bg-16x8"])
+    # every augmented recipe under tactile-v1's: the spans at 1, 2, 3 touches, in points
+    assert (gap > 0).all().all()
+    assert f"by {_span(gap[1])} points at one touch" in text
+    assert f"{_span(gap[2])} at two" in text
+    assert f"{100 * gap[3].min():.2f}–{100 * gap[3].max():.1f} at three" in text
+    larger = (means.loc["simclr-bg-16x8"] - means.loc["simclr-bg"]) * 100
+    assert "+{:.1f} / +{:.1f} / +{:.1f} points".format(*larger) in text
+
+    felt = probe[(probe["held_out"] == "nonwoven") & (probe["shots"] == 1)].set_index(
+        "representation")["accuracy"]
+
+    def seeds(recipe):
+        return [felt[n] for n in felt.index if n == recipe or (n.startswith(recipe + "-t")
+                and n.removeprefix(recipe + "-t").isdigit())]
+
+    plain, wear = seeds("simclr-bg"), seeds("simclr-bg-aug") + seeds("simclr-bg-aug-wear")
+    assert len(plain) == 4 and len(wear) == 8 and max(wear) < min(plain)
+    assert f"gives {_span(wear, 1, 2)} at one touch" in text
+    assert f"unaugmented trunks' {_span(plain, 1, 2)}" in text
+    for recipe in ("simclr-bg-aug", "simclr-bg-aug-wear"):
+        p = mannwhitneyu(seeds(recipe), plain, method="exact").pvalue
+        assert f"p = {p:.3f} for each" in text
+
+    trials = read_trials([RESULTS / "lofo-active-16x8-trials.tsv"])
+    tests = paired_representations(trials, "tactile").sort_values(["budget", "strategy"])
+    low, high = 100 * tests["difference"].min(), 100 * tests["difference"].max()
+    assert low > 0 and f"+{low:.1f} to +{high:.1f} points" in text
+    assert f"fabric-unit p = {tests['p_fabrics'].min():.2f}–{tests['p_fabrics'].max():.2f}" \
+        in text
+    significant = sorted(p for p in tests["p_mcnemar"] if p < 0.05)
+    assert "McNemar p = " + ", ".join(f"{p:.3f}" for p in significant) in text

@@ -18,8 +18,8 @@ them:
   and pixel noise (standard deviation uniform in ``[0, n]``).
 
 Every number comes from the ``numpy`` generator given, so the views are reproducible;
-nothing here is drawn unless pretraining asks for it (``augment=True``), so a recipe
-without augmentation keeps its weights bit for bit.
+nothing here is drawn unless pretraining asks for it (``augment`` not empty), so a
+recipe without augmentation keeps its weights bit for bit.
 
 Examples
 --------
