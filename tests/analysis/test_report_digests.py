@@ -37,6 +37,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.recorded  # compared with numbers stored on one machine
+
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
 DIGESTS = DATA / "report_digests.json"

@@ -62,6 +62,7 @@ def _random_digest() -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+@pytest.mark.recorded
 def test_random_catalogue_is_unchanged():
     # the order of the structures, hence each one's random stream, is today's
     assert tuple(SAMPLED_STRUCTURES) == ("woven", "jersey", "rib", "interlock", "velvet",
@@ -69,6 +70,7 @@ def test_random_catalogue_is_unchanged():
     assert _random_digest() == RANDOM_CATALOGUE_SHA256
 
 
+@pytest.mark.recorded
 def test_first_fabric_of_each_structure_is_the_recorded_one():
     firsts: dict[tuple[str, str], str] = {}
     for name in ("wovens", "families"):
@@ -79,6 +81,7 @@ def test_first_fabric_of_each_structure_is_the_recorded_one():
 
 
 @pytest.mark.slow
+@pytest.mark.recorded
 @pytest.mark.parametrize(("catalogue", "fabric"),
                          [(name, fabric) for (name, _), fabric in FIRST_OF_STRUCTURE.items()])
 def test_packaged_height_maps_are_unchanged(catalogue, fabric):

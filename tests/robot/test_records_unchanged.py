@@ -1,20 +1,23 @@
-"""The records a tiny protocol writes are the same, digit for digit, as before the registries.
+"""The records a tiny protocol writes are the same as before the registries, on every CPU.
 
-Digests of every records table (timing columns dropped) were stored in
-``data/records_digests.json`` by this file's :func:`record_digests` *before*
-the sensors, arms and strategies moved to registries (issue 22): every
-strategy on the synthetic sensor, Variance on a replay data set. A change
-of any choice, prediction, probability or touch changes a digest.
+Every strategy on the synthetic sensor and Variance on a replay data set, compared with
+what was stored by this file's ``__main__`` under the records contract
+(``tests/records_contract.py``; docs/architecture.md, "Same seed, same records"):
 
-The synthetic sensor's renders are part of what is checked: a change of the
-renderer changes the synthetic digests, not the replay ones.
+- the trials and touches tables (every choice, response, prediction and touch): their
+  SHA-256 digests (timing columns dropped) in ``data/records_digests.json``, exact;
+- the synthetic touches' images: one digest in ``data/records_renders.json``, exact
+  (a renderer change changes it; checked first, so a changed image is named as such
+  rather than as the learner's probabilities it moves);
+- the rounds tables: stored whole in ``data/records_rounds/``; their non-float cells
+  exact, the learner's floats (probabilities, variances, entropies) within
+  ``ROUNDS_ATOL`` absolute, a bound measured over the CPU kernel paths by
+  ``benchmarks/bench_kernel_paths.py``: CPUs of other vector instructions sum float32
+  in another order, and training carries the last bit through the trial.
 
-The trials and touches tables (every choice, prediction and touch) are digested.
-The rounds tables hold the learner's probabilities, variances and entropies at
-full precision, whose last digits depend on the CPU's instruction set (an AVX-512
-machine wrote other last digits than the AVX2 one that recorded the digests, with
-every choice the same): they are stored as tables in ``data/records_rounds/``,
-re-recorded on 2026-12-24, and compared to 1e-6 relative, every other cell exactly.
+``.ci/run`` runs this test again with the kernels forced to another path (torch's
+default ATen kernels, numpy without its dispatched targets, MKL's compatible mode), so
+a table recorded on one CPU cannot be too tight for another without a failing run.
 Regenerate (only when a change of results is intended, and say why in the commit)::
 
     python -m tests.robot.test_records_unchanged
@@ -24,16 +27,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+from tests.records_contract import float_differences, is_rounds, renders_digest
 
 DIGESTS = Path(__file__).parent / "data" / "records_digests.json"
 ROUNDS_DIR = Path(__file__).parent / "data" / "records_rounds"
-ROUNDS_RTOL = 1e-6
-"""Relative tolerance of a rounds table's numbers: far above the instruction sets' last-bit
-differences, far below any change of what the learner computes."""
+RENDERS = Path(__file__).parent / "data" / "records_renders.json"
 
 TIMING = {"compute_s"}
 """Columns that measure the machine, not the experiment (rounds.tsv's decision latency)."""
@@ -74,14 +77,14 @@ def write_replay_dataset(root: Path) -> Path:
     return root
 
 
+def text_digest(text: str) -> str:
+    """SHA-256 of a table's text without its timing columns (its last newline dropped)."""
+    return hashlib.sha256(text.removesuffix("\n").encode("utf-8")).hexdigest()
+
+
 def table_digest(path: Path) -> str:
     """SHA-256 of a TSV with its timing columns removed (the rest of every line kept as is)."""
-    text = table_without_timing(path).removesuffix("\n")
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def _is_rounds(name: str) -> bool:
-    return name.endswith("_rounds.tsv")
+    return text_digest(table_without_timing(path))
 
 
 def rounds_file(name: str) -> Path:
@@ -97,26 +100,19 @@ def table_without_timing(path: Path) -> str:
     return "\n".join("\t".join(line.split("\t")[i] for i in keep) for line in lines) + "\n"
 
 
-def rounds_differences(got: str, expected: str) -> list[str]:
-    """Cells of two rounds tables that differ: numbers beyond ROUNDS_RTOL, others at all."""
-    a = [line.split("\t") for line in got.splitlines()]
-    b = [line.split("\t") for line in expected.splitlines()]
-    if len(a) != len(b) or a[0] != b[0]:
-        return [f"{len(a)} lines, header {a[0]} != {len(b)} lines, header {b[0]}"]
-    out = []
-    for row, (x, y) in enumerate(zip(a[1:], b[1:], strict=True), 2):
-        for column, u, v in zip(a[0], x, y, strict=True):
-            try:
-                same = math.isclose(float(u), float(v), rel_tol=ROUNDS_RTOL, abs_tol=1e-12)
-            except ValueError:
-                same = u == v
-            if not same or ("." in u) != ("." in v):
-                out.append(f"line {row} {column}: {u} != {v}")
-    return out
+def stored_tables() -> tuple[dict[str, str], dict[str, str]]:
+    """The stored records: digests of the exact tables, texts of the rounds tables."""
+    digests = json.loads(DIGESTS.read_text(encoding="utf-8"))
+    rounds = {path.name: path.read_text(encoding="utf-8") for path in ROUNDS_DIR.iterdir()}
+    return digests, rounds
 
 
-def record_tables(folder: Path) -> dict[str, Path]:
-    """Run both protocols under ``folder``; every records table by relative path."""
+def record_tables(folder: Path, extra_overrides: list[str] | tuple[str, ...] = ()
+                  ) -> dict[str, Path]:
+    """Run both protocols under ``folder``; every records table by relative path.
+
+    ``extra_overrides`` (``--set`` strings after the tiny model's) change the learner on
+    purpose, as ``benchmarks/bench_kernel_paths.py`` does to show the contract catches it."""
     from robot.execution.driver import run_protocol  # what `tart robot run` calls
 
     folder.mkdir(parents=True, exist_ok=True)
@@ -126,7 +122,7 @@ def record_tables(folder: Path) -> dict[str, Path]:
         path = folder / f"{name}.yaml"
         path.write_text(text, encoding="utf-8")
         out = folder / f"out-{name}"
-        run_protocol(path, out, overrides=TINY_SET, progress=False)
+        run_protocol(path, out, overrides=[*TINY_SET, *extra_overrides], progress=False)
         for tsv in sorted(out.rglob("*.tsv")):
             tables[f"{name}/{tsv.relative_to(out).as_posix()}"] = tsv
     return tables
@@ -137,32 +133,27 @@ def record_digests(folder: Path) -> dict[str, str]:
     return {name: table_digest(path) for name, path in record_tables(folder).items()}
 
 
+@pytest.mark.recorded
 def test_records_are_unchanged(tmp_path, monkeypatch):
     monkeypatch.setenv("TART_CACHE_DIR", str(tmp_path / "cache"))
-    expected = json.loads(DIGESTS.read_text(encoding="utf-8"))
+    expected, stored_rounds = stored_tables()
     tables = record_tables(tmp_path / "run")
+    renders = json.loads(RENDERS.read_text(encoding="utf-8"))["synthetic"]
+    assert renders_digest(tmp_path / "cache") == renders, (
+        "the synthetic touches' images differ from the recorded ones: the renderer changed, "
+        "or this CPU's XLA/oneDNN compiles it to other code (docs/architecture.md, "
+        "'Same seed, same records')")
     # every table of every run (5 synthetic strategies: YOTO runs at budget 5; 1 replay) x
     # trials, touches (digested), rounds (stored)
     assert len(tables) == (5 + 1) * 3
-    assert sorted(expected) == sorted(n for n in tables if not _is_rounds(n))
+    assert sorted(expected) == sorted(n for n in tables if not is_rounds(n))
     changed = [name for name in expected if table_digest(tables[name]) != expected[name]]
     assert changed == []
-    rounds = sorted(n for n in tables if _is_rounds(n))
-    assert sorted(p.name for p in ROUNDS_DIR.iterdir()) == sorted(
-        rounds_file(n).name for n in rounds)
+    rounds = sorted(n for n in tables if is_rounds(n))
+    assert sorted(stored_rounds) == sorted(rounds_file(n).name for n in rounds)
     for name in rounds:
         got = table_without_timing(tables[name])
-        assert rounds_differences(got, rounds_file(name).read_text(encoding="utf-8")) == [], name
-
-
-def test_a_rounds_table_that_moved_past_the_tolerance_is_reported():
-    stored = "agent\tround\tp_1\ttouched\nv1\t0\t0.30055476559345035\tn/a\n"
-    assert rounds_differences(stored.replace("0.30055476559345035", "0.3005547655934510"),
-                              stored) == []  # the last digits of another instruction set
-    assert rounds_differences(stored.replace("0.30055476559345035", "0.3005551"), stored) == [
-        "line 2 p_1: 0.3005551 != 0.30055476559345035"]
-    assert rounds_differences(stored.replace("n/a", "3"), stored) == ["line 2 touched: 3 != n/a"]
-    assert rounds_differences(stored + "v1\t1\t0.5\t2\n", stored)[0].startswith("3 lines")
+        assert float_differences(got, stored_rounds[rounds_file(name).name]).faults == [], name
 
 
 if __name__ == "__main__":  # regenerate the stored digests (see the module docstring)
@@ -172,12 +163,14 @@ if __name__ == "__main__":  # regenerate the stored digests (see the module docs
     with tempfile.TemporaryDirectory() as scratch:
         os.environ["TART_CACHE_DIR"] = str(Path(scratch) / "cache")
         tables = record_tables(Path(scratch) / "run")
-        digests = {n: table_digest(p) for n, p in tables.items() if not _is_rounds(n)}
+        digests = {n: table_digest(p) for n, p in tables.items() if not is_rounds(n)}
         ROUNDS_DIR.mkdir(parents=True, exist_ok=True)
         for old in ROUNDS_DIR.iterdir():
             old.unlink()
-        for name in (n for n in tables if _is_rounds(n)):
+        for name in (n for n in tables if is_rounds(n)):
             rounds_file(name).write_text(table_without_timing(tables[name]), encoding="utf-8")
+        RENDERS.write_text(json.dumps({"synthetic": renders_digest(Path(scratch) / "cache")})
+                           + "\n", encoding="utf-8")
     DIGESTS.parent.mkdir(exist_ok=True)
     DIGESTS.write_text(json.dumps(digests, indent=2, sort_keys=True) + "\n", encoding="utf-8")
     print(f"{len(digests)} digests -> {DIGESTS}, rounds tables -> {ROUNDS_DIR}")

@@ -15,6 +15,8 @@ import pytest
 
 from robot.fabrics.catalogue import load_catalogue, swatch
 
+pytestmark = pytest.mark.recorded  # compared with numbers stored on one machine
+
 # sha256(swatch(cat[f]).tobytes())[:16] at the packaged SWATCH_PX, one per weave kind
 HEIGHT_MAP_SHA256 = {
     "F01": "f41a368cdcc31f15",  # 3/1 twill
