@@ -8,7 +8,9 @@
   :func:`analyze` (``analysis.analyze``), with the Jinja2 template ``report.html.j2``.
 - :mod:`analysis.report.drawing` — the figures' PNG and PDF files, drawn by forked workers
   when CPUs are idle.
-- :mod:`analysis.report.tables` — number formats and the CSV, Markdown and LaTeX files.
+- :mod:`analysis.report.tables` — number formats and the CSV and Markdown files.
+- :mod:`analysis.report.latex` — the LaTeX (booktabs) files, every cell escaped by one
+  function, so each compiles with ``pdflatex`` and ``booktabs`` alone.
 """
 
 from analysis.report.items import Plot, Report, Section, Table

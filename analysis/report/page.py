@@ -21,8 +21,9 @@ from analysis.groups import PARTICIPANT_GROUPS, group_colours, group_order
 from analysis.load import comparison_set, load_records
 from analysis.report.drawing import draw_figures
 from analysis.report.items import Context, Plot, Report, Section, Table, titles
+from analysis.report.latex import to_latex
 from analysis.report.sections import load_sections
-from analysis.report.tables import to_csv, to_latex, to_markdown
+from analysis.report.tables import to_csv, to_markdown
 from protocols import TartError, __version__, find_records
 from protocols.atomic import staged_directory
 

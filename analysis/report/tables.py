@@ -1,4 +1,6 @@
-"""Number formatting and table files: CSV (raw numbers), Markdown and LaTeX (booktabs).
+"""Number formatting and table files: CSV (raw numbers) and Markdown.
+
+The LaTeX files are :mod:`analysis.report.latex`'s.
 
 Percentages are rounded half up (88.125 % prints as 88.13 %, as in the paper),
 after rounding away binary noise at the 10th decimal.
@@ -13,7 +15,7 @@ from decimal import ROUND_HALF_UP, Decimal
 import numpy as np
 import pandas as pd
 
-__all__ = ["fmt_number", "fmt_p", "fmt_percent", "to_csv", "to_latex", "to_markdown"]
+__all__ = ["fmt_number", "fmt_p", "fmt_percent", "to_csv", "to_markdown"]
 
 DASH = "–"
 
@@ -110,40 +112,3 @@ def to_markdown(frame: pd.DataFrame, index: bool = False) -> str:
 
     return "\n".join([line(header), "| " + " | ".join("---" for _ in header) + " |",
                       *(line(r) for r in rows)]) + "\n"
-
-
-_LATEX = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
-          "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
-          "^": r"\textasciicircum{}", "±": r"$\pm$", "–": "--", "×": r"$\times$"}
-
-
-def _latex_escape(text: str) -> str:
-    return "".join(_LATEX.get(ch, ch) for ch in text)
-
-
-def to_latex(frame: pd.DataFrame, index: bool = False, caption: str | None = None) -> str:
-    """A booktabs ``tabular`` (``\\toprule``/``\\midrule``/``\\bottomrule``) of the frame.
-
-    Examples
-    --------
-    >>> import pandas as pd
-    >>> print(to_latex(pd.DataFrame({"acc": ["90.00% ± 15.24%"]})), end="")
-    % needs \\usepackage{booktabs}
-    \\begin{tabular}{l}
-    \\toprule
-    acc \\\\
-    \\midrule
-    90.00\\% $\\pm$ 15.24\\% \\\\
-    \\bottomrule
-    \\end{tabular}
-    """
-    header, rows = _cells(frame, index)
-    spec = "l" * len(header)
-    lines = ["% needs \\usepackage{booktabs}"]
-    if caption:
-        lines.append(f"% {caption}")
-    lines += [f"\\begin{{tabular}}{{{spec}}}", "\\toprule",
-              " & ".join(_latex_escape(h) for h in header) + r" \\", "\\midrule"]
-    lines += [" & ".join(_latex_escape(c) for c in r) + r" \\" for r in rows]
-    lines += ["\\bottomrule", "\\end{tabular}"]
-    return "\n".join(lines) + "\n"
