@@ -63,3 +63,19 @@ def lane_order(items: list, workers: int) -> list:
         part = slice(k * len(rest) // workers, (k + 1) * len(rest) // workers)
         order += (slow[k::lanes] if k < lanes else waiting) + rest[part]
     return order
+
+
+SUMMARY = "ci_summary"
+"""The name under which a test leaves a line for the run's summary:
+``record_property("ci_summary", "30 LaTeX tables compiled")``."""
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Print what passing checks measured (their :data:`SUMMARY` lines), so that CI's log
+    shows it; xdist brings the workers' lines back with their reports."""
+    lines = [value for report in terminalreporter.stats.get("passed", [])
+             for name, value in getattr(report, "user_properties", ()) if name == SUMMARY]
+    if lines:
+        terminalreporter.section("measured by passing tests")
+        for line in sorted(lines):
+            terminalreporter.write_line(line)
