@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+from collections import Counter
 from contextlib import contextmanager
 
 import matplotlib
@@ -12,7 +13,9 @@ from matplotlib.backends import _backend_pdf_ps as pdf_ps
 from matplotlib.ft2font import FT2Font
 
 from analysis.figures import save_figure
+from analysis.report import Plot, build_report, write_report
 from analysis.report.pdf_fonts import LAYOUT_TABLES, lean_copy, lean_pdf_fonts
+from tests.analysis.latex_tools import NO_PDFFONTS, PDFFONTS, pdf_fonts
 
 TEXT = "Accuracy ± 95 % CI – Variance, Entropy; fabric F01…F09 (n = 320)"
 
@@ -80,6 +83,52 @@ def test_a_saved_figure_embeds_its_font_in_the_pdf(tmp_path):
     data = pdf.read_bytes()
     assert data.startswith(b"%PDF") and b"/FontFile2" in data  # TrueType, embedded
     assert b"DejaVuSans" in data and matplotlib.rcParams["pdf.fonttype"] in (3, 42)
+
+
+needs_pdffonts = pytest.mark.skipif(PDFFONTS is None, reason=NO_PDFFONTS)
+
+
+def _bitmap_or_missing(pdf) -> list[str]:
+    """The fonts of ``pdf`` a journal's checker flags: Type 3 (bitmaps or outlines drawn as
+    PDF procedures) or not embedded."""
+    return [f"{f['name']} ({f['type']}, embedded: {f['emb']})" for f in pdf_fonts(pdf)
+            if f["type"] == "Type 3" or f["emb"] != "yes"]
+
+
+@needs_pdffonts
+def test_the_check_sees_a_type3_font(tmp_path):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 1))
+    fig.subplots().set_title("Type 3")
+    with matplotlib.rc_context({"pdf.fonttype": 3}):  # what matplotlib writes by default
+        fig.savefig(tmp_path / "type3.pdf")
+    assert [f["type"] for f in pdf_fonts(tmp_path / "type3.pdf")] == ["Type 3"]
+    assert len(_bitmap_or_missing(tmp_path / "type3.pdf")) == 1
+
+
+@needs_pdffonts
+@pytest.mark.slow
+def test_every_figure_of_a_full_report_embeds_type42_fonts(full_records, tmp_path,
+                                                          record_property):
+    out = tmp_path / "report"
+    report = build_report(full_records)
+    write_report(report, out)
+    plots = {item.name for s in report.sections for item in s.items if isinstance(item, Plot)}
+    pdfs = sorted((out / "figures").glob("*.pdf"))
+    assert {p.stem for p in pdfs} == plots and len(plots) >= 10
+    fonts = {pdf.stem: pdf_fonts(pdf) for pdf in pdfs}
+    assert all(fonts.values())  # every figure has text, so the check below checks something
+    flagged = {name: bad for name, bad in ((p.stem, _bitmap_or_missing(p)) for p in pdfs)
+               if bad}
+    assert flagged == {}
+    assert all(f["uni"] == "yes" for listed in fonts.values() for f in listed)  # copyable text
+    types = Counter(f["type"] for listed in fonts.values() for f in listed)
+    assert set(types) <= {"TrueType", "CID TrueType"}  # pdf.fonttype 42
+    summary = (f"figure PDFs of a full report checked with pdffonts: {len(pdfs)}, fonts "
+               + ", ".join(f"{n} {t}" for t, n in sorted(types.items())) + ", no Type 3")
+    print(summary)
+    record_property("ci_summary", summary)
 
 
 if __name__ == "__main__":  # pragma: no cover
