@@ -18,7 +18,8 @@ largest the policy's space holds).
 
 stable-baselines3 is imported only when a policy strategy is built (the ``rl`` extra:
 ``pip install -e ".[rl]"``); a protocol naming a missing file is refused when it loads.
-A relative ``path`` is relative to the working folder.
+A relative ``path`` is relative to the working folder. The file is read without
+unpickling (:mod:`robot.strategies.policy_file`): a policy someone sent cannot run code.
 
 Examples
 --------
@@ -37,13 +38,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from pydantic import field_validator
 
 from protocols.errors import TartError
 from robot.strategies.base import Strategy, StrategyParams, check_probs, register_strategy
+
+if TYPE_CHECKING:
+    from robot.strategies.policy_file import LoadedPolicy
 
 __all__ = ["ALGORITHMS", "COUNT_SCALE", "OBSERVATION_SIZE", "Policy", "PolicyParams", "load_policy",
            "policy_observation"]
@@ -91,14 +95,15 @@ def policy_observation(probs: np.ndarray, counts: Sequence[int], *, platform: in
             "touches": touches}
 
 
-_LOADED: dict[tuple[str, str], Any] = {}
+_LOADED: dict[tuple[str, str], LoadedPolicy] = {}
 
 ALGORITHMS = ("PPO", "A2C", "DQN")
 """stable-baselines3 algorithms whose models a policy strategy loads (discrete actions)."""
 
 
-def load_policy(path: str | Path, algorithm: str = "PPO") -> Any:
-    """The stable-baselines3 model in ``path`` (a ``.zip`` written by ``algorithm.save``).
+def load_policy(path: str | Path, algorithm: str = "PPO") -> LoadedPolicy:
+    """The policy in ``path`` (a ``.zip`` written by ``algorithm.save``), read without
+    unpickling (:func:`robot.strategies.policy_file.read_policy_file`).
 
     Loaded once per process (a run builds one strategy per trial).
 
@@ -112,24 +117,20 @@ def load_policy(path: str | Path, algorithm: str = "PPO") -> Any:
     Raises
     ------
     TartError
-        When stable-baselines3 is not installed or the file does not load (one line).
+        When stable-baselines3 is not installed or the file does not load (one line): a
+        file whose pickled fields would run code is refused before anything is read.
     """
     key = (str(Path(path).resolve()), algorithm)
     if key in _LOADED:
         return _LOADED[key]
     try:
-        import stable_baselines3
+        import stable_baselines3  # noqa: F401 - the policy classes the file is rebuilt on
     except ImportError:
         raise TartError("strategy 'policy' needs stable-baselines3: pip install -e \".[rl]\""
                         ) from None
-    if algorithm not in ALGORITHMS:
-        raise TartError(f"strategy 'policy': algorithm {algorithm!r} is not one of "
-                        f"{', '.join(ALGORITHMS)}")
-    try:
-        model = getattr(stable_baselines3, algorithm).load(key[0], device="cpu")
-    except Exception as exc:  # a zip that is no SB3 model, a truncated file, another algorithm
-        raise TartError(f"{path}: cannot load the {algorithm} policy "
-                        f"({type(exc).__name__}: {exc})") from None
+    from robot.strategies.policy_file import read_policy_file
+
+    model = read_policy_file(path, algorithm)
     _LOADED[key] = model
     return model
 
@@ -196,7 +197,7 @@ class Policy(Strategy):
 
             with torch.random.fork_rng(devices=[]):
                 torch.manual_seed(int(self.np_random.integers(2**31)))
-                action, _ = self.model.predict(obs, deterministic=False)
+                action, _ = self.model.predict(obs, deterministic=False, rng=self.np_random)
         return int(np.asarray(action).reshape(-1)[0])
 
     def score(self, probs: np.ndarray) -> np.ndarray:
