@@ -172,8 +172,10 @@ def _protocol_strategies(named: object, root: Path, cache: dict[Path, list[str]]
         if path.is_file():
             import yaml
 
-            try:
-                spec = yaml.safe_load(path.read_text(encoding="utf-8"))
+            from protocols.safe_yaml import load_yaml, read_yaml_text
+
+            try:  # bounded: the path is one a sidecar names, the file may be anyone's
+                spec = load_yaml(read_yaml_text(path))
             except (OSError, UnicodeDecodeError, yaml.YAMLError):
                 spec = None
             names = _strategy_names(spec.get("strategies")) if isinstance(spec, dict) else None

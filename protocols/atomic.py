@@ -235,6 +235,9 @@ def read_event_log(path: str | Path) -> Iterator[dict[str, Any]]:
             event = json.loads(raw.decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise RecordError([f"{path}: line {number}: not a JSON event ({exc})"]) from None
+        except RecursionError:
+            raise RecordError([f"{path}: line {number}: not a JSON event (nested too deeply)"]
+                              ) from None
         if not isinstance(event, dict):
             raise RecordError([f"{path}: line {number}: an event must be a JSON object"])
         yield event

@@ -20,6 +20,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from protocols.errors import ProtocolError
+from protocols.safe_yaml import YAMLLimitError, load_yaml, read_yaml_text
 
 __all__ = [
     "PROTOCOL_KINDS",
@@ -184,7 +185,7 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[tupl
         if not sep or not all(parts):
             raise ProtocolError(f"--set {text!r}: expected KEY=VALUE, e.g. model.dropout=0.15")
         try:
-            value = yaml.safe_load(raw) if raw.strip() else None
+            value = load_yaml(raw) if raw.strip() else None
         except yaml.YAMLError as exc:
             raise ProtocolError(f"--set {text!r}: the value is not valid YAML ({exc})") from None
         node = data
@@ -214,13 +215,16 @@ def read_protocol_data(path: str | Path) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_yaml_text(path)
+        data = load_yaml(text, _LineLoader)  # a SafeLoader subclass, within size limits
     except FileNotFoundError:
         raise ProtocolError(f"{path}: no such protocol file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ProtocolError(f"{path}: cannot read ({exc})") from None
-    try:
-        data = yaml.load(text, Loader=_LineLoader)  # a SafeLoader subclass
+    except YAMLLimitError as exc:
+        mark = exc.problem_mark
+        where = f": line {mark.line + 1}" if mark else ""
+        raise ProtocolError(f"{path}{where}: {exc.problem}; refused unread") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f": line {mark.line + 1}" if mark else ""

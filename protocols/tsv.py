@@ -216,15 +216,27 @@ def read_table(path: str | Path, schema: TableSchema | None = None) -> pd.DataFr
     return parse_table(text, schema, path)
 
 
+MAX_SIDECAR_BYTES = 16 * 2**20
+"""Largest JSON sidecar read (the suite writes a few kB)."""
+
+
 def read_sidecar(path: str | Path) -> dict[str, Any]:
     """Read the JSON sidecar of a TSV (an empty dict if there is none)."""
     side = sidecar_path(path)
     if not side.exists():
         return {}
+    if side.stat().st_size > MAX_SIDECAR_BYTES:
+        raise RecordError([f"{side}: {side.stat().st_size} bytes, over the {MAX_SIDECAR_BYTES} "
+                           "a JSON sidecar may be; refused unread"])
     try:
-        return json.loads(side.read_text(encoding="utf-8"))
+        data = json.loads(side.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordError([f"{side}: not a valid JSON sidecar ({exc})"]) from None
+    except RecursionError:  # [[[[...]]]]: deeper than Python's parser recurses
+        raise RecordError([f"{side}: not a valid JSON sidecar (nested too deeply)"]) from None
+    if not isinstance(data, dict):
+        raise RecordError([f"{side}: a JSON sidecar must be an object"])
+    return data
 
 
 # --- writing ------------------------------------------------------------------------------

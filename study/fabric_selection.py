@@ -16,8 +16,9 @@ import pandas as pd
 import yaml
 
 from protocols import DesignError
+from protocols.safe_yaml import YAMLLimitError, load_yaml
 
-__all__ = ["read_catalogue", "read_confusion", "select_confused_fabrics"]
+__all__ = ["MAX_TABLE_BYTES", "read_catalogue", "read_confusion", "select_confused_fabrics"]
 
 _FABRIC = re.compile(r"[A-Za-z0-9]+")
 
@@ -27,6 +28,21 @@ def _check_id(value: str, where: str) -> str:
     if not _FABRIC.fullmatch(value):
         raise DesignError(f"{where}: fabric id {value!r} must be letters and digits only")
     return value
+
+
+MAX_TABLE_BYTES = 16 * 2**20
+"""Largest catalogue or confusion matrix read: 16 MiB is a matrix of some 2,000 fabrics."""
+
+
+def _read_text(path: Path, encoding: str) -> str:
+    size = path.stat().st_size
+    if size > MAX_TABLE_BYTES:
+        raise DesignError(f"{path}: {size} bytes, over the {MAX_TABLE_BYTES} a fabric table "
+                          "may be; refused unread")
+    try:
+        return path.read_text(encoding=encoding)
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignError(f"{path}: cannot read ({exc})") from None
 
 
 def read_catalogue(path: str | Path) -> list[str]:
@@ -39,11 +55,13 @@ def read_catalogue(path: str | Path) -> list[str]:
     path = Path(path)
     if not path.is_file():
         raise DesignError(f"{path}: no such catalogue file")
-    text = path.read_text(encoding="utf-8")
+    text = _read_text(path, "utf-8")
     ids: list[tuple[str, str]] = []  # (id, where)
     if path.suffix in (".yaml", ".yml"):
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml(text)
+        except YAMLLimitError as exc:
+            raise DesignError(f"{path}: {exc}; refused unread") from None
         except yaml.YAMLError as exc:
             raise DesignError(f"{path}: not valid YAML ({exc})") from None
         items = data.get("fabrics") if isinstance(data, dict) else None
@@ -56,13 +74,16 @@ def read_catalogue(path: str | Path) -> list[str]:
             ids.append((str(value), f"{path}: fabrics[{i}]"))
     elif path.suffix in (".tsv", ".csv"):
         reader = csv.DictReader(text.splitlines(), delimiter="\t" if path.suffix == ".tsv" else ",")
-        header = reader.fieldnames or []
-        column = "fabric" if "fabric" in header else "id" if "id" in header else None
-        if column is None:
-            raise DesignError(f"{path}: row 1: needs a 'fabric' or 'id' column (has "
-                              f"{', '.join(header) or 'none'})")
-        for number, row in enumerate(reader, start=2):
-            ids.append((row[column] or "", f"{path}: row {number}: column '{column}'"))
+        try:
+            header = reader.fieldnames or []
+            column = "fabric" if "fabric" in header else "id" if "id" in header else None
+            if column is None:
+                raise DesignError(f"{path}: row 1: needs a 'fabric' or 'id' column (has "
+                                  f"{', '.join(header) or 'none'})")
+            for number, row in enumerate(reader, start=2):
+                ids.append((row[column] or "", f"{path}: row {number}: column '{column}'"))
+        except csv.Error as exc:  # a cell over csv's field limit (128 kB)
+            raise DesignError(f"{path}: row {reader.line_num}: {exc}") from None
     else:
         for number, line in enumerate(text.splitlines(), start=1):
             line = line.split("#", 1)[0].strip()
@@ -89,12 +110,15 @@ def read_confusion(path: str | Path) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise DesignError(f"{path}: no such confusion matrix file")
-    text = path.read_text(encoding="utf-8-sig")
+    text = _read_text(path, "utf-8-sig")
     first = next((line for line in text.splitlines() if line.strip()), "")
     delimiter = "," if path.suffix.lower() == ".csv" or ("\t" not in first
                                                         and "," in first) else "\t"
-    lines = [row for row in csv.reader(text.splitlines(), delimiter=delimiter)
-             if any(cell.strip() for cell in row)]
+    reader = csv.reader(text.splitlines(), delimiter=delimiter)
+    try:
+        lines = [row for row in reader if any(cell.strip() for cell in row)]
+    except csv.Error as exc:  # a cell over csv's field limit (128 kB)
+        raise DesignError(f"{path}: row {reader.line_num}: {exc}") from None
     if len(lines) < 2:
         raise DesignError(f"{path}: a confusion matrix needs a header row and data rows")
     header = [h.strip() for h in lines[0]]

@@ -31,10 +31,11 @@ Examples
 from __future__ import annotations
 
 import pickletools
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-__all__ = ["PickleCalls", "first_unsafe", "pickle_calls"]
+__all__ = ["PickleCalls", "first_unsafe", "pickle_calls", "weights_only_refusal"]
 
 _MAX_OPCODES = 200_000
 """A pickle of a space or a schedule has a few hundred opcodes; more is refused unread."""
@@ -286,3 +287,28 @@ def first_unsafe(found: PickleCalls, *, allow_import: Callable[[str], bool],
     if found.unnamed:
         return found.unnamed[0]
     return None
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def weights_only_refusal(exc: BaseException) -> str:
+    """One line saying why ``torch.load(..., weights_only=True)`` refused a file.
+
+    torch's own message is a paragraph (with terminal colour codes) suggesting
+    ``weights_only=False``, which would run the file; this keeps the reason.
+
+    Examples
+    --------
+    >>> print(weights_only_refusal(RuntimeError("Weights only load failed. ...\\n\\t"
+    ...     "WeightsUnpickler error: Unsupported global: GLOBAL exec was not an allowed global "
+    ...     "by default. Please use ...")))  # doctest: +NORMALIZE_WHITESPACE
+    it holds more than tensors (Unsupported global: GLOBAL exec was not an allowed global
+    by default); nothing in it was run
+    """
+    text = _ANSI.sub("", str(exc))
+    if "WeightsUnpickler error:" in text:
+        reason = text.split("WeightsUnpickler error:", 1)[1].strip().split(". ", 1)[0]
+        return f"it holds more than tensors ({reason.rstrip('.')}); nothing in it was run"
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return lines[0] if lines else type(exc).__name__

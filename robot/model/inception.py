@@ -41,6 +41,7 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
+from robot.core.pickle_scan import weights_only_refusal
 from robot.model.registry import (
     DEFAULT_DROPOUT_AFTER,
     BuiltModel,
@@ -449,8 +450,8 @@ def load_pretrained(net: InceptionNet, path: str | Path) -> InceptionNet:
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # one line
-        raise ModelError(f"{path}: not a readable torch state dict ({first})") from None
+        raise ModelError(f"{path}: not a readable torch state dict "
+                         f"({weights_only_refusal(exc)})") from None
     if isinstance(state, dict) and "state_dict" in state and isinstance(state["state_dict"], dict):
         state = state["state_dict"]
     if not isinstance(state, dict):

@@ -17,6 +17,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from robot.core.pickle_scan import weights_only_refusal
 from robot.model.inception import InceptionNet, ModelError
 from robot.model.registry import BuiltModel, ModelSpec
 
@@ -31,8 +32,7 @@ def _read_trunk(path: str, mtime_ns: int, size: int) -> tuple[dict[str, Tensor],
         blob = torch.load(path, map_location="cpu", weights_only=True)
         return blob["state_dict"], blob["card"]
     except Exception as exc:
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]  # one line
-        raise ModelError(f"{path}: not a tart trunk file ({first})") from None
+        raise ModelError(f"{path}: not a tart trunk file ({weights_only_refusal(exc)})") from None
 
 
 def load_trunk(net: InceptionNet, path: str | Path) -> dict[str, Any]:

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from protocols.errors import TartError
-from robot.core.pickle_scan import first_unsafe, pickle_calls
+from robot.core.pickle_scan import first_unsafe, pickle_calls, weights_only_refusal
 
 __all__ = ["MAX_MEMBER_BYTES", "PICKLE_IMPORTS", "LoadedPolicy", "allowed_call", "parse_spaces",
            "read_policy_file"]
@@ -381,8 +381,8 @@ def _weights(archive: zipfile.ZipFile, path: str | Path) -> dict[str, Any]:
     try:
         state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise _refuse(path, f"its policy.pth is not plain weights ({first[:200]})") from None
+        raise _refuse(path, f"its policy.pth is not plain weights "
+                            f"({weights_only_refusal(exc)[:300]})") from None
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise _refuse(path, "its policy.pth is not a state dict of tensors")
     for name, tensor in state.items():

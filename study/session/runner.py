@@ -179,17 +179,29 @@ class SessionRunner:
         if not events or events[0].get("event") != "session_start":
             raise SessionError(f"{log_path}: line 1: the log does not begin with session_start")
         start = events[0]
-        if (start["participant"], start["session"]) != (self.participant, self.session):
-            raise SessionError(f"{log_path}: line 1: the log is of sub-{start['participant']} "
-                               f"ses-{start['session']}")
-        rows = [DesignRow(**r) for r in start["rows"]]
+        try:
+            who = (start["participant"], start["session"])
+            rows = [DesignRow(**r) for r in start["rows"]]
+            screening_required = bool(start["screening_required"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SessionError(f"{log_path}: line 1: not a session_start this tool wrote "
+                               f"({type(exc).__name__}: {exc}); the log is left as it is"
+                               ) from None
+        if who != (self.participant, self.session):
+            raise SessionError(f"{log_path}: line 1: the log is of sub-{who[0]} ses-{who[1]}")
         if design is not None and load_design(design, self.participant) != rows:
             raise SessionError(f"{design}: participant {self.participant!r}'s trials differ from "
                                f"those the session began with ({log_path}, line 1)")
         self.blind = bool(start.get("blind")) or blind
         self.machine = SessionMachine(self.participant, self.session, rows,
-                                      screening_required=bool(start["screening_required"]))
-        self.machine.replay(events)
+                                      screening_required=screening_required)
+        for number, event in enumerate(events, start=1):  # the tool writes no blank lines
+            try:
+                self.machine.apply(event)
+            except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+                raise SessionError(f"{log_path}: line {number}: an event this tool cannot "
+                                   f"replay ({type(exc).__name__}: {exc}); the log is left as "
+                                   "it is") from None
         self.log = EventLog(log_path)
         removed = self._remove_temp_files()
         cur = self.machine.current

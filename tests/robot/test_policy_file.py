@@ -207,7 +207,9 @@ HOSTILE = {
                                                r"the pickle built\)",
     "clip_range-os-system": r"data field 'clip_range' would run code when unpickled \(import "
                             r"of os\.system\)",
-    "policy.pth-pickle": r"its policy\.pth is not plain weights \(Weights only load failed",
+    "policy.pth-pickle": r"its policy\.pth is not plain weights \(it holds more than tensors "
+                         r"\(Unsupported global: GLOBAL exec was not an allowed global by "
+                         r"default\); nothing in it was run\)",
 }
 
 
