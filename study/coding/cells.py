@@ -16,7 +16,7 @@ from pathlib import Path
 from study.coding.errors import CodingError
 from study.coding.filekind import sniff
 
-__all__ = ["Sheet", "read_cells"]
+__all__ = ["MAX_WORKBOOK_BYTES", "Sheet", "read_cells"]
 
 
 @dataclass(frozen=True)
@@ -107,9 +107,53 @@ def _text(value: object) -> str:
     return str(value).strip()
 
 
+MAX_WORKBOOK_BYTES = 128 * 2**20
+"""Largest XLSX read, its parts uncompressed as the zip's directory declares them (zipfile
+reads no more than that): BORIS's export of 100,000 events is some 20 MB."""
+
+_MAX_WORKBOOK_PARTS = 10_000
+
+
+def _check_workbook(path: Path) -> None:
+    """Refuse a workbook before openpyxl parses it: a zip bomb from the zip's directory, and
+    any workbook when openpyxl would parse its XML without defusedxml (entity expansion)."""
+    import zipfile
+
+    try:
+        import openpyxl.xml
+    except ImportError:
+        raise CodingError([f"{path}: reading XLSX needs openpyxl "
+                           "(pip install 'tart-suite[coding]')"]) from None
+    if not openpyxl.xml.DEFUSEDXML:
+        raise CodingError([f"{path}: reading XLSX needs defusedxml, which keeps openpyxl from "
+                           "expanding XML entities (pip install 'tart-suite[coding]'; "
+                           "OPENPYXL_DEFUSEDXML must not be False)"])
+    try:
+        with zipfile.ZipFile(path) as archive:
+            parts = archive.infolist()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise CodingError([f"{path}: not a readable XLSX workbook ({exc})"]) from None
+    total = sum(part.file_size for part in parts)
+    if len(parts) > _MAX_WORKBOOK_PARTS or total > MAX_WORKBOOK_BYTES:
+        raise CodingError([f"{path}: its {len(parts)} parts unpack to {total} bytes, over the "
+                           f"{MAX_WORKBOOK_BYTES} a coding workbook may hold (a zip bomb?); "
+                           "refused unread"])
+
+
+def _defused_cause(exc: BaseException | None) -> BaseException | None:
+    """The defusedxml refusal behind ``exc`` (openpyxl re-raises it as a ValueError)."""
+    seen = 0
+    while exc is not None and seen < 10:
+        if type(exc).__module__.startswith("defusedxml"):
+            return exc
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return None
+
+
 def _read_xlsx(path: Path) -> list[Sheet]:
     import pandas as pd
 
+    _check_workbook(path)
     try:
         frames = pd.read_excel(path, sheet_name=None, header=None, dtype=object,
                                engine="openpyxl")
@@ -117,8 +161,15 @@ def _read_xlsx(path: Path) -> list[Sheet]:
         raise CodingError([f"{path}: reading XLSX needs openpyxl "
                            "(pip install 'tart-suite[coding]')"]) from None
     except Exception as exc:  # zipfile.BadZipFile, KeyError, ValueError ... on a bad workbook
+        defused = _defused_cause(exc)
+        if defused is not None:  # DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
+            raise CodingError([f"{path}: its XML declares entities or a DTD "
+                               f"({type(defused).__name__}), which Excel and BORIS never write "
+                               "(a 'billion laughs' or external-entity file?); refused unread"]
+                              ) from None
+        first = (str(exc).strip().splitlines() or [""])[0]  # openpyxl's are paragraphs
         raise CodingError([f"{path}: not a readable XLSX workbook "
-                           f"({type(exc).__name__}: {exc})"]) from None
+                           f"({type(exc).__name__}: {first})"]) from None
     several = len(frames) > 1
     return [Sheet(path, str(name), [[_text(v) for v in row]
                                     for row in frame.itertuples(index=False)], several)

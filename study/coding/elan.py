@@ -18,6 +18,39 @@ from study.coding.filekind import sniff
 __all__ = ["read_elan"]
 
 
+MAX_EAF_BYTES = 64 * 2**20
+"""Largest ``.eaf`` read; an hour of densely coded video is a few MB."""
+
+
+def _check_eaf(path: Path) -> None:
+    """Refuse, before pympi parses it, an ``.eaf`` over :data:`MAX_EAF_BYTES` or one with a
+    DTD (entity definitions: a "billion laughs", or an external entity naming a file).
+
+    ELAN writes no DTD (an EAF names its XML schema), so any ``<!DOCTYPE`` is refused; the
+    check reads up to the root element only. The media an EAF links (``MEDIA_URL``,
+    ``LINKED_FILE_DESCRIPTOR``) are names in it, never opened by this import.
+    """
+    try:
+        from defusedxml import DefusedXmlException
+        from defusedxml.ElementTree import iterparse
+    except ImportError:  # pragma: no cover - defusedxml is in the coding extra
+        raise CodingError([f"{path}: reading ELAN files needs defusedxml "
+                           "(pip install 'tart-suite[coding]')"]) from None
+    size = path.stat().st_size
+    if size > MAX_EAF_BYTES:
+        raise CodingError([f"{path}: {size} bytes, over the {MAX_EAF_BYTES} an ELAN file may be; "
+                           "refused unread"])
+    try:
+        for _event, _root in iterparse(str(path), events=("start",), forbid_dtd=True):
+            break  # a DTD comes before the root element
+    except DefusedXmlException as exc:
+        raise CodingError([f"{path}: it declares a DTD ({type(exc).__name__}), which ELAN never "
+                           "writes (entity definitions: a 'billion laughs' or external-entity "
+                           "file?); refused unread"]) from None
+    except Exception:
+        return
+
+
 def read_elan(path: str | Path, tiers: list[str] | None = None
               ) -> tuple[list[CodedEvent], list[str]]:
     """Read every annotation of the chosen tiers of an ELAN ``.eaf`` file.
@@ -48,6 +81,7 @@ def read_elan(path: str | Path, tiers: list[str] | None = None
                            "(pip install 'tart-suite[coding]')"]) from None
     path = Path(path)
     sniff(path)
+    _check_eaf(path)
     try:
         eaf = Eaf(str(path))
     except Exception as exc:  # pympi raises KeyError, ParseError, ValueError ... on a bad file
