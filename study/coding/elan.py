@@ -47,7 +47,7 @@ def _check_eaf(path: Path) -> None:
         raise CodingError([f"{path}: it declares a DTD ({type(exc).__name__}), which ELAN never "
                            "writes (entity definitions: a 'billion laughs' or external-entity "
                            "file?); refused unread"]) from None
-    except Exception:
+    except Exception:  # malformed XML: pympi's own error names it below
         return
 
 
