@@ -140,9 +140,9 @@ def load_yaml(text: str, loader: type[yaml.SafeLoader] = yaml.SafeLoader) -> Any
     try:
         try:
             node = reader.get_single_node()
-        except RecursionError:
-            raise YAMLLimitError(f"collections nested more than {MAX_YAML_DEPTH} deep"
-                                 ) from None
+        except RecursionError:  # PyYAML's composer recurses once per level
+            raise YAMLLimitError(f"collections nested more than {MAX_YAML_DEPTH} deep",
+                                 reader.get_mark()) from None
         if node is None:
             return None
         _expanded_size(node)

@@ -33,6 +33,7 @@ from protocols import (
     ROUNDS,
     TOUCHES,
     TRIALS,
+    RecordError,
     RoundRecord,
     TouchRecord,
     TrialRecord,
@@ -42,6 +43,7 @@ from protocols import (
     robot_path,
     write_table,
 )
+from protocols.tsv import sidecar_path
 from robot.arm.interface import Arm
 from robot.core.budget import INITIAL_TOUCHES, check_budgets
 from robot.core.seeds import TrialSeeds
@@ -233,9 +235,14 @@ class RunRecords:
         if self.paths["trials"].exists():
             self.trials = records_from_frame(read_table(self.paths["trials"], TRIALS), TRIALS)
             sidecar = read_sidecar(self.paths["trials"]).get("Provenance", {})
-            self.trajectories = {int(k): str(v)
-                                 for k, v in sidecar.get("trajectories", {}).items()}
-            self.raised = {int(t) for t in sidecar.get("raised_budgets", [])}
+            try:
+                self.trajectories = {int(k): str(v)
+                                     for k, v in sidecar.get("trajectories", {}).items()}
+                self.raised = {int(t) for t in sidecar.get("raised_budgets", [])}
+            except (AttributeError, TypeError, ValueError):
+                raise RecordError([f"{sidecar_path(self.paths['trials'])}: Provenance "
+                                   "'trajectories' / 'raised_budgets' are not what this tool "
+                                   "writes; the run's records are left as they are"]) from None
             for name, schema in (("touches", TOUCHES), ("rounds", ROUNDS)):
                 if self.paths[name].exists():
                     rows = records_from_frame(read_table(self.paths[name], schema), schema)

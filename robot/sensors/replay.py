@@ -23,7 +23,9 @@ generator. The recorded images were taken at randomised poses, so the pose
 asked for is recorded in the metadata (``pose_applied: false``) but does not
 choose the image. A fabric with too few samples for a trial, an unreadable
 image or an image of the wrong size is a :class:`~robot.core.errors.SensorError`
-naming the file.
+naming the file. The sensor reads only images inside the data set's folder: an image that
+is a link leaving it (``../../x.png``, ``/etc/...``) is refused when the sensor is built,
+and an image declaring more than :data:`MAX_IMAGE_PIXELS` pixels before it is decoded.
 
 Examples
 --------
@@ -55,10 +57,13 @@ from robot.sensors.interface import (
     simulated_duration,
 )
 
-__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "ReplaySensor", "ReplaySettings",
-           "pattern_regex"]
+__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "MAX_IMAGE_PIXELS", "ReplaySensor",
+           "ReplaySettings", "pattern_regex"]
 
 DEFAULT_PATTERN = "{fabric}/{sample}.{ext}"
+MAX_IMAGE_PIXELS = 4096 * 4096
+"""Largest image a data set may hold (a GelSight Mini frame is 320x240; a PNG of a few kB can
+declare gigapixels)."""
 BACKGROUND_SAMPLES = 64
 """Images the no-contact frame is estimated from when a data set has no background.png."""
 
@@ -82,6 +87,9 @@ def pattern_regex(pattern: str) -> re.Pattern[str]:
     """
     if "{fabric}" not in pattern:
         raise SensorError(f"replay pattern {pattern!r} must contain {{fabric}}")
+    if pattern.startswith("/") or ".." in pattern.split("/"):
+        raise SensorError(f"replay pattern {pattern!r} must be a path inside the data set "
+                          "(relative, no '..')")
     parts = re.split(r"(\{fabric\}|\{sample\}|\{ext\}|\*\*|\*)", pattern)
     regex = "".join(_TOKENS.get(part, re.escape(part)) for part in parts)
     try:
@@ -128,6 +136,13 @@ class ReplaySensor(Sensor):
                 samples.setdefault(match["fabric"], []).append(path)
         if not samples:
             raise SensorError(f"{self.root}: no images match the pattern {pattern!r}")
+        inside = self.root.resolve()
+        outside = [p for paths in samples.values() for p in paths
+                   if not p.resolve().is_relative_to(inside)]
+        if outside:  # a link, relative (../..) or absolute: the data set reads its own images
+            more = f" (and {len(outside) - 1} more)" if len(outside) > 1 else ""
+            raise SensorError(f"{outside[0]}: links to {outside[0].resolve()}, outside the data "
+                              f"set's folder {inside}{more}; refused")
         short = [f"{self.root / fabric}: fabric {fabric} has {len(paths)} sample(s), "
                  f"at least {min_samples} needed"
                  for fabric, paths in sorted(samples.items()) if len(paths) < min_samples]
@@ -161,6 +176,10 @@ class ReplaySensor(Sensor):
         """Read one image as uint8 RGB 240x320x3, or raise :class:`SensorError` naming it."""
         try:
             with Image.open(path) as im:
+                if im.size[0] * im.size[1] > MAX_IMAGE_PIXELS:  # decoded only below
+                    raise SensorError(f"{path}: image is {im.size[0]}x{im.size[1]} pixels, over "
+                                      f"the {MAX_IMAGE_PIXELS} a tactile frame may have; "
+                                      "refused undecoded")
                 im = im.convert("RGB")
                 if im.size != (IMAGE_WIDTH, IMAGE_HEIGHT):
                     if not self.resize:
@@ -169,7 +188,7 @@ class ReplaySensor(Sensor):
                                           "(or replay with resize)")
                     im = im.resize((IMAGE_WIDTH, IMAGE_HEIGHT), Image.Resampling.BILINEAR)
                 image = np.asarray(im, dtype=np.uint8)
-        except (UnidentifiedImageError, OSError, ValueError) as exc:
+        except (UnidentifiedImageError, Image.DecompressionBombError, OSError, ValueError) as exc:
             raise SensorError(f"{path}: cannot read image ({exc})") from None
         if image.shape != IMAGE_SHAPE:  # pragma: no cover - convert("RGB") guarantees it
             raise SensorError(f"{path}: image has shape {image.shape}, expected {IMAGE_SHAPE}")
