@@ -53,7 +53,7 @@ def tree_digest(root: Path) -> str:
 def billion_laughs_entities(levels: int = 9) -> str:
     """An XML DTD of ``levels`` entities, each ten of the one before (10^levels "lol"s)."""
     parts = ['<!ENTITY lol0 "lol">']
-    parts += [f'<!ENTITY lol{i + 1} "{("&lol%d;" % i) * 10}">' for i in range(levels)]
+    parts += [f'<!ENTITY lol{i + 1} "{f"&lol{i};" * 10}">' for i in range(levels)]
     return f"<!DOCTYPE lolz [{''.join(parts)}]>"
 
 
