@@ -598,7 +598,7 @@ def _earlier_classify_runs(target: Path, key: dict) -> pd.DataFrame:
         return pd.DataFrame(columns=list(COLUMNS))
     try:
         earlier = json.loads(meta.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         earlier = None
     if earlier != key:
         what = "it has no readable settings file" if not isinstance(earlier, dict) else \

@@ -57,10 +57,12 @@ from robot.sensors.interface import (
     simulated_duration,
 )
 
-__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "MAX_IMAGE_PIXELS", "ReplaySensor",
-           "ReplaySettings", "pattern_regex"]
+__all__ = ["BACKGROUND_SAMPLES", "DEFAULT_PATTERN", "IMAGE_FORMATS", "MAX_IMAGE_PIXELS",
+           "ReplaySensor", "ReplaySettings", "pattern_regex"]
 
 DEFAULT_PATTERN = "{fabric}/{sample}.{ext}"
+IMAGE_FORMATS = ("PNG", "JPEG")
+"""The decoders a data set's images may use (the ``{ext}`` of the pattern)."""
 MAX_IMAGE_PIXELS = 4096 * 4096
 """Largest image a data set may hold (a GelSight Mini frame is 320x240; a PNG of a few kB can
 declare gigapixels)."""
@@ -175,7 +177,9 @@ class ReplaySensor(Sensor):
     def load(self, path: Path) -> np.ndarray:
         """Read one image as uint8 RGB 240x320x3, or raise :class:`SensorError` naming it."""
         try:
-            with Image.open(path) as im:
+            # only the PNG and JPEG decoders: Image.open otherwise goes by the bytes, not the
+            # name, and a ".png" holding EPS would be handed to Ghostscript
+            with Image.open(path, formats=IMAGE_FORMATS) as im:
                 if im.size[0] * im.size[1] > MAX_IMAGE_PIXELS:  # decoded only below
                     raise SensorError(f"{path}: image is {im.size[0]}x{im.size[1]} pixels, over "
                                       f"the {MAX_IMAGE_PIXELS} a tactile frame may have; "
@@ -188,7 +192,10 @@ class ReplaySensor(Sensor):
                                           "(or replay with resize)")
                     im = im.resize((IMAGE_WIDTH, IMAGE_HEIGHT), Image.Resampling.BILINEAR)
                 image = np.asarray(im, dtype=np.uint8)
-        except (UnidentifiedImageError, Image.DecompressionBombError, OSError, ValueError) as exc:
+        except UnidentifiedImageError:
+            raise SensorError(f"{path}: cannot read image (not a PNG or JPEG file; other "
+                              "formats are not decoded)") from None
+        except (Image.DecompressionBombError, OSError, ValueError) as exc:
             raise SensorError(f"{path}: cannot read image ({exc})") from None
         if image.shape != IMAGE_SHAPE:  # pragma: no cover - convert("RGB") guarantees it
             raise SensorError(f"{path}: image has shape {image.shape}, expected {IMAGE_SHAPE}")

@@ -16,7 +16,7 @@ from pathlib import Path
 from study.coding.errors import CodingError
 from study.coding.filekind import sniff
 
-__all__ = ["MAX_WORKBOOK_BYTES", "Sheet", "read_cells"]
+__all__ = ["MAX_TEXT_BYTES", "MAX_WORKBOOK_BYTES", "Sheet", "read_cells"]
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,15 @@ def read_cells(path: str | Path) -> list[Sheet]:
     return sheets
 
 
+MAX_TEXT_BYTES = 256 * 2**20
+"""Largest TSV/CSV coding file read (BORIS's export of 100,000 events is some 20 MB)."""
+
+
 def _read_text(path: Path) -> list[list[str]]:
+    size = path.stat().st_size
+    if size > MAX_TEXT_BYTES:
+        raise CodingError([f"{path}: {size} bytes, over the {MAX_TEXT_BYTES} a coding file may "
+                           "be; refused unread"])
     try:
         text = path.read_bytes().decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -98,7 +106,11 @@ def _read_text(path: Path) -> list[list[str]]:
     lines = text.splitlines()[:30]
     tabs, commas = sum(x.count("\t") for x in lines), sum(x.count(",") for x in lines)
     delimiter = "\t" if path.suffix.lower() == ".tsv" or (tabs and tabs >= commas) else ","
-    return [[c.strip() for c in row] for row in csv.reader(io.StringIO(text), delimiter=delimiter)]
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    try:
+        return [[c.strip() for c in row] for row in reader]
+    except csv.Error as exc:  # a cell over csv's field limit (128 kB), a NUL byte
+        raise CodingError([f"{path}: row {reader.line_num}: {exc}"]) from None
 
 
 def _text(value: object) -> str:

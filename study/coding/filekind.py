@@ -93,7 +93,7 @@ def sniff(path: str | Path) -> Literal["elan", "xlsx", "text"]:
 def _json_kind(path: Path) -> str:
     try:
         data = json.loads(path.read_text(encoding="utf-8-sig"))
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, UnicodeDecodeError, RecursionError):
         return "JSON (or text starting with '{')"
     if isinstance(data, dict) and "observations" in data and "behaviors_conf" in data:
         return "a BORIS project file (the whole project as JSON)"

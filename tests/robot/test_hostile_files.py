@@ -122,6 +122,16 @@ def test_an_image_declaring_gigapixels_is_refused_before_it_is_decoded(tmp_path,
                     "over the 16777216 a tactile frame may have; refused undecoded")
 
 
+def test_an_image_of_another_format_under_a_png_name_is_never_decoded(tmp_path, capsys):
+    """Image.open goes by the bytes: an EPS named .png would reach Ghostscript."""
+    data = replay_set(tmp_path / "ds")
+    Image.new("RGB", (320, 240)).save(data / "F01" / "0003.png", format="EPS")
+    assert (data / "F01" / "0003.png").read_bytes().startswith(b"%!PS-Adobe")
+    line = refused(capsys, ["robot", "dataset", str(data)], tmp_path)
+    assert line == (f"tart: error: {data / 'F01' / '0003.png'}: cannot read image (not a PNG "
+                    "or JPEG file; other formats are not decoded)")
+
+
 # --- labels --------------------------------------------------------------------------
 
 

@@ -107,6 +107,25 @@ def test_a_workbook_zip_bomb_is_refused_from_its_directory(session):
                         r"refused unread", line), line
 
 
+def test_a_boris_tsv_cell_past_csvs_field_limit_is_located(session):
+    tmp = session[0]
+    text = (FIXTURES / "boris9_tabular.tsv").read_text(encoding="utf-8").splitlines()
+    cells = text[3].split("\t")
+    cells[-1] = "x" * 200_000  # a comment of 200 kB
+    text[3] = "\t".join(cells)
+    source = tmp / "long.tsv"
+    source.write_text("\n".join(text) + "\n", encoding="utf-8")
+    line = import_refused(session, source)
+    assert line == (f"tart: error: {source}: row 4: field larger than field limit (131072)")
+
+
+def test_json_nested_past_the_parser_is_still_one_line(session):
+    source = session[0] / "deep.txt"
+    source.write_text('{"a": ' + "[" * 100_000 + "]" * 100_000 + "}", encoding="utf-8")
+    line = import_refused(session, source)
+    assert line.startswith(f"tart: error: {source}: JSON (or text starting with '{{')")
+
+
 ELAN = (FIXTURES / "elan_included.eaf").read_text(encoding="utf-8")
 
 
