@@ -55,6 +55,23 @@ def touch_key(**parts: Any) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
+def _check_declared_size(handle: Any) -> None:
+    """Raise ``ValueError`` unless the ``.npy`` header's shape fits the file's own bytes (a
+    header of a few bytes may declare terabytes, which ``np.load`` would allocate); leaves
+    ``handle`` at the start."""
+    version = np.lib.format.read_magic(handle)
+    if version == (1, 0):
+        shape, _, dtype = np.lib.format.read_array_header_1_0(handle)
+    else:
+        shape, _, dtype = np.lib.format.read_array_header_2_0(handle)
+    data_start = handle.tell()
+    size = handle.seek(0, os.SEEK_END)
+    handle.seek(data_start)
+    if int(np.prod(shape, dtype=np.float64)) * dtype.itemsize != size - data_start:
+        raise ValueError("the header's shape does not fit the file")
+    handle.seek(0)
+
+
 class TouchCache:
     """``.npy`` images under ``root`` keyed by :func:`touch_key` strings."""
 
@@ -67,7 +84,9 @@ class TouchCache:
     def get(self, key: str) -> np.ndarray | None:
         """The cached image for ``key``, or ``None`` (also for a damaged entry)."""
         try:
-            image = np.load(self.path(key), allow_pickle=False)
+            with open(self.path(key), "rb") as handle:
+                _check_declared_size(handle)
+                image = np.lib.format.read_array(handle, allow_pickle=False)
         except (FileNotFoundError, NotADirectoryError):
             return None
         except (OSError, ValueError, EOFError):  # damaged: a miss, rewritten by put()

@@ -132,6 +132,30 @@ def test_an_image_of_another_format_under_a_png_name_is_never_decoded(tmp_path, 
                     "or JPEG file; other formats are not decoded)")
 
 
+def test_a_touch_cache_entry_with_a_pickle_or_a_huge_header_is_a_miss(tmp_path):
+    """A shared cache folder is a file from outside too: an object array (a pickle) or a
+    header declaring 30 GB is a miss, rewritten by the next render, and never loaded."""
+    import io as _io
+
+    from robot.core.cache import TouchCache
+
+    cache = TouchCache(tmp_path / "cache")
+    marker = tmp_path / "payload-ran"
+    path = cache.path("ab" * 32)
+    path.parent.mkdir(parents=True)
+    np.save(path, np.array([WritesMarker(marker)], dtype=object), allow_pickle=True)
+    assert cache.get("ab" * 32) is None
+    assert not marker.exists()
+    header = _io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "|u1", "fortran_order": False,
+                                                  "shape": (100_000, 100_000, 3)})
+    path.write_bytes(header.getvalue() + b"\0" * 64)
+    assert cache.get("ab" * 32) is None
+    image = np.zeros((240, 320, 3), np.uint8)
+    cache.put("ab" * 32, image)
+    assert np.array_equal(cache.get("ab" * 32), image)
+
+
 # --- labels --------------------------------------------------------------------------
 
 
