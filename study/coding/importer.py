@@ -43,6 +43,7 @@ from protocols import (
     write_table,
 )
 from protocols.records import OBJECTS
+from protocols.tsv import sidecar_path
 from study.coding.errors import CodingError
 from study.coding.events import CodedEvent
 from study.coding.mapping import VideoCodingMapping
@@ -320,8 +321,11 @@ def import_video_coding(
     side = read_sidecar(paths["trials"])
     description = {k: v for k, v in side.items() if k not in ("Provenance", "Columns")}
     description["VideoCoding"] = {**info, "n_touches_from": "video"}
-    earlier = {k: v for k, v in side.get("Provenance", {}).items()
-               if k not in ("tool", "version", "command")}
+    recorded = side.get("Provenance", {})
+    if not isinstance(recorded, dict):
+        raise CodingError([f"{sidecar_path(paths['trials'])}: 'Provenance' is not an object; "
+                           "nothing written"])
+    earlier = {k: v for k, v in recorded.items() if k not in ("tool", "version", "command")}
     provenance = {**earlier, "video_coding": info}
     write_table(paths["touches"], all_touches, TOUCHES, provenance)
     write_table(paths["trials"], new_trials, TRIALS, provenance, description)

@@ -58,15 +58,20 @@ def test_a_trunk_file_with_a_payload_is_refused_and_never_runs(tmp_path, capsys)
     assert marker.exists()
 
 
-def test_imagenet_weights_with_a_payload_are_refused_and_never_run(tmp_path):
+def test_imagenet_weights_with_a_payload_are_refused_and_never_run(tmp_path, capsys):
     marker = tmp_path / "payload-ran"
     weights = tmp_path / "inception_v3.pth"
     torch.save({"Conv2d_1a_3x3.conv.weight": WritesMarker(marker)}, weights)
-    with pytest.raises(ModelError) as caught:
+    line = refused(capsys, ["robot", "run", "robot-default", "--set", "model.name=inception-pt",
+                            "--set", f"model.weights={weights}", "--set",
+                            "model.input_size=[80, 96]", "--out", str(tmp_path / "out"),
+                            "--no-progress"], tmp_path)
+    assert line == (f"tart: error: {weights}: not a readable torch state dict (it holds more "
+                    "than tensors (Unsupported global: GLOBAL exec was not an allowed global by "
+                    "default); nothing in it was run)")
+    assert not marker.exists()
+    with pytest.raises(ModelError, match="holds more than tensors"):  # the library call too
         load_pretrained(InceptionNet("s", num_classes=4, dropout=0.25), weights)
-    assert str(caught.value).startswith(f"{weights}: not a readable torch state dict (it "
-                                        "holds more than tensors (Unsupported global: GLOBAL "
-                                        "exec")
     assert not marker.exists()
 
 

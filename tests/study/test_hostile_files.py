@@ -24,7 +24,7 @@ from study.session import SessionRunner
 from study.session.runner import SessionError
 from tart.cli import main
 from tests.hostile import billion_laughs_entities, billion_laughs_yaml, run_bounded, tree_digest
-from tests.study.test_coding_import import make_session
+from tests.study.test_coding_import import MARKERS, TOUCHES, boris_new, make_session
 from tests.study.test_coding_import_boris import FIXTURES, to_xlsx
 
 pytest.importorskip("openpyxl", reason="the coding extra is not installed")
@@ -257,6 +257,23 @@ def test_a_session_log_that_cannot_be_replayed_is_one_line_and_left_as_it_is(tmp
     assert "\n" not in message
     assert re.fullmatch(expected, message), message
     assert tree_digest(data) == before
+
+
+@pytest.mark.parametrize("sidecar", ["[" * 100_000 + "]" * 100_000, '{"Provenance": [1]}'])
+def test_a_session_sidecar_nested_past_the_parser_or_misshapen_is_one_line(session, capsys,
+                                                                          sidecar):
+    tmp, data, paths = session
+    paths["trials"].with_suffix(".json").write_text(sidecar, encoding="utf-8")
+    source = tmp / "boris.tsv"
+    source.write_text(boris_new(TOUCHES + MARKERS), encoding="utf-8")
+    before = tree_digest(tmp)
+    assert main(["coding", "import", str(source), "--data", str(data), "-p", "01", "-m",
+                 str(tmp / "map.yaml")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    side = paths["trials"].with_suffix(".json")
+    assert line in (f"tart: error: {side}: not a valid JSON sidecar (nested too deeply)",
+                    f"tart: error: {side}: 'Provenance' is not an object; nothing written")
+    assert tree_digest(tmp) == before
 
 
 # --- fabric tables -----------------------------------------------------------------------
