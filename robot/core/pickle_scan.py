@@ -30,6 +30,7 @@ Examples
 
 from __future__ import annotations
 
+import _compat_pickle
 import pickletools
 import re
 from collections.abc import Callable
@@ -124,6 +125,17 @@ def _resolves_to(callee: str, args: object) -> str | None:
     return None
 
 
+def _python3_name(module: str, name: str, protocol: int) -> tuple[str, str]:
+    """The name the unpickler imports: protocols 0-2 spell Python 2's (``__builtin__``,
+    ``copy_reg``), which ``pickle`` maps as :meth:`pickle.Unpickler.find_class` does."""
+    if protocol < 3:
+        if (module, name) in _compat_pickle.NAME_MAPPING:
+            module, name = _compat_pickle.NAME_MAPPING[(module, name)]
+        elif module in _compat_pickle.IMPORT_MAPPING:
+            module = _compat_pickle.IMPORT_MAPPING[module]
+    return module, name
+
+
 def pickle_calls(data: bytes) -> PickleCalls:
     """The imports and calls unpickling ``data`` would make (nothing is unpickled).
 
@@ -143,6 +155,7 @@ def pickle_calls(data: bytes) -> PickleCalls:
     """
     stack: list[object] = []
     memo: dict[int, object] = {}
+    protocol = 0
     imports: list[str] = []
     calls: list[str] = []
     unnamed: list[str] = []
@@ -171,12 +184,15 @@ def pickle_calls(data: bytes) -> PickleCalls:
             if count > _MAX_OPCODES:
                 raise ValueError(f"more than {_MAX_OPCODES} pickle opcodes")
             name = op.name
-            if name in {"PROTO", "FRAME", "STOP"}:
+            if name == "PROTO":
+                protocol = int(arg)
+                continue
+            if name in {"FRAME", "STOP"}:
                 continue
             if name == "MARK":
                 stack.append(_MARK)
             elif name in {"GLOBAL", "INST"}:
-                module, qualname = str(arg).split(" ", 1)
+                module, qualname = _python3_name(*str(arg).split(" ", 1), protocol)
                 imports.append(f"{module}.{qualname}")
                 if name == "GLOBAL":
                     stack.append(_Global(f"{module}.{qualname}"))

@@ -293,3 +293,20 @@ def test_the_scan_names_what_a_pickle_would_import_and_call_without_running_it(t
     found = pickle_calls(made_function_called(marker))
     assert "REDUCE of an object the pickle built" in found.unnamed
     assert not marker.exists()
+
+
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_the_scan_follows_every_pickle_protocol(tmp_path, protocol):
+    """GLOBAL (0-3) and STACK_GLOBAL (4-5), memoised callables and nested containers: the
+    payload is named whichever way the pickle spells it; plain data makes no unnamed call."""
+    import collections
+
+    marker = tmp_path / "payload-ran"
+    found = pickle_calls(pickle.dumps([WritesMarker(marker), {"again": WritesMarker(marker)}],
+                                      protocol=protocol))
+    assert [c.split("(", 1)[0] for c in found.calls] == ["builtins.exec", "builtins.exec"]
+    plain = pickle_calls(pickle.dumps({"a": collections.OrderedDict(x=1), "b": (1.5, b"z"),
+                                       "c": np.arange(3)}, protocol=protocol))
+    assert "collections.OrderedDict" in plain.imports
+    assert not plain.unnamed
+    assert not marker.exists()
