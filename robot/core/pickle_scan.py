@@ -176,8 +176,14 @@ def pickle_calls(data: bytes) -> PickleCalls:
             stack.append(_Made(None))
             return
         calls.append(name)
-        resolved = _resolves_to(callee.name, args)  # type: ignore[union-attr]
-        stack.append(_Global(resolved) if resolved else _Made(callee.name))  # type: ignore[union-attr]
+        callee_name = callee.name  # type: ignore[union-attr]
+        resolved = _resolves_to(callee_name, args)
+        if resolved:
+            stack.append(_Global(resolved))
+        elif callee_name in _RESOLVERS or callee_name == "builtins.getattr":
+            stack.append(_Made(None))  # an attribute of a built object: nothing by name
+        else:
+            stack.append(_Made(callee_name))
 
     try:
         for count, (op, arg, _pos) in enumerate(pickletools.genops(data)):
@@ -324,7 +330,11 @@ def weights_only_refusal(exc: BaseException) -> str:
     """
     text = _ANSI.sub("", str(exc))
     if "WeightsUnpickler error:" in text:
-        reason = text.split("WeightsUnpickler error:", 1)[1].strip().split(". ", 1)[0]
-        return f"it holds more than tensors ({reason.rstrip('.')}); nothing in it was run"
+        after = text.split("WeightsUnpickler error:", 1)[1]
+        reason = next((line.strip() for line in after.splitlines() if line.strip()), "")
+        reason = reason.split(". ", 1)[0].rstrip(".")
+        if reason.startswith("Unsupported global"):
+            return f"it holds more than tensors ({reason}); nothing in it was run"
+        return f"not a file torch reads as plain tensors ({reason})"
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     return lines[0] if lines else type(exc).__name__

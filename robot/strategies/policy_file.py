@@ -39,7 +39,7 @@ import json
 import math
 import re
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -96,8 +96,10 @@ for _numpy_core in ("numpy._core", "numpy.core"):  # numpy 2 and numpy 1 spell t
     _SB3_NAMES[f"{_numpy_core}.numeric"] = ("_frombuffer",)
 for _cloudpickle in ("cloudpickle.cloudpickle", "cloudpickle.cloudpickle_fast"):
     # a schedule saved as a plain function: built from its bytecode, never called on load
+    # (_make_skel_func and _fill_function: cloudpickle 1.x, which stable-baselines3 1.x used)
     _SB3_NAMES[_cloudpickle] = ("_builtin_type", "_make_function", "_function_setstate",
-                                "_make_cell", "_make_empty_cell", "subimport")
+                                "_make_cell", "_make_empty_cell", "subimport",
+                                "_make_skel_func", "_fill_function")
 
 PICKLE_IMPORTS = frozenset(
     {f"{module}.{name}" for module, names in _SB3_NAMES.items() for name in names}
@@ -200,7 +202,6 @@ class LoadedPolicy:
     policy: Any
     algorithm: str
     exploration_rate: float = 0.0
-    path: str = field(default="", repr=False)
 
     @property
     def observation_space(self) -> Any:
@@ -456,4 +457,4 @@ def read_policy_file(path: str | Path, algorithm: str = "PPO") -> LoadedPolicy:
     rate = data.get("exploration_rate", 0.0) if algorithm == "DQN" else 0.0
     if not isinstance(rate, (int, float)) or not 0.0 <= rate <= 1.0 or math.isnan(rate):
         raise _refuse(path, f"its exploration_rate {rate!r} is not a probability")
-    return LoadedPolicy(policy, algorithm, float(rate), str(path))
+    return LoadedPolicy(policy, algorithm, float(rate))
