@@ -16,8 +16,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "analyze", help="tables, figures and report.html from the records under DATA_DIR",
         description="Find every record (trials, touches, rounds) under DATA_DIR and write "
                     "each table as CSV, Markdown and LaTeX, each figure as PNG and PDF, and "
-                    "REPORT_DIR/report.html showing them all.")
-    analyze.add_argument("data_dir", metavar="DATA_DIR", help="folder of record TSVs")
+                    "REPORT_DIR/report.html showing them all. Several folders are one "
+                    "multi-site analysis: each is a site (its folder's name, or NAME in "
+                    "NAME=PATH), every participant and robot run labelled site/label, and "
+                    "the report adds the by-site tables.")
+    analyze.add_argument("data_dir", metavar="DATA_DIR", nargs="+",
+                         help="folder of record TSVs; several: one per site, as PATH (the "
+                              "site is the folder's name) or NAME=PATH")
     analyze.add_argument("--out", required=True, metavar="REPORT_DIR",
                          help="report folder (replaced if it holds an earlier report)")
     analyze.add_argument("--no-figures", action="store_true",
@@ -105,12 +110,45 @@ def run_power(args: argparse.Namespace) -> int:
     return 0
 
 
+def site_folders(given: list[str]) -> dict[str, str] | list[str] | str:
+    """``tart analyze``'s DATA_DIR arguments as :func:`analysis.load.data_sites` takes them.
+
+    ``NAME=PATH`` names a site; a plain ``PATH`` is named by its folder (an existing
+    folder whose name holds ``=`` is a plain path). Named and unnamed may be mixed.
+
+    Examples
+    --------
+    >>> site_folders(["data"])
+    'data'
+    >>> site_folders(["A=lab/one", "lab/two"])
+    {'A': 'lab/one', 'two': 'lab/two'}
+    """
+    from pathlib import Path
+
+    from analysis.load import SITE_LABEL
+
+    if len(given) == 1 and "=" not in given[0]:
+        return given[0]
+    named: dict[str, str] = {}
+    for arg in given:
+        name, sep, path = arg.partition("=")
+        if not sep or Path(arg).is_dir() or not SITE_LABEL.fullmatch(name):
+            name, path = Path(arg).resolve().name, arg
+        if name in named:
+            from protocols import TartError
+
+            raise TartError(f"{arg}: site {name!r} is also {named[name]}; give each site its "
+                            "own label: NAME=PATH")
+        named[name] = path
+    return named
+
+
 def run_analyze(args: argparse.Namespace) -> int:
     """``tart analyze``: the options as :func:`analysis.analyze` takes them."""
     from analysis import analyze
 
     start = time.perf_counter()
-    path = analyze(args.data_dir, args.out, figures=not args.no_figures,
+    path = analyze(site_folders(args.data_dir), args.out, figures=not args.no_figures,
                    simulated=args.simulated, tie=args.tie_rule,
                    configuration=args.configuration,
                    js_exclude=() if args.js_include_yoto else ("yoto",), touches=args.touches)

@@ -9,6 +9,7 @@ the shared keys, and the distances of all pairs are computed in one call.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 import numpy as np
@@ -19,11 +20,14 @@ from protocols.records import OBJECTS
 
 __all__ = [
     "DWELL_COLUMNS",
+    "cluster_order",
     "dwell_distributions",
     "jensenshannon",
     "js_inter_participant",
     "js_matrix",
     "js_participant_strategy",
+    "js_per_participant",
+    "js_sites",
     "js_strategy_strategy",
 ]
 
@@ -66,10 +70,18 @@ def jensenshannon(p: np.ndarray, q: np.ndarray, base: float = 2.0, axis: int = -
     >>> float(jensenshannon(p, q)) < 1e-7
     True
     """
-    p = np.asarray(p, dtype=np.float64)
-    q = np.asarray(q, dtype=np.float64)
-    p = p / p.sum(axis=axis, keepdims=True)
-    q = q / q.sum(axis=axis, keepdims=True)
+    p = _normalised(np.asarray(p, dtype=np.float64), axis)
+    q = _normalised(np.asarray(q, dtype=np.float64), axis)
+    return _js_of_normalised(p, q, base, axis)
+
+
+def _normalised(p: np.ndarray, axis: int = -1) -> np.ndarray:
+    return p / p.sum(axis=axis, keepdims=True)
+
+
+def _js_of_normalised(p: np.ndarray, q: np.ndarray, base: float | None = 2.0,
+                      axis: int = -1) -> np.ndarray:
+    """:func:`jensenshannon` of distributions already normalised (the same bits)."""
     m = (p + q) / 2.0
     with np.errstate(divide="ignore", invalid="ignore"):
         left = np.where(p > 0, p * np.log(p / m), 0.0)
@@ -123,29 +135,85 @@ def dwell_distributions(trials: pd.DataFrame, touches: pd.DataFrame) -> pd.DataF
     return out
 
 
+_CHUNK = 1 << 20  # trial pairs whose distances are computed at once (bounds the memory)
+
+
+def _codes(*frames: pd.DataFrame, on: Sequence[str]) -> list[np.ndarray]:
+    """Integer codes of the rows' values of ``on``, one array per frame, shared between them
+    (a missing value is a value, as a merge matches it)."""
+    both = pd.concat([f[list(on)].astype(object) for f in frames], ignore_index=True)
+    codes = both.groupby(list(on), sort=False, dropna=False).ngroup().to_numpy(np.int64)
+    bounds = np.cumsum([0, *(len(f) for f in frames)])
+    return [codes[a:b] for a, b in itertools.pairwise(bounds)]
+
+
+def _labels(frame: pd.DataFrame, column: str, rows: np.ndarray) -> pd.Categorical:
+    """``frame[column]`` (as text) at positions ``rows``, as a categorical of sorted labels."""
+    labels, codes = np.unique(frame[column].astype(str).to_numpy(object), return_inverse=True)
+    return pd.Categorical.from_codes(codes[rows], categories=labels)
+
+
+def _matches(left: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row positions of every (left, right) pair with equal codes, in a merge's order.
+
+    The order of an inner ``pandas.merge``: left rows in order, each followed by its
+    right matches in right order. Codes below 0 (a missing key) match nothing.
+    """
+    size = int(max(left.max(initial=-1), right.max(initial=-1))) + 1
+    right_ok = np.flatnonzero(right >= 0)
+    by_code = right_ok[np.argsort(right[right_ok], kind="stable")]
+    counts = np.bincount(right[right_ok], minlength=size)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    per_left = np.where(left >= 0, counts[np.maximum(left, 0)], 0)
+    li = np.repeat(np.arange(len(left)), per_left)
+    first = np.repeat(np.cumsum(per_left) - per_left, per_left)
+    ri = by_code[starts[left[li]] + np.arange(len(li)) - first]
+    return li, ri
+
+
+def _distances(p: np.ndarray, q: np.ndarray, li: np.ndarray, ri: np.ndarray) -> np.ndarray:
+    """Distances between rows ``p[li]`` and ``q[ri]`` (normalised), in bounded chunks."""
+    js = np.empty(len(li), dtype=np.float64)
+    for a in range(0, len(li), _CHUNK):
+        js[a:a + _CHUNK] = _js_of_normalised(p[li[a:a + _CHUNK]], q[ri[a:a + _CHUNK]])
+    return js
+
+
 def _pairs(left: pd.DataFrame, right: pd.DataFrame, on: Sequence[str],
            left_label: str, right_label: str) -> pd.DataFrame:
-    """All pairs of a left and a right trial that agree on ``on``, with their distance."""
-    cols = [*_TRIAL_KEY, *DWELL_COLUMNS]
-    lhs = left[[*on, left_label, *cols]].rename(columns={left_label: "row"})
-    rhs = right[[*on, right_label, *cols]].rename(columns={right_label: "col"})
-    lhs = lhs.astype({k: object for k in on})
-    rhs = rhs.astype({k: object for k in on})
-    merged = lhs.merge(rhs, on=list(on), suffixes=("_l", "_r"))
-    same = np.ones(len(merged), dtype=bool)
-    for k in _TRIAL_KEY:
-        same &= (merged[f"{k}_l"].astype(object) == merged[f"{k}_r"].astype(object)).to_numpy()
-    merged = merged[~same]
-    p = merged[[f"{c}_l" for c in DWELL_COLUMNS]].to_numpy(np.float64)
-    q = merged[[f"{c}_r" for c in DWELL_COLUMNS]].to_numpy(np.float64)
-    out = merged[["row", "col"]].astype(str).reset_index(drop=True)
-    out["js"] = jensenshannon(p, q) if len(merged) else np.zeros(0)
-    return out
+    """All pairs of a left and a right trial that agree on ``on``, with their distance.
+
+    Pairs are found on integer codes (not by a merge of frames), so their number,
+    the square of the agents at a design trial, is the only cost that grows faster
+    than the records; the distances are computed in chunks. ``row`` and ``col`` are
+    categorical (their labels' sorted codes), which :func:`_summarise` groups on.
+    """
+    lkey, rkey = _codes(left, right, on=list(on))
+    li, ri = _matches(lkey, rkey)
+    ltrial, rtrial = _codes(left, right, on=_TRIAL_KEY)
+    keep = ltrial[li] != rtrial[ri]  # a trial is never paired with itself
+    li, ri = li[keep], ri[keep]
+    p = _normalised(left[DWELL_COLUMNS].to_numpy(np.float64))
+    q = p if right is left else _normalised(right[DWELL_COLUMNS].to_numpy(np.float64))
+    if right is left:  # d(a, b) = d(b, a) bit for bit: compute each unordered pair once
+        lo = li < ri
+        js = np.empty(len(li), dtype=np.float64)
+        js[lo] = _distances(p, q, li[lo], ri[lo])
+        size = max(len(left), 1)
+        order = np.argsort(li[lo] * size + ri[lo], kind="stable")
+        mirror = np.searchsorted(li[lo][order] * size + ri[lo][order],
+                                 ri[~lo] * size + li[~lo])
+        js[~lo] = js[lo][order][mirror]
+    else:
+        js = _distances(p, q, li, ri)
+    return pd.DataFrame({"row": _labels(left, left_label, li),
+                         "col": _labels(right, right_label, ri), "js": js})
 
 
 def _summarise(pairs: pd.DataFrame) -> pd.DataFrame:
-    grouped = pairs.groupby(["row", "col"], sort=True)["js"]
-    return grouped.agg(mean="mean", sd="std", n_pairs="size").reset_index()
+    grouped = pairs.groupby(["row", "col"], sort=True, observed=True)["js"]
+    out = grouped.agg(mean="mean", sd="std", n_pairs="size").reset_index()
+    return out.astype({"row": str, "col": str})
 
 
 def _usable(dwell: pd.DataFrame) -> pd.DataFrame:
@@ -253,3 +321,115 @@ def js_matrix(long: pd.DataFrame, value: str = "mean", rows: Sequence[str] | Non
     matrix.index.name = None
     matrix.columns.name = None
     return matrix
+
+
+def js_per_participant(inter: pd.DataFrame) -> pd.DataFrame:
+    """Each participant's distances to the others, summarised: one row per participant.
+
+    Parameters
+    ----------
+    inter : pandas.DataFrame
+        :func:`js_inter_participant`'s output (``row``, ``col``, ``mean``, ``n_pairs``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``participant``, ``n_others`` (participants it shares a design trial with),
+        ``mean``, ``sd`` (ddof = 1), ``min`` and ``max`` of its mean distances to
+        them, and ``n_pairs`` (the trial pairs behind them), sorted by participant.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> inter = pd.DataFrame({"row": ["a", "a", "b", "b", "c", "c"],
+    ...                       "col": ["b", "c", "a", "c", "a", "b"],
+    ...                       "mean": [0.2, 0.4, 0.2, 0.6, 0.4, 0.6], "n_pairs": [2] * 6})
+    >>> js_per_participant(inter)[["participant", "n_others", "mean", "max"]].values.tolist()
+    [['a', 2, 0.30000000000000004, 0.4], ['b', 2, 0.4, 0.6], ['c', 2, 0.5, 0.6]]
+    """
+    others = inter[inter["row"] != inter["col"]]
+    grouped = others.groupby("row", sort=True)
+    out = grouped["mean"].agg(n_others="size", mean="mean", sd="std", min="min", max="max")
+    out["n_pairs"] = grouped["n_pairs"].sum()
+    return out.rename_axis("participant").reset_index()
+
+
+def js_sites(inter: pd.DataFrame, site_of: dict[str, str]) -> pd.DataFrame:
+    """Mean distance between participants within each site and between every two sites.
+
+    Parameters
+    ----------
+    inter : pandas.DataFrame
+        :func:`js_inter_participant`'s output.
+    site_of : dict
+        Participant → site.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Long format: ``row``, ``col`` (sites), ``mean`` (over the pairs of
+        participants, one from each, of their mean distance; within a site, each
+        pair once), ``sd`` (ddof = 1) and ``n_pairs`` (pairs of participants).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> inter = pd.DataFrame({"row": ["a", "b", "a", "c", "b", "c"],
+    ...                       "col": ["b", "a", "c", "a", "c", "b"],
+    ...                       "mean": [0.2, 0.2, 0.4, 0.4, 0.6, 0.6]})
+    >>> js_sites(inter, {"a": "X", "b": "X", "c": "Y"})[["row", "col", "mean", "n_pairs"]
+    ...     ].values.tolist()
+    [['X', 'X', 0.2, 1], ['X', 'Y', 0.5, 2], ['Y', 'X', 0.5, 2]]
+    """
+    pairs = inter[inter["row"].astype(str) < inter["col"].astype(str)]
+    a = pairs["row"].astype(str).map(site_of)
+    b = pairs["col"].astype(str).map(site_of)
+    both = pd.concat([pd.DataFrame({"row": a, "col": b, "js": pairs["mean"]}),
+                      pd.DataFrame({"row": b, "col": a, "js": pairs["mean"]})[a != b]],
+                     ignore_index=True)
+    out = both.groupby(["row", "col"], sort=True)["js"].agg(mean="mean", sd="std",
+                                                            n_pairs="size")
+    return out.reset_index()
+
+
+def cluster_order(matrix: pd.DataFrame) -> list[str]:
+    """The rows of a distance matrix in the leaf order of average-linkage clustering.
+
+    For drawing a matrix too large to read cell by cell: agents whose distances are
+    alike end up side by side, so blocks show. Missing distances (two agents without
+    a shared design trial) count as the mean of the known ones, for the ordering
+    only; ties keep the rows' order (the same order every time).
+
+    Parameters
+    ----------
+    matrix : pandas.DataFrame
+        Square and symmetric (e.g. :func:`js_matrix` of :func:`js_inter_participant`),
+        rows and columns alike.
+
+    Returns
+    -------
+    list of str
+        The row labels in order.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> m = pd.DataFrame([[0, .9, .1, .8], [.9, 0, .85, .1], [.1, .85, 0, .9],
+    ...                   [.8, .1, .9, 0]], index=list("abcd"), columns=list("abcd"))
+    >>> cluster_order(m)
+    ['a', 'c', 'b', 'd']
+    """
+    from scipy.cluster.hierarchy import leaves_list, linkage
+    from scipy.spatial.distance import squareform
+
+    labels = [str(r) for r in matrix.index]
+    if len(labels) < 3:
+        return labels
+    d = matrix.to_numpy(dtype=np.float64, copy=True)
+    off = ~np.eye(len(d), dtype=bool)
+    known = d[off & np.isfinite(d)]
+    d[~np.isfinite(d)] = known.mean() if len(known) else 0.0
+    d = (d + d.T) / 2.0
+    np.fill_diagonal(d, 0.0)
+    tree = linkage(squareform(d, checks=False), method="average")
+    return [labels[i] for i in leaves_list(tree)]

@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from analysis.groups import PALETTE, group_colours, group_title
+from analysis.groups import LEGIBLE_AGENTS, PALETTE, group_colours, group_title
 from analysis.learning import CURVE_MEASURES
 from protocols.records import INITIAL_TOUCHES
 
@@ -28,11 +28,13 @@ __all__ = [
     "RC",
     "accuracy_figure",
     "confusion_figure",
+    "distance_overview_figure",
     "heatmap_figure",
     "learning_figure",
     "most_touched_figure",
     "power_figure",
     "save_figure",
+    "strip_figure",
     "text_overlaps",
     "touches_distribution_figure",
     "touches_per_trial_figure",
@@ -259,19 +261,37 @@ def touches_distribution_figure(dist: pd.DataFrame,
 
 def heatmap_figure(matrix: pd.DataFrame, label: str, vmin: float = 0.0,
                    vmax: float | None = None, fmt: str = "{:.2f}", cmap: str = "YlOrRd",
-                   xlabel: str = "", ylabel: str = "", ax=None) -> Figure:
-    """An annotated heatmap of a matrix (NaN cells left blank)."""
+                   xlabel: str = "", ylabel: str = "", ax=None,
+                   annotate: bool | None = None) -> Figure:
+    """A heatmap of a matrix (NaN cells left blank), each cell's value written in it.
+
+    ``annotate`` (default: when neither side has more than
+    :data:`analysis.groups.LEGIBLE_AGENTS` cells) writes the values; a larger
+    matrix is drawn without them, at a bounded size, its tick labels left out once
+    they would no longer fit (:func:`distance_overview_figure` is the report's figure
+    for a large distance matrix).
+    """
+    n_rows, n_cols = matrix.shape
+    if annotate is None:
+        annotate = max(n_rows, n_cols) <= LEGIBLE_AGENTS
     with matplotlib.rc_context(RC):
         if ax is None:
-            n_rows, n_cols = matrix.shape
-            fig, ax = _figure(max(3.0, 0.5 * n_cols + 1.8), max(2.4, 0.38 * n_rows + 1.2))
+            width, height = max(3.0, 0.5 * n_cols + 1.8), max(2.4, 0.38 * n_rows + 1.2)
+            if not annotate:
+                width, height = min(width, 7.5), min(height, 7.0)
+            fig, ax = _figure(width, height)
         fig = ax.figure
-        _fit_labels(fig, [_heatmap(ax, matrix, label, vmin, vmax, fmt, cmap, xlabel, ylabel)])
+        _fit_labels(fig, [_heatmap(ax, matrix, label, vmin, vmax, fmt, cmap, xlabel, ylabel,
+                                   annotate)])
     return fig
 
 
+_MOST_TICKS = 60
+"""The most tick labels a side of an unannotated heatmap shows (6 pt apart at 7 inches)."""
+
+
 def _heatmap(ax, matrix: pd.DataFrame, label: str, vmin: float, vmax: float | None, fmt: str,
-             cmap: str, xlabel: str, ylabel: str) -> _Pending:
+             cmap: str, xlabel: str, ylabel: str, annotate: bool = True) -> _Pending:
     """Draw the heatmap on ``ax``; return its category labels, still to be fitted."""
     fig = ax.figure
     values = matrix.to_numpy(dtype=float)
@@ -280,20 +300,186 @@ def _heatmap(ax, matrix: pd.DataFrame, label: str, vmin: float, vmax: float | No
     image = ax.imshow(np.ma.masked_invalid(values), cmap=cmap, vmin=vmin, vmax=top,
                       aspect="auto")
     norm = image.norm
-    for (r, c), v in np.ndenumerate(values):
+    for (r, c), v in (np.ndenumerate(values) if annotate else ()):
         if np.isfinite(v):
             shade = image.cmap(norm(v))
             light = 0.299 * shade[0] + 0.587 * shade[1] + 0.114 * shade[2] > 0.55
             ax.text(c, r, fmt.format(v), ha="center", va="center", fontsize=6.5,
                     color="black" if light else "white", in_layout=False)  # inside the axes
-    ax.set_yticks(range(matrix.shape[0]), [group_title(r) for r in matrix.index])
-    pending = _category_labels(ax, range(matrix.shape[1]),
-                               [group_title(c) for c in matrix.columns], fit=False)
+    if annotate or matrix.shape[0] <= _MOST_TICKS:
+        ax.set_yticks(range(matrix.shape[0]), [group_title(r) for r in matrix.index],
+                      fontsize=None if annotate else 5)
+    else:
+        ax.set_yticks([])
+        ylabel = f"{ylabel} ({matrix.shape[0]} rows)".strip()
+    if annotate or matrix.shape[1] <= _MOST_TICKS:
+        pending = _category_labels(ax, range(matrix.shape[1]),
+                                   [group_title(c) for c in matrix.columns], fit=False)
+    else:
+        ax.set_xticks([])
+        xlabel = f"{xlabel} ({matrix.shape[1]} columns)".strip()
+        pending = (ax, [], [])
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.spines[:].set_visible(False)
     fig.colorbar(image, ax=ax, label=label, shrink=0.85)
     return pending
+
+
+def _site_colours(names: Sequence[str]) -> dict[str, str]:
+    """A colour for each site (or other grouping of agents), by its place."""
+    shades = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3",
+              "#8c8c8c", "#ccb974", "#64b5cd")
+    return {name: shades[i % len(shades)] for i, name in enumerate(names)}
+
+
+def distance_overview_figure(matrix: pd.DataFrame, label: str = "JS distance",
+                             axis_label: str = "participants",
+                             sites: Mapping[str, str] | None = None) -> Figure:
+    """A distance matrix too large to read cell by cell, and the distribution of its distances.
+
+    Left: the matrix as given (order its rows and columns first, e.g. by
+    :func:`analysis.dwell.cluster_order`), no numbers, no tick labels, its colours
+    spanning the distances' range (not 0 to 1: the differences show); with ``sites``
+    (row label → site) a strip beside it gives each row's site. Right: the
+    distances of all pairs (each pair once; with two or more sites, the pairs
+    within a site and those between sites apart) and, as ticks under them, each
+    row's mean distance to the others.
+
+    Parameters
+    ----------
+    matrix : pandas.DataFrame
+        Square, symmetric, NaN where a pair has no distance (the diagonal).
+    label : str
+        What a distance is (the colour bar's and the x axis' label).
+    axis_label : str
+        What the rows are (the matrix's axis label).
+    sites : mapping, optional
+        Row label → site.
+    """
+    values = matrix.to_numpy(dtype=float)
+    n = len(matrix)
+    upper = np.triu_indices(n, k=1)
+    pairs = values[upper]
+    finite = np.isfinite(pairs)
+    counted = np.isfinite(values).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        means = np.where(counted > 0, np.nansum(values, axis=1) / np.maximum(counted, 1),
+                         np.nan)
+    known = values[np.isfinite(values) & ~np.eye(n, dtype=bool)]
+    low, top = (float(known.min()), float(known.max())) if len(known) else (0.0, 1.0)
+    if top - low < 1e-9:  # one value: a range round it
+        low, top = max(0.0, low - 0.05), top + 0.05
+    site_of = [str(sites.get(str(r), "")) for r in matrix.index] if sites else []
+    names = list(dict.fromkeys(site_of))
+    with matplotlib.rc_context(RC):
+        fig, (ax, hist) = _figure(9.0, 4.2, ncols=2, width_ratios=[1.2, 1])
+        image = ax.imshow(np.ma.masked_invalid(values), cmap="YlOrRd", vmin=low, vmax=top,
+                          aspect="equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_xlabel(f"{n} {axis_label}")
+        ax.spines[:].set_visible(False)
+        fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+        bins = np.linspace(low, top, 31)
+        if len(names) > 1:
+            from matplotlib.colors import ListedColormap
+            from matplotlib.patches import Patch
+
+            shades = _site_colours(names)
+            codes = np.array([names.index(s) for s in site_of], dtype=float)[:, None]
+            strip = ax.inset_axes([-0.05, 0.0, 0.035, 1.0])
+            strip.imshow(codes, aspect="auto", interpolation="nearest",
+                         cmap=ListedColormap([shades[s] for s in names]), vmin=-0.5,
+                         vmax=len(names) - 0.5)
+            strip.set_axis_off()
+            ax.set_ylabel("site", labelpad=14)
+            ax.legend(handles=[Patch(color=shades[s], label=s) for s in names],
+                      title="site", fontsize=7, title_fontsize=7, frameon=False,
+                      loc="upper left", bbox_to_anchor=(0.0, -0.08), ncols=min(5, len(names)))
+            same = np.array(site_of, dtype=object)
+            within = (same[upper[0]] == same[upper[1]]) & finite
+            between = (same[upper[0]] != same[upper[1]]) & finite
+            for mask, name, shade in ((within, "pairs within a site", "#c44e52"),
+                                      (between, "pairs between sites", "#4c72b0")):
+                if mask.any():
+                    hist.hist(pairs[mask], bins=bins, density=True, histtype="step",
+                              linewidth=1.3, color=shade,
+                              label=f"{name} (n = {int(mask.sum())})")
+        elif finite.any():
+            hist.hist(pairs[finite], bins=bins, density=True, color="#f0a35e",
+                      label=f"pairs (n = {int(finite.sum())})")
+        shown = np.isfinite(means)
+        hist.plot(means[shown], np.zeros(int(shown.sum())), "|", color="black",
+                  markersize=9, alpha=0.6,
+                  label=f"each one's mean to the others (n = {int(shown.sum())})")
+        margin = 0.03 * (top - low)
+        hist.set_xlim(low - margin, top + margin)
+        hist.set_xlabel(label)
+        hist.set_ylabel("density")
+        hist.legend(frameon=False, fontsize=7, loc="lower left", bbox_to_anchor=(0.0, 1.0))
+    return fig
+
+
+def strip_figure(data: pd.DataFrame, category: str, value: str, ylabel: str,
+                 order: Sequence[str] | None = None,
+                 colours: Mapping[str, str] | None = None,
+                 titles: Mapping[str, str] | None = None,
+                 ylim: tuple[float, float] | None = None,
+                 line: tuple[float, str] | None = None) -> Figure:
+    """One dot per row of ``data`` in its category, with the quartile box and the mean.
+
+    Readable at any number of rows (agents): a dot each, jittered sideways by a
+    fixed generator (the same figure every time), the box from the first to the third
+    quartile with the median, and the mean as a black diamond.
+
+    Parameters
+    ----------
+    data : pandas.DataFrame
+        One row per agent: ``category`` and ``value`` columns.
+    category, value : str
+        The columns of the x categories and the y values.
+    ylabel : str
+        The y axis' label.
+    order : sequence of str, optional
+        The categories in order (default: as first met).
+    colours, titles : mapping, optional
+        Category → colour, category → the label shown.
+    ylim : (float, float), optional
+        The y axis' limits.
+    line : (float, str), optional
+        A dashed horizontal line and its label (e.g. chance).
+    """
+    cats = list(order) if order is not None else list(dict.fromkeys(data[category].astype(str)))
+    rng = np.random.default_rng(0)
+    with matplotlib.rc_context(RC):
+        fig, ax = _figure(max(3.2, 0.9 * len(cats) + 1.4), 2.8)
+        columns = [data.loc[data[category].astype(str) == c, value].to_numpy(float)
+                   for c in cats]
+        columns = [v[np.isfinite(v)] for v in columns]
+        positions = np.arange(len(cats))
+        for i, (cat, values) in enumerate(zip(cats, columns, strict=True)):
+            if not len(values):
+                continue
+            shade = (colours or {}).get(cat, PALETTE[i % len(PALETTE)])
+            x = i + rng.uniform(-0.2, 0.2, size=len(values))
+            ax.scatter(x, values, s=7 if len(values) > 50 else 12, color=shade, alpha=0.6,
+                       linewidths=0)
+            ax.boxplot([values], positions=[i], widths=0.55, showfliers=False,
+                       whis=(0, 100), medianprops={"color": "black", "linewidth": 1},
+                       boxprops={"linewidth": 0.8}, whiskerprops={"linewidth": 0.8},
+                       capprops={"linewidth": 0.8})
+            ax.plot([i], [values.mean()], marker="D", color="black", markersize=4)
+        if line is not None:
+            ax.axhline(line[0], color="black", linestyle="--", linewidth=0.8)
+            ax.text(len(cats) - 0.5, line[0] + 0.01, line[1], ha="right", va="bottom",
+                    fontsize=7)
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        ax.set_xlim(-0.6, len(cats) - 0.4)
+        ax.set_ylabel(ylabel)
+        _category_labels(ax, positions, [(titles or {}).get(c, c) for c in cats])
+    return fig
 
 
 def confusion_figure(matrices: dict[str, pd.DataFrame]) -> Figure:

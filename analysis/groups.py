@@ -25,6 +25,7 @@ import pandas as pd
 
 __all__ = [
     "HUMANS",
+    "LEGIBLE_AGENTS",
     "PALETTE",
     "PARTICIPANT_GROUPS",
     "PARTICIPANT_KINDS",
@@ -42,6 +43,12 @@ PARTICIPANT_GROUPS = (HUMANS, SIMULATED)
 """Groups of participants: people, and model-made participants (``tart simulate``)."""
 PARTICIPANT_KINDS = {"human": HUMANS, "simulated": SIMULATED}
 """``agent_kind`` of a participant's trial → its group."""
+
+LEGIBLE_AGENTS = 30
+"""The most agents a matrix of the report shows cell by cell, each cell written out (a
+30 × 30 heatmap's numbers are 6.5 pt on an A4-wide figure). A larger matrix is drawn
+without numbers, ordered by clustering, beside the distribution of its distances, and its
+table shows each agent's summary; its CSV keeps every cell."""
 
 _TITLES = {HUMANS: "Humans", SIMULATED: "Simulated participants", "variance": "Variance",
            "entropy": "Entropy", "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo"}

@@ -26,6 +26,15 @@ columns the analysis needs to treat a participant and a robot strategy alike:
     participant it was matched to — so a strategy matched to ten participants
     has ten units, like the humans (the paper's Table II does this).
 
+``site``
+    The data folder a trial was read from, by its label (:func:`data_sites`: the
+    folder's name, or the name given with it). Several folders are one analysis
+    of a multi-site study: each is read as a folder alone would be, and when there
+    are two or more every ``agent`` and ``matched_to`` is qualified by its site
+    (``siteA/01``), so two sites' participants that share a label are two people,
+    and a site's robot runs are matched to its own participants only. One folder
+    keeps its labels as they are.
+
 The *comparison set* is what the human–robot comparisons (Table II, Jensen–
 Shannon, most-touched object, confusion, statistics) use: all human trials plus
 the robot trials of the *main configuration* — by default the most common
@@ -48,6 +57,8 @@ appearance in the trials records.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -72,8 +83,10 @@ from protocols.tsv import parse_table
 
 __all__ = [
     "SIMULATED_RULES",
+    "SITE_SEPARATOR",
     "Records",
     "comparison_set",
+    "data_sites",
     "drop_replayed_trials",
     "load_records",
     "prepare_trials",
@@ -83,6 +96,11 @@ __all__ = [
 ]
 
 DEFAULT_CONFIGURATION = "default"
+SITE_SEPARATOR = "/"
+"""Between a site and an agent's label in a qualified agent (``siteA/01``); a label never
+holds it (labels are letters and digits), nor does a site (:data:`SITE_LABEL`)."""
+SITE_LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+"""What a site label may be: a folder's name or the ``NAME`` of ``NAME=PATH``."""
 
 
 @dataclass
@@ -95,7 +113,8 @@ class Records:
     trial in ``trials`` — ``touches`` only the one source per trial that
     ``touch_rule`` picks (:func:`analysis.sources.select_touch_source`), whose
     choice per trial is ``touch_sources``; ``notes`` says what was left out and why;
-    ``strategies`` is the strategy order (see the module docstring).
+    ``strategies`` is the strategy order (see the module docstring); ``sites`` the data
+    folders by site label, in the order given.
     """
 
     trials: pd.DataFrame
@@ -106,6 +125,84 @@ class Records:
     touch_sources: pd.DataFrame = field(default_factory=pd.DataFrame)
     touch_rule: str = "prefer-video"
     strategies: tuple[str, ...] = ()
+    sites: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def multi_site(self) -> bool:
+        """Whether the records come from two or more data folders (sites)."""
+        return len(self.sites) > 1
+
+
+DataFolders = str | Path | Sequence[str | Path] | Mapping[str, str | Path]
+"""One data folder, several (each a site named by its folder), or site label → folder."""
+
+
+def data_sites(data: DataFolders) -> dict[str, Path]:
+    """The data folders of one analysis, by site label, in the order given.
+
+    Parameters
+    ----------
+    data : path, sequence of paths, or mapping
+        One folder; several, each labelled by its folder's name; or site label →
+        folder.
+
+    Returns
+    -------
+    dict
+        Site label → folder.
+
+    Raises :class:`protocols.TartError` when a label is not a label (letters, digits,
+    ``-`` and ``_``), two folders have one label, a folder is given twice or lies
+    inside another (its records would be read twice), or a folder does not exist.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> root = pathlib.Path(tempfile.mkdtemp())
+    >>> for name in ("lab-a", "lab-b"): (root / name).mkdir()
+    >>> list(data_sites([root / "lab-a", root / "lab-b"]))
+    ['lab-a', 'lab-b']
+    >>> list(data_sites({"A": root / "lab-a"}))
+    ['A']
+    """
+    if isinstance(data, Mapping):
+        given = [(str(k), Path(v), True) for k, v in data.items()]
+    elif isinstance(data, (str, Path)):
+        given = [(Path(data).resolve().name, Path(data), False)]
+    else:
+        given = [(Path(d).resolve().name, Path(d), False) for d in data]
+    if not given:
+        raise TartError("no data folder given")
+    sites: dict[str, Path] = {}
+    for label, folder, named in given:
+        if not folder.is_dir():
+            raise TartError(f"{folder}: no such data folder")
+        if len(given) > 1 or named:
+            if not SITE_LABEL.fullmatch(label):
+                whose = "the site label" if named else "the folder's name, the site label,"
+                raise TartError(f"{folder}: {whose} {label!r} is not a label (letters, digits, "
+                                "'-' and '_'); name the site: NAME=PATH")
+            if label in sites:
+                raise TartError(f"{folder}: site {label!r} is also {sites[label]}; give each "
+                                "site its own label: NAME=PATH")
+        for other in sites.values():
+            a, b = folder.resolve(), other.resolve()
+            if a == b or a.is_relative_to(b) or b.is_relative_to(a):
+                raise TartError(f"{folder}: overlaps {other} (a folder is read with every "
+                                "folder under it): give each site's folder once")
+        sites[label] = folder
+    return sites
+
+
+def qualified(site: str, labels: pd.Series) -> pd.Series:
+    """Agent labels of one site qualified by it (``site/label``); missing values stay missing.
+
+    Examples
+    --------
+    >>> qualified("A", pd.Series(["01", None], dtype="string")).tolist()
+    ['A/01', <NA>]
+    """
+    return (site + SITE_SEPARATOR + labels.astype("string")).astype("string")
 
 
 def _provenance(sidecar: dict[str, Any]) -> dict[str, Any]:
@@ -369,14 +466,16 @@ def _empty(schema) -> pd.DataFrame:
 SIMULATED_RULES: tuple[str, ...] = ("include", "exclude", "only")
 
 
-def load_records(root: str | Path, touches: str = "prefer-video",
+def load_records(root: DataFolders, touches: str = "prefer-video",
                  simulated: str = "include") -> Records:
     """Read every record under ``root`` and join them.
 
     Parameters
     ----------
-    root : path
-        Data folder, searched recursively.
+    root : path, sequence of paths, or mapping
+        Data folder, searched recursively; or several, one per site (a sequence,
+        each labelled by its folder's name, or site label → folder; see
+        :func:`data_sites`), read alike and pooled, every agent qualified by its site.
     touches : {"prefer-video", "video", "live"}
         Which touch source every touch-based number uses, per trial
         (:func:`analysis.sources.select_touch_source`).
@@ -393,18 +492,23 @@ def load_records(root: str | Path, touches: str = "prefer-video",
     """
     if simulated not in SIMULATED_RULES:
         raise TartError(f"simulated {simulated!r} is not one of {', '.join(SIMULATED_RULES)}")
-    root = Path(root)
-    if not root.is_dir():
-        raise TartError(f"{root}: no such data folder")
-    files = find_records(root)
-    if not files["trials"]:
-        raise TartError(f"{root}: no trials records (*_beh.tsv) found under this folder")
+    sites = data_sites(root)
+    multi = len(sites) > 1
+    found = {site: find_records(folder) for site, folder in sites.items()}
+    for site, folder in sites.items():
+        if not found[site]["trials"]:
+            raise TartError(f"{folder}: no trials records (*_beh.tsv) found under this folder")
+    files = {kind: [path for site in sites for path in found[site][kind]]
+             for kind in next(iter(found.values()))}
+    site_of = {path: site for site in sites for paths in found[site].values() for path in paths}
     frames = []
     raised: set[tuple[str, int]] = set()  # (participant, trial) whose robot budget was raised
     raised_rows = 0
     declared: list[str] = []
     protocols: dict[Path, list[str]] = {}
     for path, frame in zip(files["trials"], _read_all(files["trials"], TRIALS), strict=True):
+        site = site_of[path]
+        _label_site(frame, site, multi)
         robot = frame["agent_kind"] == "robot"
         if not robot.any():
             frame["configuration"] = pd.array([pd.NA] * len(frame), dtype="string")
@@ -421,7 +525,7 @@ def load_records(root: str | Path, touches: str = "prefer-video",
             np.where(robot, _configuration(path, sidecar), None), dtype="string")
         frame["budget"] = pd.array(np.where(robot, _budget(path, sidecar), None), dtype="Int64")
         frame["trajectory"] = _trajectories(sidecar, frame["trial"])
-        declared += _declared_strategies(path, sidecar, root, protocols)
+        declared += _declared_strategies(path, sidecar, sites[site], protocols)
         frames.append(frame)
     trials = pd.concat(frames, ignore_index=True)
     _check_participant_labels(trials)
@@ -429,6 +533,7 @@ def load_records(root: str | Path, touches: str = "prefer-video",
     notes: list[str] = []
     left_out = []  # trials left out on purpose: their touches and rounds go with them
     drop = {"exclude": "simulated", "only": "human"}.get(simulated)
+    where = ", ".join(str(f) for f in sites.values())
     if drop is not None and (trials["agent_kind"] == drop).any():
         gone = trials["agent_kind"] == drop
         what = "simulated-participant" if drop == "simulated" else "human"
@@ -436,7 +541,7 @@ def load_records(root: str | Path, touches: str = "prefer-video",
         left_out.append(trials.loc[gone, key])
         trials = trials[~gone].reset_index(drop=True)
         if trials.empty:
-            raise TartError(f"{root}: no trials left after --simulated {simulated}")
+            raise TartError(f"{where}: no trials left after --simulated {simulated}")
     trials = split_budgets(trials)
     if raised:
         notes.append(f"{len(raised)} participant trial(s) had fewer than {INITIAL_TOUCHES} "
@@ -444,9 +549,12 @@ def load_records(root: str | Path, touches: str = "prefer-video",
                      f"{INITIAL_TOUCHES} (the initial touches: every object once)")
     kept, replayed = drop_replayed_trials(trials)
     if replayed:
+        across = kept.loc[kept["trajectory"].notna(), "site"].nunique() > 1 if multi else False
         notes.append(f"{replayed} robot trial(s) replay a trajectory already counted (same "
-                     "seeds, layout and strategy: runs copied from one another) and are "
-                     "counted once")
+                     "seeds, layout and strategy: runs copied from one another"
+                     + (", or two sites' runs with the same seed matched to participants of "
+                        "the same label" if across else "")
+                     + ") and are counted once")
         left_out.append(trials.loc[trials.index.difference(kept.index), key])
     trials = kept
     dup = trials.duplicated(key, keep="first")
@@ -466,14 +574,30 @@ def load_records(root: str | Path, touches: str = "prefer-video",
     trials = prepare_trials(trials)
     gone = pd.concat(left_out, ignore_index=True) if left_out else trials[key].iloc[:0]
 
-    every_touch = _join_children(files["touches"], TOUCHES, trials, key, "touches", notes, root,
-                                 gone)
+    def children(kind: str) -> pd.DataFrame:
+        frames = _read_all(files[kind], TOUCHES if kind == "touches" else ROUNDS)
+        for path, frame in zip(files[kind], frames, strict=True):
+            _label_site(frame, site_of[path], multi)
+        return _join_children(frames, TOUCHES if kind == "touches" else ROUNDS,
+                              *((trials, key) if kind == "touches" else
+                                (trials[trials["agent_kind"] == "robot"], ["agent", "trial"])),
+                              kind, notes, sites, gone)
+
+    every_touch = children("touches")
     chosen, sources = select_touch_source(every_touch, touches)
-    rounds = _join_children(files["rounds"], ROUNDS, trials[trials["agent_kind"] == "robot"],
-                            ["agent", "trial"], "rounds", notes, root, gone)
+    rounds = children("rounds")
     return Records(trials=trials, touches=chosen.reset_index(drop=True), rounds=rounds,
                    notes=notes, files=files, touch_sources=sources, touch_rule=touches,
-                   strategies=strategy_order(declared, trials))
+                   strategies=strategy_order(declared, trials), sites=sites)
+
+
+def _label_site(frame: pd.DataFrame, site: str, multi: bool) -> None:
+    """Give one file's rows their site; with several sites, qualify their agents by it."""
+    frame["site"] = pd.array([site] * len(frame), dtype="string")
+    if multi:
+        for column in ("agent", "matched_to"):
+            if column in frame:
+                frame[column] = qualified(site, frame[column])
 
 
 def _check_participant_labels(trials: pd.DataFrame) -> None:
@@ -488,13 +612,13 @@ def _check_participant_labels(trials: pd.DataFrame) -> None:
                            "prefix (tart simulate participants --prefix)"])
 
 
-def _join_children(paths: list[Path], schema, trials: pd.DataFrame, key: list[str],
-                   what: str, notes: list[str], root: Path,
+def _join_children(frames: list[pd.DataFrame], schema, trials: pd.DataFrame,
+                   key: list[str], what: str, notes: list[str], sites: dict[str, Path],
                    left_out: pd.DataFrame) -> pd.DataFrame:
-    frames = _read_all(paths, schema)
     if not frames:
         return _empty(schema).assign(file=pd.Series([], dtype=object),
-                                     row=pd.Series([], dtype=np.int64))
+                                     row=pd.Series([], dtype=np.int64),
+                                     site=pd.Series([], dtype="string"))
     table = pd.concat(frames, ignore_index=True)
     mine = pd.MultiIndex.from_frame(table[key].astype(object))
     if len(left_out):
@@ -503,8 +627,10 @@ def _join_children(paths: list[Path], schema, trials: pd.DataFrame, key: list[st
     known = pd.MultiIndex.from_frame(trials[key].astype(object))
     orphan = ~mine.isin(known)
     if orphan.any():
-        for file, part in table[orphan].groupby("file", sort=True):
-            shown = Path(file).relative_to(root).as_posix()
+        for (site, file), part in table[orphan].groupby(["site", "file"], sort=True):
+            shown = Path(file).relative_to(sites[site]).as_posix()
+            if len(sites) > 1:
+                shown = f"{shown} (site {site})"
             notes.append(f"{len(part)} {what} row(s) in {shown} belong to no completed trial "
                          f"(first: row {int(part['row'].iloc[0])}); left out")
         table = table[~orphan].reset_index(drop=True)

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
 
 import pandas as pd
 
@@ -112,6 +114,27 @@ class Context:
     def groups(self, groups: Iterable[object]) -> list[str]:
         """``groups`` (distinct) in report order."""
         return group_order(groups, self.order)
+
+    @property
+    def sites(self) -> dict[str, Path]:
+        """The data folders by site label (:attr:`analysis.load.Records.sites`)."""
+        return self.records.sites if self.records is not None else {}
+
+    @cached_property
+    def _site_by_unit(self) -> dict[str, str]:
+        trials = self.records.trials
+        pairs = trials[["unit", "site"]].astype(str).drop_duplicates("unit")
+        return dict(zip(pairs["unit"], pairs["site"], strict=True))
+
+    def site_of(self, units: Iterable[object]) -> dict[str, str] | None:
+        """Unit (a participant, a robot run's agent) → its site, or None from one site.
+
+        Tables and figures show sites only when the records come from two or more.
+        """
+        if len(self.sites) < 2:
+            return None
+        known = self._site_by_unit
+        return {str(u): known[str(u)] for u in units if str(u) in known}
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import pandas as pd
 
 from analysis.classify import read_classify
 from analysis.groups import PARTICIPANT_GROUPS, group_colours, group_order
-from analysis.load import comparison_set, load_records
+from analysis.load import DataFolders, comparison_set, data_sites, load_records
 from analysis.report.drawing import draw_figures
 from analysis.report.items import Context, Plot, Report, Section, Table, titles
 from analysis.report.latex import to_latex
@@ -36,6 +36,29 @@ TEMPLATE = "report.html.j2"
 def _run(sections, ctx: Context) -> list[Section]:
     built = [Section(spec.title, list(spec.build(ctx))) for spec in sections]
     return [s for s in built if s.items]
+
+
+def _read_classify(sites: dict[str, Path]) -> pd.DataFrame:
+    """The supervised experiment's records of every folder; with several sites, each site's
+    runs numbered after the previous site's (a run is one initialisation: two sites' run 0
+    are two runs)."""
+    frames = [read_classify(folder) for folder in sites.values()]
+    if len(frames) == 1:
+        return frames[0]
+    offset, numbered = 0, []
+    for frame in frames:
+        if frame.empty:
+            continue
+        numbered.append(frame.assign(run=frame["run"].astype("int64") + offset))
+        offset = int(numbered[-1]["run"].max()) + 1
+    return pd.concat(numbered, ignore_index=True) if numbered else frames[0]
+
+
+def _shown(sites: dict[str, Path]) -> str:
+    """The data folders as the report's first line names them."""
+    if len(sites) == 1:
+        return str(next(iter(sites.values())))
+    return "; ".join(f"{label} = {folder}" for label, folder in sites.items())
 
 
 def _classify_only(data_dir: str | Path, classify: pd.DataFrame) -> Report:
@@ -77,7 +100,7 @@ def _kind_notes(comp: pd.DataFrame) -> tuple[list[str], list[str]]:
 
 
 def build_report(
-    data_dir: str | Path,
+    data_dir: DataFolders,
     tie: str = "fractional",
     configuration: str | None = None,
     js_exclude: Sequence[str] = ("yoto",),
@@ -88,8 +111,9 @@ def build_report(
 
     Parameters
     ----------
-    data_dir : path
-        Folder searched (recursively) for record TSVs.
+    data_dir : path, sequence of paths, or mapping
+        Folder searched (recursively) for record TSVs; or several, one per site
+        (:func:`analysis.load.data_sites`), pooled with every agent qualified by its site.
     tie : str
         Tie rule of the most-touched object (see :func:`analysis.most_touched`).
     configuration : str, optional
@@ -109,10 +133,11 @@ def build_report(
         The sections (in their registered order, empty ones left out), the notes
         and the summary lines.
     """
-    classify = read_classify(data_dir) if Path(data_dir).is_dir() else pd.DataFrame()
-    if not classify.empty and not find_records(Path(data_dir))["trials"]:
-        return _classify_only(data_dir, classify)
-    records = load_records(data_dir, touches=touches, simulated=simulated)
+    sites = data_sites(data_dir)
+    classify = _read_classify(sites)
+    if not classify.empty and not any(find_records(f)["trials"] for f in sites.values()):
+        return _classify_only(_shown(sites), classify)
+    records = load_records(sites, touches=touches, simulated=simulated)
     comp, conf = comparison_set(records.trials, configuration)
     first, rest = _kind_notes(comp)
     notes = [*first, *records.notes, *rest]  # the simulated participants are said first
@@ -121,7 +146,7 @@ def build_report(
                   notes=notes, tie=tie, js_exclude=tuple(js_exclude),
                   colours=group_colours(groups))
     sections = _run(load_sections(), ctx)
-    return Report(str(data_dir), sections, notes, _summary(records, comp, conf))
+    return Report(_shown(sites), sections, notes, _summary(records, comp, conf))
 
 
 def _summary(records, comp: pd.DataFrame, conf: str | None) -> list[str]:
@@ -131,7 +156,7 @@ def _summary(records, comp: pd.DataFrame, conf: str | None) -> list[str]:
                               if g not in PARTICIPANT_GROUPS], records.strategies)
     units = {k: comp.loc[comp["agent_kind"] == k, "unit"].nunique()
              for k in ("human", "simulated")}
-    return [
+    lines = [
         f"{len(records.trials)} trials ({n_h} human, "
         + (f"{n_s} simulated-participant, " if n_s else "")
         + f"{len(records.trials) - n_h - n_s} robot), "
@@ -142,6 +167,14 @@ def _summary(records, comp: pd.DataFrame, conf: str | None) -> list[str]:
         f"strategies: {', '.join(titles(strategies)) or 'none'}"
         + (f" (comparison configuration '{conf}')." if conf else "."),
     ]
+    if records.multi_site:
+        people = records.trials[records.trials["agent_kind"] != "robot"]
+        count = people.groupby("site", sort=False)["agent"].nunique()
+        lines.append(f"Sites ({len(records.sites)}, pooled; every participant is "
+                     "site/label): " + ", ".join(
+                         f"{site} ({int(count.get(site, 0))} participants)"
+                         for site in records.sites) + ".")
+    return lines
 
 
 # --- writing ------------------------------------------------------------------------------
@@ -236,7 +269,7 @@ def write_report(report: Report, out: str | Path, figures: bool = True,
     return out / "report.html"
 
 
-def analyze(data_dir: str | Path, out_dir: str | Path, *, figures: bool = True,
+def analyze(data_dir: DataFolders, out_dir: str | Path, *, figures: bool = True,
             simulated: str = "include", tie: str = "fractional",
             configuration: str | None = None, js_exclude: Sequence[str] = ("yoto",),
             touches: str = "prefer-video") -> Path:
@@ -246,8 +279,9 @@ def analyze(data_dir: str | Path, out_dir: str | Path, *, figures: bool = True,
 
     Parameters
     ----------
-    data_dir : path
-        Folder searched (recursively) for record TSVs.
+    data_dir : path, sequence of paths, or mapping
+        Folder searched (recursively) for record TSVs, or one per site
+        (:func:`build_report`).
     out_dir : path
         Report folder (replaced if it holds an earlier report).
     figures : bool

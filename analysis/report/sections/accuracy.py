@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import numpy as np
 import pandas as pd
 
 from analysis.accuracy import accuracy, participant_accuracy
@@ -110,15 +111,53 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
     if parts.empty:
         ctx.notes.append("No participant trials: the per-participant table is left out.")
         return
+    sites = ctx.site_of(parts["participant"])
+    if sites:  # by site, in the order the folders were given
+        rank = {site: i for i, site in enumerate(ctx.sites)}
+        parts = parts.assign(site=parts["participant"].map(sites))
+        parts = parts.iloc[np.argsort(parts["site"].map(rank).to_numpy(), kind="stable")
+                           ].reset_index(drop=True)
+    shown = pd.DataFrame({
+        "Participant": parts["participant"], "Kind": parts["kind"],
+        "Trials": parts["n_trials"], "Correct": parts["n_correct"],
+        "Accuracy": [fmt_percent(v) for v in parts["accuracy"]],
+        "Wilson 95 % CI": _interval(parts["ci_low"], parts["ci_high"]),
+        "Binomial p": [fmt_p(p) for p in parts["p_val"]],
+        "Touches / trial": [fmt_number(v, 2) for v in parts["mean_touches"]]})
+    if sites:
+        shown.insert(1, "Site", parts["site"])
     yield Table(
         "accuracy_participants", "Accuracy per participant",
         "Share of the participant's trials answered correctly, Wilson 95 % CI, exact "
         "binomial test against 0.25, and the mean touches per trial. Kind: a person "
-        "(human) or a simulated participant (tart simulate participants).", parts,
-        pd.DataFrame({
-            "Participant": parts["participant"], "Kind": parts["kind"],
-            "Trials": parts["n_trials"], "Correct": parts["n_correct"],
-            "Accuracy": [fmt_percent(v) for v in parts["accuracy"]],
-            "Wilson 95 % CI": _interval(parts["ci_low"], parts["ci_high"]),
-            "Binomial p": [fmt_p(p) for p in parts["p_val"]],
-            "Touches / trial": [fmt_number(v, 2) for v in parts["mean_touches"]]}))
+        "(human) or a simulated participant (tart simulate participants)."
+        + (" Site: the data folder the participant's records came from (a participant is "
+           "site/label: two sites' participants with one label are two people)."
+           if sites else ""), parts, shown)
+    yield _participants_plot(ctx, parts, sites)
+
+
+def _participants_plot(ctx: Context, parts: pd.DataFrame,
+                       sites: dict[str, str] | None) -> Plot:
+    """Each participant's accuracy as a dot, per kind (and site): legible at any number."""
+    kinds = {"human": "humans", "simulated": "simulated"}
+    group = parts["kind"].map(kinds).astype(str)
+    if sites:
+        category = parts["site"].astype(str) + " · " + [titles([g])[0] for g in group]
+        order = [f"{s} · {titles([g])[0]}" for g in ctx.groups(group) for s in ctx.sites]
+        colours = {c: ctx.colours.get(g) for c, g in zip(category, group, strict=True)}
+    else:
+        category = group
+        order = ctx.groups(group)
+        colours = ctx.colours
+    data = pd.DataFrame({"category": category, "accuracy": parts["accuracy"]})
+    order = [c for c in order if c in set(data["category"])]
+    shown = {c: c if sites else titles([c])[0] for c in order}
+    return Plot(
+        "accuracy_participants", "Accuracy per participant",
+        "Dot = one participant's share of correct trials"
+        + (" (by site)" if sites else "") + "; box = quartiles and median, whiskers = range, "
+        "diamond = mean over participants; dashed = chance.",
+        lambda: figures().strip_figure(data, "category", "accuracy", "Accuracy", order=order,
+                                       colours=colours, titles=shown, ylim=(0, 1),
+                                       line=(0.25, "chance")))

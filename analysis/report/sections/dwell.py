@@ -8,13 +8,22 @@ import pandas as pd
 
 from analysis.dwell import (
     DWELL_COLUMNS,
+    cluster_order,
     dwell_distributions,
     js_inter_participant,
     js_matrix,
     js_participant_strategy,
+    js_per_participant,
+    js_sites,
     js_strategy_strategy,
 )
-from analysis.groups import HUMANS, PARTICIPANT_GROUPS, group_title, is_participant
+from analysis.groups import (
+    HUMANS,
+    LEGIBLE_AGENTS,
+    PARTICIPANT_GROUPS,
+    group_title,
+    is_participant,
+)
 from analysis.report.items import Context, Plot, Table, figures, section, titles
 from analysis.report.tables import fmt_number, fmt_percent
 
@@ -104,33 +113,119 @@ def _participant_tables(ctx: Context, dwell: pd.DataFrame) -> Iterator[Table | P
                                (f"js_inter_{group}", f"js_{group}_strategy"))
         inter = inter_all[inter_all["row"].isin(people_of[group])]
         if not inter.empty:
-            people = sorted(set(inter["row"]) | set(inter["col"]))
-            m = js_matrix(inter, rows=people, cols=people)
-            with_mean = pd.concat([m, m.mean(axis=0).to_frame("mean over other "
-                                                               "participants").T])
-            overall = float(inter.loc[inter["row"] != inter["col"], "mean"].mean())
-            yield Table(
-                inter_name, f"Jensen–Shannon distance between participants ({who})",
-                _HOW_JS.format(pairs="the pairs of their trials with the same design trial (a "
-                               "trial is never paired with itself, so the diagonal is empty)")
-                + f" Last row = each participant's mean distance to the others; over all "
-                  f"pairs {fmt_number(overall, 3)}.",
-                inter, _js_display(with_mean), index=True)
-            yield Plot(inter_name, f"Inter-participant Jensen–Shannon distance ({who})",
-                       "Cell = mean distance over shared design trials; 0 = identical time "
-                       "allocation.", _heatmap(m))
+            yield from _inter_participant(ctx, inter, inter_name, who)
         ps = ps_all[ps_all["row"].isin(people_of[group])]
         if not ps.empty:
-            m = js_matrix(ps, rows=sorted(set(ps["row"])), order=ctx.order)
-            with_mean = pd.concat([m, m.mean(axis=0).to_frame("mean over participants").T])
-            yield Table(
-                ps_name, f"Jensen–Shannon distance of each participant ({who}) to each "
-                "strategy",
-                _HOW_JS.format(pairs="the participant's trials and the robot trials matched "
-                               "to that participant with the same design trial (unmatched "
-                               "robot trials: the same design trial); last row = mean over "
-                               "participants"),
-                ps, _js_display(with_mean), index=True)
-            yield Plot(ps_name, f"Participant ({who}) × strategy Jensen–Shannon distance",
-                       "Cell = a participant's mean distance to a strategy over shared "
-                       "trials.", _heatmap(m))
+            yield from _participant_strategy(ctx, ps, ps_name, who)
+
+
+_HOW_INTER = _HOW_JS.format(pairs="the pairs of their trials with the same design trial (a "
+                            "trial is never paired with itself, so the diagonal is empty)")
+
+
+def _inter_participant(ctx: Context, inter: pd.DataFrame, name: str,
+                       who: str) -> Iterator[Table | Plot]:
+    """The distances between the participants of one group: matrix, or summary when large."""
+    people = sorted(set(inter["row"]) | set(inter["col"]))
+    m = js_matrix(inter, rows=people, cols=people)
+    overall = float(inter.loc[inter["row"] != inter["col"], "mean"].mean())
+    title = f"Jensen–Shannon distance between participants ({who})"
+    if len(people) <= LEGIBLE_AGENTS:
+        with_mean = pd.concat([m, m.mean(axis=0).to_frame("mean over other "
+                                                           "participants").T])
+        yield Table(
+            name, title, _HOW_INTER + f" Last row = each participant's mean distance to the "
+            f"others; over all pairs {fmt_number(overall, 3)}.",
+            inter, _js_display(with_mean), index=True)
+        yield Plot(name, f"Inter-participant Jensen–Shannon distance ({who})",
+                   "Cell = mean distance over shared design trials; 0 = identical time "
+                   "allocation.", _heatmap(m))
+    else:
+        summary = js_per_participant(inter)
+        shown = _with_site(ctx, pd.DataFrame({
+            "Participant": summary["participant"], "Others": summary["n_others"],
+            "Mean": [fmt_number(v, 3) for v in summary["mean"]],
+            "SD": [fmt_number(v, 3) for v in summary["sd"]],
+            "Min": [fmt_number(v, 3) for v in summary["min"]],
+            "Max": [fmt_number(v, 3) for v in summary["max"]],
+            "Trial pairs": summary["n_pairs"]}), summary["participant"])
+        yield Table(
+            name, title, _HOW_INTER + f" {len(people)} participants are more than a table "
+            f"can show pair by pair ({LEGIBLE_AGENTS}): each row summarises one "
+            "participant's mean distances to the others (how many, their mean, SD, "
+            f"minimum and maximum); over all pairs {fmt_number(overall, 3)}. The CSV holds "
+            "every pair (row, col, mean, sd, n_pairs).", inter, shown)
+        order = cluster_order(m)
+        ordered = m.loc[order, order]
+        sites = ctx.site_of(people)
+        yield Plot(
+            name, f"Inter-participant Jensen–Shannon distance ({who})",
+            f"Left: the {len(people)} × {len(people)} matrix (no numbers: the CSV has them), "
+            "participants ordered by average-linkage clustering of their distances, so "
+            "participants who spread their touches alike sit together"
+            + (", the strip beside it each one's site" if sites else "")
+            + ". Right: the distances of all pairs of participants"
+            + (" (within a site and between sites apart)" if sites else "")
+            + " and, as ticks, each participant's mean distance to the others.",
+            lambda: figures().distance_overview_figure(ordered, "JS distance",
+                                                       "participants (clustered)", sites),
+            weight=2.0)
+    sites = ctx.site_of(people)
+    if sites:
+        between = js_sites(inter, sites)
+        matrix = js_matrix(between, rows=list(ctx.sites), cols=list(ctx.sites))
+        counts = js_matrix(between, value="n_pairs", rows=list(ctx.sites),
+                           cols=list(ctx.sites))
+        shown = matrix.map(lambda v: fmt_number(v, 3)).astype(object)
+        for r in matrix.index:
+            for c in matrix.columns:
+                if pd.notna(counts.loc[r, c]):
+                    shown.loc[r, c] = f"{shown.loc[r, c]} ({int(counts.loc[r, c])})"
+        shown.index.name = "Site"
+        yield Table(
+            f"{name}_sites", f"Jensen–Shannon distance within and between sites ({who})",
+            "Mean over pairs of participants (in brackets: how many pairs) of their mean "
+            "distance over shared design trials: on the diagonal, two participants of the "
+            "same site; off it, one of each site. A site whose participants spread their "
+            "touches unlike the others shows as a row larger off the diagonal than on it.",
+            between, shown, index=True)
+
+
+def _participant_strategy(ctx: Context, ps: pd.DataFrame, name: str,
+                          who: str) -> Iterator[Table | Plot]:
+    """Each participant's distance to each strategy: a heatmap, or a strip per strategy."""
+    people = sorted(set(ps["row"]))
+    m = js_matrix(ps, rows=people, order=ctx.order)
+    with_mean = pd.concat([m, m.mean(axis=0).to_frame("mean over participants").T])
+    yield Table(
+        name, f"Jensen–Shannon distance of each participant ({who}) to each strategy",
+        _HOW_JS.format(pairs="the participant's trials and the robot trials matched "
+                       "to that participant with the same design trial (unmatched "
+                       "robot trials: the same design trial); last row = mean over "
+                       "participants"),
+        ps, _js_display(with_mean), index=True)
+    if len(people) <= LEGIBLE_AGENTS:
+        yield Plot(name, f"Participant ({who}) × strategy Jensen–Shannon distance",
+                   "Cell = a participant's mean distance to a strategy over shared "
+                   "trials.", _heatmap(m))
+        return
+    strategies = list(m.columns)
+    long = ps.assign(col=ps["col"].astype(str))
+    yield Plot(
+        name, f"Participant ({who}) × strategy Jensen–Shannon distance",
+        f"Dot = one of the {len(people)} participants' mean distance to the strategy over "
+        "shared trials; box = quartiles and median, whiskers = range, diamond = mean over "
+        "participants (the table's last row).",
+        lambda: figures().strip_figure(long, "col", "mean", "JS distance", order=strategies,
+                                       colours=ctx.colours,
+                                       titles={s: group_title(s) for s in strategies},
+                                       ylim=(0, 1)))
+
+
+def _with_site(ctx: Context, shown: pd.DataFrame, participants: pd.Series) -> pd.DataFrame:
+    """``shown`` with a Site column after its first when the records come from several sites."""
+    sites = ctx.site_of(participants)
+    if not sites:
+        return shown
+    return shown.assign(Site=[sites.get(str(p), "") for p in participants]).iloc[
+        :, [0, len(shown.columns), *range(1, len(shown.columns))]]
