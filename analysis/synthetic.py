@@ -11,12 +11,12 @@ What is written under ``root``:
 
 - ``sub-XX/ses-01/beh/``: each participant's trials (the 32-trial design in a
   shuffled order) and touches (visits of 0.5–4 s).
-- ``robot/<strategy>matched/``: one run per strategy, matched to every
+- ``derivatives/tart-robot/sub-<strategy>matched/``: one run per strategy, matched to every
   participant's trials (same layout, the participant's touch budget; YOTO
   always the initial touches alone), with touches and rounds, configuration
   ``configurations[0]``. Each run's sidecar names the ``strategies`` in the
   order given (``Provenance.strategies``), the order the analysis shows them in.
-- ``robot/<strategy><conf>s<k>/``: the sweep — for each configuration,
+- ``derivatives/tart-robot/sub-<strategy><conf>s<k>/``: the sweep — for each configuration,
   strategy and seed ``k`` a run of the 32 design trials with ``rounds`` rounds,
   its sidecar naming the configuration.
 """
@@ -236,7 +236,7 @@ def write_synthetic_records(
         written.append(write_table(robot_path(root, run, "beh"), trials, TRIALS, provenance,
                                    extra))
         written.append(write_table(robot_path(root, run, "events"), touches, TOUCHES,
-                                   provenance, extra))
+                                   {**provenance, **extra}))  # BIDS: events keys are objects
         written.append(write_table(robot_path(root, run, "rounds"), rows, ROUNDS, provenance,
                                    extra))
 

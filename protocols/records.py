@@ -9,7 +9,7 @@ sidecars' column descriptions.
 Examples
 --------
 >>> [c.name for c in TOUCHES.columns]  # doctest: +NORMALIZE_WHITESPACE
-['agent', 'session', 'trial', 'onset', 'duration', 'object', 'source', 'force_n',
+['onset', 'duration', 'agent', 'session', 'trial', 'object', 'source', 'force_n',
  'peak_force_n', 'force_threshold_n', 'depth_mm']
 >>> TOUCHES.suffix
 'events'
@@ -32,13 +32,16 @@ __all__ = [
     "DESIGN",
     "INITIAL_TOUCHES",
     "OBJECTS",
+    "PARTICIPANTS",
     "ROUNDS",
     "SCHEMAS",
+    "TASK",
     "TOUCHES",
     "TRIALS",
     "ClassifyRecord",
     "Column",
     "DesignRow",
+    "ParticipantRow",
     "RoundRecord",
     "TableSchema",
     "TouchRecord",
@@ -47,11 +50,18 @@ __all__ = [
     "records_to_frame",
 ]
 
-Kind = Literal["label", "fabric", "ident", "int", "float", "enum"]
+Kind = Literal["label", "fabric", "ident", "subject", "int", "float", "enum"]
 
+TASK = "fabric4afc"
+"""The BIDS task label of every record (``task-fabric4afc``)."""
+TASK_DESCRIPTION = (
+    "Four-alternative forced choice by touch: the agent touches a reference fabric (platform "
+    "0) and four comparison fabrics (platforms 1-4), exactly one of which is the reference's "
+    "fabric, and says which; humans blindfolded, with one fingertip, no feedback.")
 LABEL_PATTERN = r"[0-9a-zA-Z]+"
 FABRIC_PATTERN = r"[A-Za-z0-9]+"
 IDENT_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
+SUBJECT_PATTERN = r"sub-[0-9a-zA-Z]+"
 N_COMPARISONS = 4
 OBJECTS = tuple(range(N_COMPARISONS + 1))  # 0 = reference, 1-4 = comparisons
 INITIAL_TOUCHES = len(OBJECTS)
@@ -70,26 +80,42 @@ class Column:
     minimum: float | None = None
     maximum: float | None = None
     levels: tuple[str, ...] = ()
+    """The values an ``enum`` column may hold."""
+    meanings: tuple[tuple[str, str], ...] = ()
+    """What each value of a categorical column (an enum, or a whole-number code such as
+    ``object``) means: the sidecar's ``Levels``."""
     units: str | None = None
     optional: bool = False
     """A later addition (nullable): a file written before it existed, without the column,
     reads as ``n/a`` throughout."""
 
     def sidecar(self) -> dict[str, Any]:
-        """The BIDS-style description of this column for a JSON sidecar."""
+        """The BIDS data-dictionary entry of this column (``Description``, ``Levels``,
+        ``Units``; ``Minimum``/``Maximum``, the names BIDS 1.10 gives a range).
+
+        >>> TOUCHES.column("object").sidecar()["Levels"]["0"]
+        'the reference (platform 0, leftmost)'
+        """
         entry: dict[str, Any] = {"Description": self.description}
-        if self.levels:
-            entry["Levels"] = {level: level for level in self.levels}
+        if self.meanings:
+            entry["Levels"] = dict(self.meanings)
         if self.units:
             entry["Units"] = self.units
-        if self.minimum is not None or self.maximum is not None:
-            entry["Range"] = [self.minimum, self.maximum]
-        if self.nullable:
-            entry["Missing"] = "n/a"
+        if self.minimum is not None:
+            entry["Minimum"] = self.minimum
+        if self.maximum is not None:
+            entry["Maximum"] = self.maximum
         return entry
 
 
 def _col(kind: Kind, description: str, **options: Any) -> Any:
+    """A record field that is a column; ``levels`` may map each value to its meaning."""
+    levels = options.pop("levels", None)
+    if levels is not None:
+        meanings = levels if isinstance(levels, dict) else {str(v): str(v) for v in levels}
+        options["meanings"] = tuple((str(k), str(v)) for k, v in meanings.items())
+        if kind == "enum":
+            options["levels"] = tuple(str(k) for k in meanings)
     if options.get("optional"):
         options["nullable"] = True
         return field(default=None, metadata={"column": (kind, description, options)})
@@ -110,6 +136,11 @@ class TableSchema:
     record_type: type
     key: tuple[str, ...]
     row_checks: tuple[RowCheck, ...] = ()
+    former_orders: tuple[tuple[str, ...], ...] = ()
+    """Column orders that earlier versions of the suite wrote: still read (the columns are
+    put in the current order), never written."""
+    bids_fields: tuple[tuple[str, str], ...] = ()
+    """BIDS fields every sidecar of the table carries besides its columns (``TaskName``)."""
 
     @property
     def columns(self) -> tuple[Column, ...]:
@@ -130,8 +161,17 @@ class TableSchema:
         raise KeyError(name)
 
 
-_POSITION = {"minimum": 1, "maximum": N_COMPARISONS}
+_PLATFORMS = {str(i): f"comparison {i} (platform {i}"
+              + (", leftmost)" if i == 1 else ", rightmost)" if i == N_COMPARISONS else ")")
+              for i in range(1, N_COMPARISONS + 1)}
+_POSITION = {"minimum": 1, "maximum": N_COMPARISONS, "levels": _PLATFORMS}
+_OBJECT = {"minimum": 0, "maximum": N_COMPARISONS,
+           "levels": {"0": "the reference (platform 0, leftmost)", **_PLATFORMS}}
+_BINARY = {"minimum": 0, "maximum": 1, "levels": {"0": "wrong", "1": "right"}}
 _COUNT = {"minimum": 1}
+AGENT_KINDS = {"human": "a person taking part in the study",
+               "robot": "a robot strategy run (tart robot run)",
+               "simulated": "a model-made participant (tart simulate participants), not a person"}
 
 
 @dataclass(frozen=True)
@@ -155,7 +195,7 @@ class TrialRecord:
 
     agent: str = _col("label", "Participant label or robot run agent label")
     agent_kind: str = _col("enum", "Who did the trial: a person, a robot run, or a simulated "
-                           "(model-made) participant", levels=("human", "robot", "simulated"))
+                           "(model-made) participant", levels=AGENT_KINDS)
     strategy: str | None = _col(
         "ident", "Robot acquisition strategy (n/a for humans)", nullable=True
     )
@@ -174,7 +214,7 @@ class TrialRecord:
     comparison_4: str = _col("fabric", "Fabric on platform 4")
     match_position: int = _col("int", "Platform (1-4) holding the reference's fabric", **_POSITION)
     response: int | None = _col("int", "Chosen platform (1-4)", nullable=True, **_POSITION)
-    correct: int = _col("int", "1 if response == match_position else 0", minimum=0, maximum=1)
+    correct: int = _col("int", "1 if response == match_position else 0", **_BINARY)
     n_touches: int = _col("int", "Touches in the trial, the initial five included", minimum=0)
     response_time: float | None = _col(
         "float", "Time from trial start to the response", nullable=True, minimum=0, units="s"
@@ -183,16 +223,24 @@ class TrialRecord:
 
 @dataclass(frozen=True)
 class TouchRecord:
-    """One touch: a human visit to an object, or one robot press."""
+    """One touch: a human visit to an object, or one robot press.
 
+    ``onset`` and ``duration`` come first, as BIDS asks of an events file; the files of
+    earlier versions of the suite had them after ``agent, session, trial``, and still read.
+    """
+
+    onset: float = _col("float", "Start of the touch, in seconds from the start of its trial "
+                        "(the trial column; not from the start of the session)", minimum=0,
+                        units="s")
+    duration: float = _col("float", "Length of the touch", minimum=0, units="s")
     agent: str = _col("label", "Participant label or robot run agent label")
     session: str = _col("label", "Session label or robot run label")
     trial: int = _col("int", "Trial (presentation order) the touch belongs to", **_COUNT)
-    onset: float = _col("float", "Start of the touch from trial start", minimum=0, units="s")
-    duration: float = _col("float", "Length of the touch", minimum=0, units="s")
-    object: int = _col("int", "Touched object: 0 = reference, 1-4 = comparisons", minimum=0,
-                       maximum=N_COMPARISONS)
-    source: str = _col("enum", "How the touch was recorded", levels=("live", "video", "robot"))
+    object: int = _col("int", "Touched object: 0 = reference, 1-4 = comparisons", **_OBJECT)
+    source: str = _col("enum", "How the touch was recorded", levels={
+        "live": "keyed live by the experimenter during the session (tart session)",
+        "video": "coded afterwards from a video of the session (tart coding import)",
+        "robot": "one press of the robot's tactile sensor"})
     force_n: float | None = _col(
         "float", "Robot on hardware: contact force when the tactile image was captured (n/a for "
         "human, synthetic and replay touches)", units="N", optional=True)
@@ -217,9 +265,7 @@ class RoundRecord:
     round: int = _col("int", "Round: 0 = just after the initial five touches", minimum=0)
     n_touches: int = _col("int", "Touches so far, the initial five included", minimum=0)
     touched: int | None = _col(
-        "int", "Object touched in this round (n/a in round 0)", nullable=True, minimum=0,
-        maximum=N_COMPARISONS,
-    )
+        "int", "Object touched in this round (n/a in round 0)", nullable=True, **_OBJECT)
     prediction: int = _col("int", "Predicted match platform (argmax of p)", **_POSITION)
     p_1: float = _col("float", "Mean predicted probability of platform 1", minimum=0, maximum=1)
     p_2: float = _col("float", "Mean predicted probability of platform 2", minimum=0, maximum=1)
@@ -230,7 +276,7 @@ class RoundRecord:
     var_3: float = _col("float", "MC-dropout variance score of platform 3", minimum=0)
     var_4: float = _col("float", "MC-dropout variance score of platform 4", minimum=0)
     entropy: float = _col("float", "Entropy of the mean prediction (nats)", minimum=0)
-    correct: int = _col("int", "1 if prediction is the match platform", minimum=0, maximum=1)
+    correct: int = _col("int", "1 if prediction is the match platform", **_BINARY)
     compute_s: float | None = _col(
         "float", "This round's decision latency: the strategy's choice, the model update and "
         "the prediction (round 0: the initial update and prediction)", optional=True,
@@ -250,9 +296,29 @@ class ClassifyRecord:
     run: int = _col("int", "Run (weights' initialisation), from 0", minimum=0)
     step: int = _col("int", "Training step of the evaluation (0 = before training)", minimum=0)
     split: str = _col("enum", "Touches evaluated: the training or the validation set",
-                      levels=("train", "val"))
+                      levels={"train": "the touches the model was trained on",
+                              "val": "the held-out validation touches"})
     accuracy: float = _col("float", "Share of the split's touches classified correctly",
                            minimum=0, maximum=1)
+
+
+@dataclass(frozen=True)
+class ParticipantRow:
+    """One participant of a data folder (``participants.tsv``, BIDS), written by the suite.
+
+    A lab may add its own columns (age, handedness, ...): the suite keeps them.
+    """
+
+    participant_id: str = _col("subject", "Participant: sub-<label>, the folder of their records")
+    agent_kind: str | None = _col(
+        "enum", "Who the participant is (n/a: a row the lab added, not recorded by tart)",
+        nullable=True, levels={k: AGENT_KINDS[k] for k in ("human", "simulated")})
+    screening: str | None = _col(
+        "enum", "The screening of the participant's sessions (tart session): its record, and "
+        "an override's reason, are in each session's _beh.json (Screening)", nullable=True,
+        levels={"passed": "every recorded screening was passed",
+                "overridden": "a screening was failed and the session run anyway, with a "
+                              "reason"})
 
 
 # --- cross-column rules -------------------------------------------------------------------
@@ -316,12 +382,20 @@ DESIGN = TableSchema("design", "design", DesignRow, ("participant", "trial"),
                      (_match_holds_reference, _one_match_only))
 TRIALS = TableSchema("trials", "beh", TrialRecord, ("agent", "session", "trial"),
                      (_match_holds_reference, _one_match_only, _correct_matches_response,
-                      _strategy_by_kind, _humans_are_not_matched))
-TOUCHES = TableSchema("touches", "events", TouchRecord, ())
+                      _strategy_by_kind, _humans_are_not_matched),
+                     bids_fields=(("TaskName", TASK),
+                                  ("TaskDescription", TASK_DESCRIPTION)))
+TOUCHES = TableSchema("touches", "events", TouchRecord, (), former_orders=(
+    ("agent", "session", "trial", "onset", "duration", "object", "source", "force_n",
+     "peak_force_n", "force_threshold_n", "depth_mm"),))
 ROUNDS = TableSchema("rounds", "rounds", RoundRecord, ("agent", "trial", "round"),
                      (_probabilities_sum_to_one,))
 
 SCHEMAS: dict[str, TableSchema] = {s.name: s for s in (DESIGN, TRIALS, TOUCHES, ROUNDS)}
+
+PARTICIPANTS = TableSchema("participants", "participants", ParticipantRow, ("participant_id",))
+"""The data folder's ``participants.tsv`` (:mod:`protocols.dataset` keeps it). Not in
+:data:`SCHEMAS`: it is one file per data folder, not a record of trials."""
 
 CLASSIFY = TableSchema("classify", "classify", ClassifyRecord, ("model", "run", "step", "split"))
 """The supervised experiment's record: read with ``read_table(path, CLASSIFY)``. Not in

@@ -25,6 +25,7 @@ from protocols.records import (
     IDENT_PATTERN,
     LABEL_PATTERN,
     SCHEMAS,
+    SUBJECT_PATTERN,
     Column,
     TableSchema,
     records_to_frame,
@@ -37,13 +38,20 @@ __all__ = [
     "read_sidecar",
     "read_table",
     "schema_for_path",
+    "sidecar_extras",
     "sidecar_path",
     "write_table",
 ]
 
 MISSING = "n/a"
 MAX_FAULTS = 10
-_PATTERNS = {"label": LABEL_PATTERN, "fabric": FABRIC_PATTERN, "ident": IDENT_PATTERN}
+_PATTERNS = {"label": LABEL_PATTERN, "fabric": FABRIC_PATTERN, "ident": IDENT_PATTERN,
+             "subject": SUBJECT_PATTERN}
+PROVENANCE = "Provenance"
+"""The sidecar key of a record's provenance (tool, version, command, seed, protocol ...)."""
+FORMER_COLUMNS = "Columns"
+"""Where earlier versions of the suite kept a sidecar's column dictionary (now at its top
+level, as BIDS reads it)."""
 _INT = re.compile(r"[+-]?\d+")
 
 
@@ -79,6 +87,7 @@ def _cell_faults(cells: pd.Series, column: Column) -> tuple[pd.Series, pd.Series
             "label": "a label of letters and digits",
             "fabric": "a fabric id of letters and digits",
             "ident": "a name of letters, digits, '_', '.', '-'",
+            "subject": "sub-<label> (letters and digits)",
         }[column.kind]
     elif column.kind == "enum":
         bad = present & ~cells.isin(column.levels)
@@ -116,6 +125,14 @@ def _range_text(low: float | None, high: float | None) -> str:
     return f">= {fmt(low)}" if low is not None else f"<= {fmt(high)}"
 
 
+def _known_order(header: list[str], schema: TableSchema, absent: list[str]) -> bool:
+    """Whether ``header`` is the schema's column order, or one it had before, less ``absent``."""
+    for order in (tuple(schema.column_names), *schema.former_orders):
+        if header == [name for name in order if name not in absent]:
+            return True
+    return False
+
+
 def parse_table(
     text_frame: pd.DataFrame, schema: TableSchema, path: str | Path | None = None
 ) -> pd.DataFrame:
@@ -130,9 +147,6 @@ def parse_table(
     absent = [c.name for c in schema.columns if c.optional and c.name not in header]
     if absent:
         text_frame = text_frame.assign(**{name: MISSING for name in absent})
-        names_present = [n for n in names if n not in absent]
-    else:
-        names_present = names
     missing_cols = [n for n in names if n not in header and n not in absent]
     extra_cols = [n for n in header if n not in names]
     if missing_cols or extra_cols:
@@ -143,7 +157,7 @@ def parse_table(
             lines.append(f"{located(path, 1)}: unknown column(s) {', '.join(extra_cols)} "
                          f"(a {schema.name} table has: {', '.join(names)})")
         raise RecordError(lines)
-    if header != names_present:
+    if not _known_order(header, schema, absent):
         raise RecordError([f"{located(path, 1)}: columns must be in the order {', '.join(names)}"])
 
     frame = text_frame[names].reset_index(drop=True)
@@ -187,7 +201,9 @@ def read_table(path: str | Path, schema: TableSchema | None = None) -> pd.DataFr
     >>> import tempfile, pathlib
     >>> from protocols.records import TOUCHES, TouchRecord
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "sub-01_ses-01_task-fabric4afc_events.tsv"
-    >>> _ = write_table(p, [TouchRecord("01", "01", 1, 0.0, 1.5, 0, "live")], TOUCHES)
+    >>> touch = TouchRecord(onset=0.0, duration=1.5, agent="01", session="01", trial=1,
+    ...                     object=0, source="live")
+    >>> _ = write_table(p, [touch], TOUCHES)
     >>> read_table(p)["duration"].tolist()
     [1.5]
     """
@@ -225,6 +241,16 @@ def read_sidecar(path: str | Path) -> dict[str, Any]:
         return json.loads(side.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordError([f"{side}: not a valid JSON sidecar ({exc})"]) from None
+
+
+def sidecar_extras(sidecar: dict[str, Any], schema: TableSchema) -> dict[str, Any]:
+    """The free keys of a sidecar: neither a column's description nor the provenance.
+
+    Reads the layouts of this and of earlier versions (their column dictionary under
+    ``Columns``), so a record rewritten from an old one keeps every key it had.
+    """
+    skip = {*schema.column_names, *dict(schema.bids_fields), PROVENANCE, FORMER_COLUMNS}
+    return {key: value for key, value in sidecar.items() if key not in skip}
 
 
 # --- writing ------------------------------------------------------------------------------
@@ -273,18 +299,29 @@ def write_table(
 ) -> Path:
     """Validate and write a record table with its JSON sidecar, both atomically.
 
-    ``provenance`` (seed, protocol, ...) is merged into the sidecar's
-    ``Provenance`` next to the tool version and command line; ``description``
-    adds free keys (e.g. a design's balance report).
+    The sidecar is the table's BIDS data dictionary: the schema's BIDS fields
+    (``TaskName``), one entry per column (``Description``, ``Levels``, ``Units``
+    ..., from the schema), then
+    ``Provenance`` (``provenance``: seed, protocol, ..., merged with the tool
+    version and command line; values given win, so a rewrite can keep the
+    original ones), then ``description``'s free keys (e.g. a design's balance
+    report).
     """
     path = Path(path)
     text = format_table(data, schema)
     parse_table(text, schema, path)  # never write what could not be read back
-    sidecar: dict[str, Any] = {
-        "Provenance": _provenance(provenance),
-        **(description or {}),
-        "Columns": {c.name: c.sidecar() for c in schema.columns},
-    }
+    columns = {c.name: c.sidecar() for c in schema.columns}
+    bids_fields = dict(schema.bids_fields)
+    taken = {*columns, *bids_fields, PROVENANCE, FORMER_COLUMNS}
+    clash = sorted(set(description or {}) & taken)
+    if clash:
+        raise ValueError(f"sidecar keys {clash} would hide a column's description")
+    if schema.suffix == "events" and any(not isinstance(v, dict)
+                                         for v in (description or {}).values()):
+        raise ValueError("every key of an events sidecar must hold an object (BIDS reads "
+                         "each as a column's description)")
+    sidecar: dict[str, Any] = {**bids_fields, **columns,
+                               PROVENANCE: _provenance(provenance), **(description or {})}
     atomic_write_text(sidecar_path(path),
                       json.dumps(sidecar, indent=2, ensure_ascii=False, default=str) + "\n")
     body = "\t".join(schema.column_names) + "\n"

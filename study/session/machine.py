@@ -468,8 +468,9 @@ class SessionMachine:
                     # round the ends, not the length, so that a touch ends where the next begins
                     start = round(onset, 6)
                     length = round(round(onset + duration, 6) - start, 6)
-                    out.append(TouchRecord(self.participant, self.session, trial.row.trial,
-                                           start, length, obj, "live"))
+                    out.append(TouchRecord(onset=start, duration=length,
+                                           agent=self.participant, session=self.session,
+                                           trial=trial.row.trial, object=obj, source="live"))
         return out
 
     def corrections(self) -> list[dict[str, Any]]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from protocols import (
@@ -20,12 +21,20 @@ from protocols import (
     records_from_frame,
     write_table,
 )
-from protocols.tsv import schema_for_path
+from protocols.records import CLASSIFY, PARTICIPANTS, SCHEMAS
+from protocols.tsv import schema_for_path, sidecar_extras
 
 HEADER_TOUCHES = "agent\tsession\ttrial\tonset\tduration\tobject\tsource\n"
-"""The touches header before the force columns (old files, still read)."""
-HEADER_TOUCHES_NOW = HEADER_TOUCHES.replace(
-    "\n", "\tforce_n\tpeak_force_n\tforce_threshold_n\tdepth_mm\n")
+"""The touches header before the force columns and the BIDS order (old files, still read)."""
+HEADER_TOUCHES_NOW = ("onset\tduration\tagent\tsession\ttrial\tobject\tsource\tforce_n"
+                      "\tpeak_force_n\tforce_threshold_n\tdepth_mm\n")
+"""Written out by hand from ARCHITECTURE.md and BIDS: an events file begins onset, duration."""
+
+
+def touch(agent, session, trial, onset, duration, obj, source, **forces):
+    """A touch in the argument order of the old column order, which the tests' rows use."""
+    return TouchRecord(onset=onset, duration=duration, agent=agent, session=session,
+                       trial=trial, object=obj, source=source, **forces)
 
 
 def human_trial(**changes):
@@ -47,25 +56,28 @@ def test_round_trip_keeps_every_value(tmp_path):
 
 def test_file_format_is_the_contract(tmp_path):
     path = tmp_path / "run-a_task-fabric4afc_events.tsv"
-    write_table(path, [TouchRecord("a", "a", 1, 0.1, 2.0, 3, "robot")], TOUCHES)
+    write_table(path, [touch("a", "a", 1, 0.1, 2.0, 3, "robot")], TOUCHES)
     # Written out by hand from ARCHITECTURE.md: tab separated, header row, n/a.
-    row = "a\ta\t1\t0.1\t2.0\t3\trobot\tn/a\tn/a\tn/a\tn/a\n"
+    row = "0.1\t2.0\ta\ta\t1\t3\trobot\tn/a\tn/a\tn/a\tn/a\n"
     assert path.read_text() == HEADER_TOUCHES_NOW + row
     side = json.loads(path.with_suffix(".json").read_text())
     assert side["Provenance"]["tool"] == "tart"
-    assert side["Columns"]["onset"]["Units"] == "s"
-    assert side["Columns"]["peak_force_n"]["Units"] == "N"
-    assert side["Columns"]["depth_mm"]["Units"] == "mm"
-    assert side["Columns"]["force_n"]["Missing"] == "n/a"
-    assert side["Columns"]["source"]["Levels"] == {"live": "live", "video": "video",
-                                                   "robot": "robot"}
+    # BIDS: the sidecar is the data dictionary, one top-level entry per column
+    assert list(side)[:11] == HEADER_TOUCHES_NOW.split()
+    assert side["onset"]["Units"] == "s"
+    assert side["peak_force_n"]["Units"] == "N"
+    assert side["depth_mm"]["Units"] == "mm"
+    assert set(side["source"]["Levels"]) == {"live", "video", "robot"}
+    assert set(side["object"]["Levels"]) == {"0", "1", "2", "3", "4"}
+    assert side["object"]["Minimum"] == 0 and side["object"]["Maximum"] == 4
+    assert "Columns" not in side
 
 
 def test_touch_forces_round_trip_and_old_files_read_as_na(tmp_path):
     path = tmp_path / "run-a_task-fabric4afc_events.tsv"
-    pressed = TouchRecord("a", "a", 1, 0.0, 2.5, 1, "robot", force_n=4.25, peak_force_n=5.5,
-                          force_threshold_n=5.0, depth_mm=-0.125)
-    write_table(path, [pressed, TouchRecord("a", "a", 1, 2.5, 2.0, 2, "robot")], TOUCHES)
+    pressed = touch("a", "a", 1, 0.0, 2.5, 1, "robot", force_n=4.25, peak_force_n=5.5,
+                    force_threshold_n=5.0, depth_mm=-0.125)
+    write_table(path, [pressed, touch("a", "a", 1, 2.5, 2.0, 2, "robot")], TOUCHES)
     assert path.read_text().splitlines()[1].endswith("robot\t4.25\t5.5\t5.0\t-0.125")
     back = records_from_frame(read_table(path), TOUCHES)
     assert back[0] == pressed and back[1].force_n is None and back[1].depth_mm is None
@@ -223,7 +235,7 @@ def test_rounds_probabilities_must_sum_to_one(tmp_path):
 def test_writer_refuses_invalid_records_and_leaves_no_file(tmp_path):
     path = tmp_path / "x_events.tsv"
     with pytest.raises(RecordError, match="column 'object'"):
-        write_table(path, [TouchRecord("01", "01", 1, 0.0, 1.0, 7, "live")], TOUCHES)
+        write_table(path, [touch("01", "01", 1, 0.0, 1.0, 7, "live")], TOUCHES)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -232,3 +244,64 @@ def test_schema_is_chosen_from_the_name():
     assert schema_for_path("touches.tsv") is TOUCHES
     with pytest.raises(RecordError, match="cannot tell the record type"):
         schema_for_path("notes.tsv")
+
+
+UNITS = {"onset": "s", "duration": "s", "response_time": "s", "compute_s": "s",
+         "force_n": "N", "peak_force_n": "N", "force_threshold_n": "N", "depth_mm": "mm"}
+"""Every column with a unit, by hand from docs/architecture.md (SI symbols, as BIDS asks)."""
+
+
+@pytest.mark.parametrize("schema", [*SCHEMAS.values(), PARTICIPANTS, CLASSIFY],
+                         ids=lambda s: s.name)
+def test_every_column_is_described_from_the_schema(schema):
+    # the sidecar's data dictionary is made from the schema, so the two cannot drift:
+    # every column an entry, a unit where it has one, its levels where it is categorical
+    entries = {c.name: c.sidecar() for c in schema.columns}
+    assert list(entries) == schema.column_names
+    for name, entry in entries.items():
+        assert entry["Description"].strip(), name
+        assert entry.get("Units") == UNITS.get(name), name
+        column = schema.column(name)
+        if column.kind == "enum":
+            assert list(entry["Levels"]) == list(column.levels) and all(
+                entry["Levels"].values()), name
+        if "Levels" in entry and column.kind == "int":  # codes such as object 0-4
+            assert [int(k) for k in entry["Levels"]] == list(
+                range(int(column.minimum), int(column.maximum) + 1)), name
+
+
+def test_a_sidecar_holds_its_dictionary_at_the_top_level_and_its_own_keys(tmp_path):
+    path = tmp_path / "sub-01_ses-01_task-fabric4afc_beh.tsv"
+    write_table(path, [human_trial()], TRIALS, {"seed": 3}, {"Screening": {"passed": True}})
+    side = read_sidecar(path)
+    assert side["TaskName"] == "fabric4afc"  # the BIDS task, for the validator's summary
+    assert [k for k in side if k in TRIALS.column_names] == TRIALS.column_names
+    assert side["agent_kind"]["Levels"]["simulated"].startswith("a model-made participant")
+    assert sidecar_extras(side, TRIALS) == {"Screening": {"passed": True}}
+    # a sidecar of an earlier version: its dictionary under Columns, which is not kept
+    assert sidecar_extras({"Provenance": {}, "Columns": {"agent": {}}, "Responses": []},
+                          TRIALS) == {"Responses": []}
+    with pytest.raises(ValueError, match="would hide a column's description"):
+        write_table(path, [human_trial()], TRIALS, None, {"agent": {"Description": "x"}})
+    with pytest.raises(ValueError, match="events sidecar must hold an object"):
+        write_table(tmp_path / "x_events.tsv", [touch("a", "a", 1, 0.0, 1.0, 1, "robot")],
+                    TOUCHES, None, {"configuration": "DA"})
+
+
+def test_touches_in_the_old_column_order_read_as_in_the_new(tmp_path):
+    rows = [touch("01", "01", 1, 0.0, 1.5, 0, "live"),
+            touch("01", "01", 2, 0.25, 2.0, 3, "video")]
+    new = tmp_path / "new_events.tsv"
+    write_table(new, rows, TOUCHES)
+    assert new.read_text().splitlines()[1] == "0.0\t1.5\t01\t01\t1\t0\tlive\tn/a\tn/a\tn/a\tn/a"
+    old = tmp_path / "old" / "sub-01_ses-01_task-fabric4afc_events.tsv"
+    old.parent.mkdir()
+    old.write_text(HEADER_TOUCHES + "01\t01\t1\t0.0\t1.5\t0\tlive\n"
+                   "01\t01\t2\t0.25\t2.0\t3\tvideo\n")
+    pd.testing.assert_frame_equal(read_table(old), read_table(new))
+    assert records_from_frame(read_table(old), TOUCHES) == rows
+    # an order no version wrote is refused, naming the order to write
+    odd = HEADER_TOUCHES_NOW.replace("onset\tduration", "duration\tonset")
+    bad = write_touches(tmp_path, "1.5\t0.0\t01\t01\t1\t0\tlive\tn/a\tn/a\tn/a\tn/a\n", odd)
+    with pytest.raises(RecordError, match="columns must be in the order onset, duration, agent"):
+        read_table(bad)
