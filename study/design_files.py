@@ -7,7 +7,6 @@ leaves a partial output folder behind.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import pandas as pd
 
 from protocols import DESIGN, TartError, atomic_write_text, human_path, read_table, write_table
 from protocols.atomic import staged_directory
+from protocols.dataset import ensure_dataset
 from study.design import (
     OrderConstraints,
     balance_report,
@@ -111,7 +111,7 @@ def write_study_design(
 
     Layout (BIDS-style)::
 
-        out/dataset_description.json
+        out/dataset_description.json, README.md, .bidsignore (kept if there)
         out/task-fabric4afc_canonical_design.tsv (+ .json)
         out/sub-01/ses-01/beh/sub-01_ses-01_task-fabric4afc_design.tsv (+ .json)
         out/sub-01/ses-01/beh/sub-01_ses-01_task-fabric4afc_setup.html
@@ -132,11 +132,6 @@ def write_study_design(
 
     with staged_directory(out, merge=True) as staging:
         provenance = {"seed": seed, "protocol": protocol}
-        (staging / "dataset_description.json").write_text(json.dumps({
-            "Name": title or "Fabric 4AFC study design", "BIDSVersion": "1.9.0",
-            "DatasetType": "raw",
-            "GeneratedBy": [{"Name": "tart", "Description": "tart design"}],
-        }, indent=2) + "\n", encoding="utf-8")
         write_table(staging / CANONICAL_NAME, canonical, DESIGN, provenance,
                     {"Design": {"fabrics": list(dict.fromkeys(canonical["reference"])),
                                 "seed": seed, "repeats_per_reference": repeats_per_reference},
@@ -149,6 +144,9 @@ def write_study_design(
                 repeats_per_reference))
             sheet = path.with_name(path.name.replace("_design.tsv", "_setup.html"))
             atomic_write_text(sheet, setup_sheet_html(order, title=title or f"seed {seed}"))
+    # the folder's BIDS files (kept where they exist: a data folder's own, a lab's edits);
+    # its .bidsignore lists the design files, which BIDS has no name for
+    ensure_dataset(out, name=title or "Fabric 4AFC study design")
     return targets
 
 

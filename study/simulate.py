@@ -89,6 +89,7 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from protocols import TOUCHES, TRIALS, DesignError, TartError, human_path, write_table
+from protocols.dataset import ensure_dataset, register_participant
 from study.simulate_settings import SimulateSettings, SimulationModel
 
 __all__ = ["SimulateSettings", "SimulationModel", "layout_difficulty", "simulate_participant",
@@ -368,6 +369,7 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
                 raise
             raise DesignError(f"{similarity_source}: {exc}") from None
     out = Path(out)
+    ensure_dataset(out)
     written = []
     for index, label in enumerate(labels[:n]):
         agent = f"{prefix}{label}"
@@ -389,4 +391,5 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
         write_table(human_path(out, agent, session, "events"), touches, TOUCHES, info)
         written.append(write_table(human_path(out, agent, session, "beh"), done, TRIALS,
                                    info, description))
+        register_participant(out, agent, "simulated")
     return written

@@ -42,7 +42,9 @@ from protocols import (
     records_from_frame,
     write_table,
 )
+from protocols.dataset import ensure_dataset, register_participant
 from protocols.records import OBJECTS
+from protocols.tsv import sidecar_extras
 from study.coding.errors import CodingError
 from study.coding.events import CodedEvent
 from study.coding.mapping import VideoCodingMapping
@@ -289,8 +291,9 @@ def import_video_coding(
                           f"of trial {n} ({w0:.3f}-{w1:.3f} s)")
             continue
         start, stop = max(event.start, w0), min(event.stop, w1)
-        out.append(TouchRecord(participant, session, n, round(start - w0, 6),
-                               round(max(0.0, stop - start), 6), obj, "video"))
+        out.append(TouchRecord(onset=round(start - w0, 6),
+                               duration=round(max(0.0, stop - start), 6), agent=participant,
+                               session=session, trial=n, object=obj, source="video"))
         counts[n] += 1
     if not faults:
         for n in trial_numbers:
@@ -318,11 +321,15 @@ def import_video_coding(
                             "sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
                             "trials_from": mode, "offset": offset, "tolerance": tolerance}
     side = read_sidecar(paths["trials"])
-    description = {k: v for k, v in side.items() if k not in ("Provenance", "Columns")}
+    description = sidecar_extras(side, TRIALS)
     description["VideoCoding"] = {**info, "n_touches_from": "video"}
     earlier = {k: v for k, v in side.get("Provenance", {}).items()
                if k not in ("tool", "version", "command")}
     provenance = {**earlier, "video_coding": info}
+    ensure_dataset(data_root)
     write_table(paths["touches"], all_touches, TOUCHES, provenance)
     write_table(paths["trials"], new_trials, TRIALS, provenance, description)
+    kinds = set(new_trials["agent_kind"].astype(str))
+    if len(kinds) == 1 and kinds <= {"human", "simulated"}:
+        register_participant(data_root, participant, kinds.pop())
     return result

@@ -19,6 +19,10 @@ Files, under ``<data>/sub-<p>/ses-<s>/beh/``:
   screening, every confirmation and correction, and the aborted attempts;
 - ``..._events.tsv`` + ``.json`` the live-coded touches of confirmed trials;
 - ``..._setupsheet.txt`` (blinded mode) the layouts for the second person.
+
+The data folder is a BIDS dataset (:func:`protocols.dataset.ensure_dataset`, made
+before the session's first event) whose ``participants.tsv`` gets the participant's
+row with the session's first records.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from protocols import (
     write_table,
 )
 from protocols.atomic import fsync_dir
+from protocols.dataset import ensure_dataset, read_participants, register_participant
 from protocols.paths import check_label
 from study.session.machine import SessionMachine
 
@@ -142,7 +147,11 @@ class SessionRunner:
         self.session = check_label(session, "session")
         self.paths = session_paths(root, participant, session)
         self._wall = wall
+        self._registered: object = None  # the screening last written to participants.tsv
         log_path = self.paths["log"]
+        # the dataset files, and a participants.tsv the session can update, before any event
+        ensure_dataset(self.root)
+        read_participants(self.root)
         if resume:
             self._open_resume(design, blind)
         else:
@@ -290,6 +299,9 @@ class SessionRunner:
                                                              t.onset))
         write_table(self.paths["touches"], touches, TOUCHES, provenance)
         write_table(self.paths["trials"], trials, TRIALS, provenance, description)
+        if self._registered != ("written", m.screening):
+            register_participant(self.root, self.participant, "human")
+            self._registered = ("written", m.screening)
 
     def _imported_touches(self) -> list[TouchRecord]:
         path = self.paths["touches"]

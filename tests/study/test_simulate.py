@@ -53,7 +53,7 @@ def test_same_seed_same_records_other_seed_other_records(tmp_path, capsys):
                 for p in sorted(root.rglob("*.tsv"))}
 
     a, b, c = tsv(tmp_path / "a"), tsv(tmp_path / "b"), tsv(tmp_path / "c")
-    assert len(a) == 6 and a == b and a != c
+    assert len(a) == 3 * 2 + 1 and a == b and a != c  # trials and touches each, participants
     beh = next((tmp_path / "a").rglob("sub-sim01_ses-01_task-fabric4afc_beh.tsv"))
     table = read_table(beh, TRIALS)
     assert set(table["agent_kind"]) == {"simulated"} and len(table) == 32
@@ -63,7 +63,7 @@ def test_same_seed_same_records_other_seed_other_records(tmp_path, capsys):
     assert main(["simulate", "participants", "--design", str(design), "--n", "1",
                  "--seed", "5", "--out", str(tmp_path / "one")]) == 0
     one = tsv(tmp_path / "one")
-    assert all(one[k] == a[k] for k in one)
+    assert all(one[k] == a[k] for k in one if k != "participants.tsv")
     # refuses to overwrite without --force; too many participants for the design
     assert main(["simulate", "participants", "--design", str(design), "--n", "3",
                  "--seed", "5", "--out", str(tmp_path / "a")]) == 2
