@@ -19,7 +19,8 @@ Run:  PYTHONPATH=. python benchmarks/bench_gym_policy.py train [--minutes 12]
    seed 2, 24 touches) is played by ``tart robot run`` (``robot.execution.driver.run_protocol``)
    with ``strategies: [policy, variance, random, yoto]`` at budgets 9 and 15 on the
    same ``--trials`` random layouts (paired: every strategy meets the same trial seeds).
-   Records go to ``WORK/eval-<family>/robot/``, resumable (a rerun skips finished trials);
+   Records go to ``WORK/eval-<family>/derivatives/tart-robot/``, resumable (a rerun skips
+   finished trials);
    ``WORK`` is ``$TART_GYM_WORK`` or ``.tart-cache/gym-policy``.
 3. ``table``: accuracy per family, strategy and budget from those records
    (``benchmarks/results/gym-policy-accuracy.tsv``), with n per cell and the paired

@@ -396,7 +396,9 @@ def _classify_records(folder: Path) -> tuple[dict, list[dict[str, str]]]:
     experiment."""
     import json
 
-    record = folder / "robot" / "classify" / "fig2_classify.tsv"
+    record = folder / "derivatives" / "tart-robot" / "classify" / "fig2_classify.tsv"
+    if not record.exists():  # written by an earlier version of tart
+        record = folder / "robot" / "classify" / "fig2_classify.tsv"
     try:
         key = json.loads(record.with_suffix(".json").read_text(encoding="utf-8"))
         rows = read_tsv(record)

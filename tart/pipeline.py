@@ -11,7 +11,8 @@ is a wing's own public function; this module only strings them together::
     OUT/design/                 the study design (tart design) and the fabrics' similarity
     OUT/robot-demo.yaml         the robot protocol of the matched runs
     OUT/data/sub-sim*/          simulated participants' records
-    OUT/data/robot/<run>/       robot records, one run per strategy and participant
+    OUT/data/derivatives/tart-robot/sub-<run>/
+                                robot records, one run per strategy and participant
     OUT/report/                 the analysis (tart analyze)
 
 A rerun into the same folder rewrites the (seeded, identical) design and
@@ -158,7 +159,8 @@ def run_demo(args: argparse.Namespace) -> int:
     summary = run_protocol(protocol, out / "data", matched_to=out / "data",
                            progress=not args.no_progress, workers=max(1, args.workers))
     print(f"      {summary.trials_run} trial(s) run, {summary.trials_skipped} already done; "
-          f"{len(summary.runs)} runs under {out / 'data' / 'robot'}{_since(stage)}")
+          f"{len(summary.runs)} runs under {out / 'data' / 'derivatives' / 'tart-robot'}"
+          f"{_since(stage)}")
     print("[5/5] analysis")
     report = _analyze(out / "data", out / "report")
     elapsed = time.perf_counter() - start

@@ -137,7 +137,7 @@ def _classify_folder(root: Path, model: str, runs: int, **settings) -> Path:
                         "input_size": [96, 128], "seed": 0, "device": "cpu", **settings},
            "fabrics": ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"],
            "touches": "synthetic:wovens", "trunk": "tactile-v1", "imagenet_weights": None}
-    folder = root / model / "robot" / "classify"
+    folder = root / model / "derivatives" / "tart-robot" / "classify"
     folder.mkdir(parents=True)
     (folder / "fig2_classify.json").write_text(json.dumps(key), encoding="utf-8")
     lines = ["model\trun\tstep\tsplit\taccuracy"]

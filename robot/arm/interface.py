@@ -250,9 +250,9 @@ def mark_aborted(root: Any, run: str, trial: int, reason: str,
                  design_trial: int | None = None) -> Any:
     """Record that ``trial`` of ``run`` was aborted (the arm gave up), atomically.
 
-    Appends to ``root/robot/<run>/run-<run>_task-fabric4afc_aborted.json`` (a
-    list of aborts). The trial's records are not written, so a rerun of the
-    protocol starts again at this trial.
+    Appends to the run's ``..._aborted.json`` beside its records
+    (:func:`protocols.robot_path`; a list of aborts). The trial's records are not
+    written, so a rerun of the protocol starts again at this trial.
     """
     import datetime
     import json

@@ -173,7 +173,8 @@ def register_run_commands(robot_sub: argparse._SubParsersAction) -> None:
     run = robot_sub.add_parser(
         "run", help="run robot trials from a robot-run protocol (resumable)",
         description="Run the strategies of a robot-run protocol and write trials, touches "
-                    "and rounds records under OUT/robot/<run>/. A rerun skips finished trials.")
+                    "and rounds records under OUT/derivatives/tart-robot/sub-<run>/beh/. A rerun "
+                    "skips finished trials.")
     run.add_argument("protocol", metavar="PROTOCOL.yaml",
                      help="a robot-run protocol file, or the name of a shipped one "
                           "(e.g. robot-default)")
@@ -193,13 +194,14 @@ def register_run_commands(robot_sub: argparse._SubParsersAction) -> None:
 
 
 def run_robot(args: argparse.Namespace) -> int:
+    from protocols.paths import robot_derivative
     from robot.execution.driver import run_protocol
 
     summary = run_protocol(args.protocol, args.out, matched_to=args.matched_to,
                            overrides=args.overrides, progress=not args.no_progress,
                            workers=args.workers)
     print(f"robot: {summary.trials_run} trial(s) run, {summary.trials_skipped} already done, "
-          f"{len(summary.runs)} run(s) under {Path(args.out) / 'robot'}")
+          f"{len(summary.runs)} run(s) under {robot_derivative(args.out)}")
     if summary.raised_budgets:
         print(f"robot: {summary.raised_budgets} participant trial(s) had fewer than 5 touches; "
               "their robot budget was raised to 5 (recorded as raised_budgets in each run's "
@@ -325,7 +327,7 @@ def register_sweep(robot_sub: argparse._SubParsersAction) -> None:
         "sweep", help="run every cell of a robot-sweep file (Ray; resumable)",
         description="Validate every cell of a robot-sweep file, then run every trial of every "
                     "cell (as Ray tasks, or in this process with --workers 1) and write each "
-                    "cell's records under OUT/<cell label>/robot/<run>/. A rerun skips "
+                    "cell's records under OUT/<cell label>/derivatives/tart-robot/. A rerun skips "
                     "finished trials.")
     sweep.add_argument("sweep", metavar="SWEEP.yaml",
                        help="a robot-sweep file, or the name of a shipped one "
@@ -536,7 +538,8 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
                          "fabrics from 10 touches each",
         description="Train each model (every layer, no dropout) on train touches per fabric "
                     "and record training and validation accuracy every --eval-every steps, "
-                    "for --runs runs, into DATA_DIR/robot/classify/fig2_classify.tsv; "
+                    "for --runs runs, into "
+                    "DATA_DIR/derivatives/tart-robot/classify/fig2_classify.tsv; "
                     "tart analyze DATA_DIR draws the paper's two panels.")
     cls.add_argument("--out", required=True, metavar="DATA_DIR", help="data folder")
     cls.add_argument("--models", default=",".join(o["models"].default),
@@ -676,6 +679,8 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
 
     from protocols import TartError
     from protocols.atomic import atomic_write_text
+    from protocols.dataset import ensure_robot_derivative
+    from protocols.paths import LEGACY_ROBOT_DIR
     from robot.training.classify_experiment import run_classification
 
     settings, models = options.settings, list(options.models)
@@ -702,7 +707,11 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
     weights = str(options.imagenet_weights) if options.imagenet_weights is not None else None
     _load_weights_once(models, {"imagenet": weights, "trunk": options.trunk})
     rows, cols = settings.input_size
-    target = Path(options.out) / "robot" / "classify" / "fig2_classify.tsv"
+    legacy = Path(options.out) / LEGACY_ROBOT_DIR / "classify" / "fig2_classify.tsv"
+    if legacy.exists():  # begun by an earlier version: continued where it is
+        target = legacy
+    else:
+        target = ensure_robot_derivative(options.out) / "classify" / "fig2_classify.tsv"
     record = _earlier_classify_runs(target, _classify_key(args, settings, fabrics))
     done = set(zip(record["model"], record["run"].astype(int), strict=True))
     todo = sum((m, r) not in done for m in models for r in range(settings.runs))

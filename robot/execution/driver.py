@@ -6,8 +6,9 @@ call it. It runs every planned trial not yet on disk, writes each finished
 trial's records atomically before the next starts, and skips finished trials
 on a rerun (a killed run loses at most the trial in progress).
 
-Records go to ``OUT/robot/<run label>/`` (labels: :func:`robot.runs.plan.run_label`,
-e.g. ``variance09s0``, or ``variancem07s0`` matched to participant 07).
+Records go to ``OUT/derivatives/tart-robot/sub-<run label>/beh/`` (labels:
+:func:`robot.runs.plan.run_label`, e.g. ``variance09s0``, or ``variancem07s0`` matched
+to participant 07).
 
 Matched runs (``tart robot run PROTOCOL --matched-to DATA_DIR``): every
 participant trial under ``DATA_DIR`` gets a robot trial with the same layout
@@ -204,7 +205,7 @@ def execute_plan(plan: RunPlan, settings: LearnerSettings, sensor: Sensor, out: 
     sensor
         The tactile data source.
     out
-        Data folder; records go to ``out/robot/<run>/``.
+        Data folder; records go to its robot derivative (:func:`protocols.robot_path`).
     provenance
         Merged into every sidecar (protocol, configuration, settings).
     arm
@@ -295,7 +296,7 @@ def run_protocol(protocol: str | Path, out: str | Path, *, matched_to: str | Pat
     protocol
         Path of a ``robot-run`` YAML file, or the name of a shipped one.
     out
-        Data folder; records go to ``out/robot/<run>/``.
+        Data folder; records go to its robot derivative (:func:`protocols.robot_path`).
     matched_to
         A data folder with participant trial records: run every participant
         trial with the same layout and its touch budget instead of the

@@ -12,7 +12,7 @@ command line. So one cell of a sweep gives the same records as::
 
     tart robot run BASE.yaml --out OUT/<label> --set name=... --set label=... --set ...
 
-(timing columns aside), and its records go to ``OUT/<label>/robot/<run>/``.
+(timing columns aside), and its records go to ``OUT/<label>/derivatives/tart-robot/``.
 
 Every cell is validated, and planned, before any trial starts: an unknown
 field, an empty grid, a value the protocol refuses or a missing weights file
@@ -369,7 +369,7 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int | None = None,
     path
         The ``robot-sweep`` file (or a shipped one's name).
     out
-        Data folder: cell ``<label>``'s records go to ``out/<label>/robot/<run>/``.
+        Data folder: cell ``<label>``'s records go to ``out/<label>/derivatives/tart-robot/``.
     workers
         ``1``: run in this process, without Ray. Otherwise trials run as Ray
         tasks: on a local Ray with this many CPUs (default: all), or, with

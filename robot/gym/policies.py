@@ -139,7 +139,7 @@ def play_run(env: gym.Env, policy: StrategyPolicy | ModelPolicy, *, label: str, 
 
     Every layout (or those of ``trials``) is one episode with ``tart robot run``'s seeds
     for it (``options={"trial": t, "repetition": repetition}``), at the environment's
-    budget (a fixed one), and committed to ``out/robot/<label>/`` as the run writes it.
+    budget (a fixed one), and committed to ``out``'s robot derivative as the run writes it.
 
     Parameters
     ----------

@@ -7,7 +7,8 @@ and whether its budget was raised. :func:`robot.execution.driver.execute_plan` r
 the hardware dry run (:func:`robot.cli.hardware.dry_run`) checks the poses of
 the same plan; ``tart demo`` plans and executes the same way.
 
-A *run* is one records folder ``OUT/robot/<label>/``: one strategy at one
+A *run* is one robot agent, ``sub-<label>`` of ``OUT/derivatives/tart-robot/``: one
+strategy at one
 budget (or, matched, at the budgets of one participant's trials), one
 repetition. Its label is :func:`run_label`.
 

@@ -42,6 +42,8 @@ from protocols import (
     robot_path,
     write_table,
 )
+from protocols.dataset import ensure_dataset, ensure_robot_derivative
+from protocols.paths import robot_derivative
 from robot.arm.interface import Arm
 from robot.core.budget import INITIAL_TOUCHES, check_budgets
 from robot.core.seeds import TrialSeeds
@@ -206,7 +208,10 @@ class RunRecords:
     Parameters
     ----------
     root
-        Data folder; files go to ``root/robot/<run>/run-<run>_task-fabric4afc_<suffix>.tsv``.
+        Data folder; files go to its robot derivative,
+        ``root/derivatives/tart-robot/sub-<run>/beh/sub-<run>_task-fabric4afc_<suffix>.tsv``
+        (a run begun by an earlier version in ``root/robot/<run>/`` continues there:
+        :func:`protocols.robot_path`), which the first commit makes a BIDS dataset.
     run
         The run label (letters and digits), also the agent and session label.
     provenance
@@ -230,6 +235,7 @@ class RunRecords:
         self.rounds: list[RoundRecord] = []
         self.trajectories: dict[int, str] = {}
         self.raised: set[int] = set()
+        self._dataset_made = False
         if self.paths["trials"].exists():
             self.trials = records_from_frame(read_table(self.paths["trials"], TRIALS), TRIALS)
             sidecar = read_sidecar(self.paths["trials"]).get("Provenance", {})
@@ -272,6 +278,12 @@ class RunRecords:
                       "trajectories": {str(t): self.trajectories[t]
                                        for t in sorted(self.trajectories)},
                       "raised_budgets": sorted(self.raised)}
+        if not self._dataset_made:
+            if self.paths["trials"].is_relative_to(robot_derivative(self.root)):
+                ensure_robot_derivative(self.root)
+            else:  # the layout of earlier versions, which the raw dataset's .bidsignore lists
+                ensure_dataset(self.root)
+            self._dataset_made = True
         write_table(self.paths["rounds"], self.rounds, ROUNDS, provenance)
         write_table(self.paths["touches"], self.touches, TOUCHES, provenance)
         write_table(self.paths["trials"], self.trials, TRIALS, provenance)

@@ -280,7 +280,7 @@ class ClassifyOptions(_Model):
     ----------
     out : Path
         The data folder (not a file); the record goes to
-        ``out/robot/classify/fig2_classify.tsv``.
+        ``out/derivatives/tart-robot/classify/fig2_classify.tsv``.
     models : tuple of str
         Models of the registry offered to the experiment, each once (a comma-separated
         string is split).

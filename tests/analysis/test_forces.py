@@ -45,7 +45,7 @@ def test_analyze_writes_the_press_force_table(small_records, tmp_path):
     data = tmp_path / "data"
     shutil.copytree(small_records, data)
     path = sorted(Path(data).rglob("*_events.tsv"))
-    robot = next(p for p in path if "robot" in p.parts)
+    robot = next(p for p in path if "derivatives" in p.parts)
     rows = records_from_frame(read_table(robot), TOUCHES)
     run = rows[0].session
     pressed = [dataclasses.replace(r, force_n=3.0 + k, peak_force_n=4.0 + k,

@@ -56,7 +56,7 @@ def test_configuration_from_sidecar_and_provenance(tmp_path, small_records):
     # a sidecar that names its configuration inside Provenance counts too; none -> "default"
     root = tmp_path / "d"
     paths = write_synthetic_records(root, participants=1, seeds=0, strategies=("random",))
-    beh = next(p for p in paths if p.name.endswith("_beh.tsv") and "robot" in p.parts)
+    beh = next(p for p in paths if p.name.endswith("_beh.tsv") and "derivatives" in p.parts)
     side = beh.with_suffix(".json")
     meta = json.loads(side.read_text())
     meta.pop("configuration")

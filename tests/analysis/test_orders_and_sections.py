@@ -105,7 +105,7 @@ def test_a_malformed_strategy_order_is_refused_naming_the_sidecar(tmp_path):
 
 def test_classify_record_is_read_through_its_protocols_schema(tmp_path, capsys):
     data = tmp_path / "data"
-    target = data / "robot" / "classify" / "fig2_classify.tsv"
+    target = data / "derivatives" / "tart-robot" / "classify" / "fig2_classify.tsv"
     target.parent.mkdir(parents=True)
     lines = CLASSIFY.read_text(encoding="utf-8").splitlines()
     lines[2] = lines[2].replace("0.375", "1.5")  # an accuracy of 150 %, data row 2
@@ -120,8 +120,8 @@ def test_classify_record_is_read_through_its_protocols_schema(tmp_path, capsys):
 
 def test_a_new_model_is_drawn_in_the_records_order(tmp_path):
     data = tmp_path / "data"
-    (data / "robot" / "classify").mkdir(parents=True)
-    shutil.copy(CLASSIFY, data / "robot" / "classify")
+    (data / "derivatives" / "tart-robot" / "classify").mkdir(parents=True)
+    shutil.copy(CLASSIFY, data / "derivatives" / "tart-robot" / "classify")
     found = items(build_report(data))
     final = found["Table", "classify_final"].data
     assert sorted(final["model"]) == ["inception-s", "toy-net"]  # a model no list names

@@ -132,7 +132,7 @@ def test_refuses_to_replace_a_folder_that_is_not_a_report(small_records, tmp_pat
 def test_bad_configuration_in_sidecar(small_records, tmp_path, capsys):
     data = tmp_path / "data"
     shutil.copytree(small_records, data)
-    beh = next((data / "robot").rglob("*_beh.tsv"))
+    beh = next((data / "derivatives" / "tart-robot").rglob("*_beh.tsv"))
     side = beh.with_suffix(".json")
     meta = json.loads(side.read_text())
     meta["configuration"] = {"dropout": 0.5}
@@ -154,14 +154,14 @@ def test_duplicate_trial_across_files(small_records, tmp_path, capsys):
 
 def test_partial_inputs_are_left_out_with_a_note(small_records, tmp_path):
     humans_only = tmp_path / "humans"
-    shutil.copytree(small_records, humans_only, ignore=shutil.ignore_patterns("robot"))
+    shutil.copytree(small_records, humans_only, ignore=shutil.ignore_patterns("derivatives"))
     report = build_report(humans_only)
     assert any("No robot trials" in n for n in report.notes)
     names = {i.name for s in report.sections for i in s.items}
     assert "table2_accuracy" in names and "table1_configurations" not in names
 
     robots_only = tmp_path / "robots"
-    shutil.copytree(Path(small_records) / "robot", robots_only / "robot")
+    shutil.copytree(Path(small_records) / "derivatives", robots_only / "derivatives")
     report = build_report(robots_only)
     assert any("No participant trials" in n for n in report.notes)
     names = {i.name for s in report.sections for i in s.items}
@@ -169,7 +169,7 @@ def test_partial_inputs_are_left_out_with_a_note(small_records, tmp_path):
 
     # a session cut short: touches of a trial that has no completed trial record
     cut = tmp_path / "cut"
-    shutil.copytree(small_records, cut, ignore=shutil.ignore_patterns("robot"))
+    shutil.copytree(small_records, cut, ignore=shutil.ignore_patterns("derivatives"))
     beh = next(cut.rglob("sub-02_ses-01_task-fabric4afc_beh.tsv"))
     lines = beh.read_text().splitlines()
     beh.write_text("\n".join(lines[:-1]) + "\n")
@@ -191,7 +191,7 @@ def test_unanswered_trials_and_runs_without_design_trials(small_records, tmp_pat
     cells[names.index("correct")] = "0"
     rows[0] = "\t".join(cells)
     beh.write_text("\n".join([header, *rows]) + "\n")
-    run = next(p for p in (data / "robot").rglob("*_beh.tsv") if "noDAs0" in p.name)
+    run = next(p for p in (data / "derivatives").rglob("*_beh.tsv") if "noDAs0" in p.name)
     header, *rows = run.read_text().splitlines()
     column = header.split("\t").index("design_trial")
     rows = ["\t".join(c if i != column else "n/a" for i, c in enumerate(r.split("\t")))

@@ -90,6 +90,11 @@ def _write_lab(folder, touches: int = 5) -> None:
             Image.fromarray(image).save(folder / fabric / f"{s:03d}.png")
 
 
+def classify_record(data):
+    """Where ``tart robot classify --out DATA`` writes its record: the robot derivative."""
+    return data / "derivatives" / "tart-robot" / "classify" / "fig2_classify.tsv"
+
+
 SMALL = ["--train", "2", "--val", "3", "--steps", "4", "--eval-every", "2",
          "--input-size", "48x64", "--threads", "1", "--no-progress", "--models", "inception-s"]
 
@@ -112,7 +117,7 @@ def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "3 fabrics, 2 training and 3 validation touches each" in out and "inception-s" in out
-    record = pd.read_csv(data / "robot" / "classify" / "fig2_classify.tsv", sep="\t")
+    record = pd.read_csv(classify_record(data), sep="\t")
     assert len(record) == 2 * 3 * 2  # runs x evaluations (steps 0, 2, 4) x splits
     assert main(["analyze", str(data), "--out", str(tmp_path / "report")]) == 0
     report = (tmp_path / "report" / "report.html").read_text()
@@ -131,7 +136,7 @@ def test_a_folder_with_only_the_supervised_experiment_gets_its_report(tmp_path):
                  "--runs", "2", *SMALL]) == 0
     assert main(["analyze", str(data), "--out", str(tmp_path / "report")]) == 0
     final = pd.read_csv(tmp_path / "report" / "tables" / "classify_final.csv")
-    record = pd.read_csv(data / "robot" / "classify" / "fig2_classify.tsv", sep="\t")
+    record = pd.read_csv(classify_record(data), sep="\t")
     last = record[(record["step"] == 4) & (record["split"] == "val")]["accuracy"]
     assert final["runs"].tolist() == [2] and final["val_mean"].iloc[0] == pytest.approx(last.mean())
     assert (tmp_path / "report" / "figures" / "classify_curves.png").stat().st_size > 0
@@ -144,8 +149,7 @@ def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsy
     _write_lab(tmp_path / "lab")
     base = ["robot", "classify", "--replay", str(tmp_path / "lab"), "--runs", "3", *SMALL]
     assert main([*base, "--out", str(tmp_path / "whole")]) == 0
-    whole = pd.read_csv(tmp_path / "whole" / "robot" / "classify" / "fig2_classify.tsv",
-                        sep="\t")
+    whole = pd.read_csv(classify_record(tmp_path / "whole"), sep="\t")
 
     # the third run dies: the two finished runs are on disk
     real, calls = robot.training.classify_experiment.train_classifier, []
@@ -157,7 +161,7 @@ def test_classify_keeps_finished_runs_and_resumes_them_unchanged(tmp_path, capsy
         return real(*a, **k)
 
     monkeypatch.setattr(robot.training.classify_experiment, "train_classifier", dies_on_third)
-    target = tmp_path / "cut" / "robot" / "classify" / "fig2_classify.tsv"
+    target = classify_record(tmp_path / "cut")
     assert main([*base, "--out", str(tmp_path / "cut")]) == 130  # Ctrl-C, as tart reports it
     assert sorted(pd.read_csv(target, sep="\t")["run"].unique()) == [0, 1]
     monkeypatch.setattr(robot.training.classify_experiment, "train_classifier", real)

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from pydantic import Field
 
-from protocols import ProtocolError, read_table
+from protocols import ProtocolError, read_table, robot_path
+from protocols.paths import robot_derivative
 from protocols.records import TOUCHES, TRIALS
 from robot.arm.interface import ARMS, Arm, ArmSettings, arm_kinds, register_arm
 from robot.execution.driver import run_protocol
@@ -160,13 +161,13 @@ def test_a_protocol_runs_a_trial_with_a_toy_sensor_arm_and_strategy(toys, tmp_pa
     assert isinstance(spec.arm, LiftingSettings) and spec.arm.lift_s == 0.25
     assert spec.strategies[1].params == {"start": 3}
     run_protocol(path, tmp_path / "out", overrides=TINY_SET, progress=False)
-    runs = sorted(p.name for p in (tmp_path / "out" / "robot").iterdir())
+    runs = sorted(p.name.removeprefix("sub-")
+                  for p in robot_derivative(tmp_path / "out").glob("sub-*"))
     cycle = spec.strategies[1].label  # "cycle" + "p" + 6 hex digits: start is not the default
     assert runs == sorted(["variance07s2", f"{cycle}07s2"]) and cycle.startswith("cyclep")
-    folder = tmp_path / "out" / "robot" / f"{cycle}07s2"
-    trials = read_table(folder / f"run-{cycle}07s2_task-fabric4afc_beh.tsv", TRIALS)
+    trials = read_table(robot_path(tmp_path / "out", f"{cycle}07s2", "beh"), TRIALS)
     assert trials["strategy"].tolist() == ["cycle"]  # the records name the strategy
-    touches = read_table(folder / f"run-{cycle}07s2_task-fabric4afc_events.tsv", TOUCHES)
+    touches = read_table(robot_path(tmp_path / "out", f"{cycle}07s2", "events"), TOUCHES)
     # the initial 0-4, then the cycle from 3: 3, 4
     assert touches["object"].tolist() == [0, 1, 2, 3, 4, 3, 4]
     # every touch: the sensor's 0.5 s plus the arm's 0.25 s lift; onsets add up

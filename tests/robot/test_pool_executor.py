@@ -12,7 +12,7 @@ from tests.robot.test_run_protocol import TINY_SET, replay_dataset
 def tables(root):
     """Every TSV under ``root``, less the decision-latency column no two runs share."""
     out = {}
-    for path in sorted((root / "robot").rglob("*.tsv")):
+    for path in sorted((root / "derivatives" / "tart-robot").rglob("*.tsv")):
         frame = pd.read_csv(path, sep="\t", dtype=str, keep_default_na=False)
         out[path.relative_to(root).as_posix()] = frame.drop(columns=["compute_s"],
                                                             errors="ignore")

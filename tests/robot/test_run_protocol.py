@@ -74,7 +74,7 @@ TINY_SET = ["model.input_size=[48, 64]", "model.rotations=2", "model.reference_c
 
 
 def test_set_overrides_are_validated_like_the_file_and_recorded(tmp_path, capsys):
-    from protocols import read_sidecar
+    from protocols import read_sidecar, robot_path
 
     replay_dataset(tmp_path / "ds")
     path = tmp_path / "run.yaml"
@@ -83,7 +83,7 @@ def test_set_overrides_are_validated_like_the_file_and_recorded(tmp_path, capsys
     sets = [a for s in [*TINY_SET, "model.dropout=0.15"] for a in ("--set", s)]
     assert main(["robot", "run", str(path), "--out", str(tmp_path / "out"), "--no-progress",
                  *sets]) == 0
-    trials = tmp_path / "out" / "robot" / "random06s0" / "run-random06s0_task-fabric4afc_beh.tsv"
+    trials = robot_path(tmp_path / "out", "random06s0", "beh")
     provenance = read_sidecar(trials)["Provenance"]
     assert provenance["model"]["dropout"] == 0.15
     assert "model.dropout=0.15" in provenance["overrides"]
@@ -195,7 +195,7 @@ def test_blocks_are_validated_by_the_registry_of_their_kind(tmp_path, lines, mes
 
 
 def test_strategy_parameters_change_the_label_and_are_recorded(tmp_path):
-    from protocols import read_sidecar
+    from protocols import read_sidecar, robot_path
     from robot.execution.driver import run_protocol
     from robot.runs.plan import plan_protocol
 
@@ -215,7 +215,7 @@ def test_strategy_parameters_change_the_label_and_are_recorded(tmp_path):
     assert sorted(plan.runs) == sorted(["toptwo06s0", f"{tuned}06s0"])
     run_protocol(path, tmp_path / "out", overrides=TINY_SET, progress=False)
     for label, params in (("toptwo06s0", None), (f"{tuned}06s0", {"beta": 0.9})):
-        trials = tmp_path / "out" / "robot" / label / f"run-{label}_task-fabric4afc_beh.tsv"
+        trials = robot_path(tmp_path / "out", label, "beh")
         provenance = read_sidecar(trials)["Provenance"]
         assert provenance["strategy"] == "toptwo"
         assert provenance.get("strategy_params") == params

@@ -81,9 +81,10 @@ def in_process(sweep_file, tmp_path_factory) -> tuple[dict, dict]:
     with environment(TART_CACHE_DIR=str(out / "cache")):
         run_sweep(sweep_file, out / "records", workers=1, progress=False)
     records = record_files(out / "records")
-    # 2 cells x 3 tables x (tsv, json); 2 layouts x 5 initial touches shared by the cells
-    # (paired), plus one round each: 10 to 14 distinct touches
-    assert len(records) == 12
+    # 2 cells x (3 tables x (tsv, json), and the dataset_description.json of the cell's data
+    # folder and of its robot derivative); 2 layouts x 5 initial touches shared by the
+    # cells (paired), plus one round each: 10 to 14 distinct touches
+    assert len(records) == 2 * (3 * 2 + 2)
     images = cache_images(out / "cache")
     assert 10 <= len(images) <= 14
     return records, images
@@ -162,7 +163,8 @@ def test_tart_demo_in_worker_processes_writes_the_records_of_one_worker(tmp_path
         "  epochs_per_round: 1\n"))
     alone = _demo(tmp_path, 1)
     # one robot run per strategy (variance, random, yoto), 3 tables each
-    assert sum(key.startswith("robot/") and key.endswith(".tsv") for key in alone) == 3 * 3
+    assert sum(key.startswith("derivatives/tart-robot/sub-") and key.endswith(".tsv")
+               for key in alone) == 3 * 3
     assert _demo(tmp_path, 2) == alone
     assert cache_images(tmp_path / "cache-2") == cache_images(tmp_path / "cache-1")
 

@@ -181,10 +181,12 @@ def test_in_process_sweep_equals_the_cells_run_alone_and_resumes(folder, monkeyp
         run_protocol(folder / "base.yaml", folder / "alone" / cell.label,
                      overrides=cell.overrides, progress=False)
     alone, swept = record_files(folder / "alone"), record_files(folder / "sweep")
-    # 2 cells x 2 strategies x (trials, touches, rounds) x (tsv + json)
-    assert len(swept) == 2 * 2 * 3 * 2
+    # 2 cells x (2 strategies x (trials, touches, rounds) x (tsv + json), and the
+    # dataset_description.json of the cell's data folder and of its robot derivative)
+    assert len(swept) == 2 * (2 * 3 * 2 + 2)
     assert swept == alone
-    sidecar = swept["noda/robot/nodavariance07s3/run-nodavariance07s3_task-fabric4afc_beh.json"]
+    sidecar = swept["noda/derivatives/tart-robot/sub-nodavariance07s3/beh/"
+                    "sub-nodavariance07s3_task-fabric4afc_beh.json"]
     assert sidecar["Provenance"]["configuration"] == "No DA"
     assert sorted(trial_keys(folder / "sweep")) == sorted(set(trial_keys(folder / "sweep")))
     again = run_sweep(path, folder / "sweep", workers=1, progress=False)

@@ -9,7 +9,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from protocols import ROUNDS, TOUCHES, TRIALS, human_path, read_sidecar, read_table, write_table
+from protocols import (
+    ROUNDS,
+    TOUCHES,
+    TRIALS,
+    human_path,
+    read_sidecar,
+    read_table,
+    robot_path,
+    write_table,
+)
 from robot.arm.interface import NoArm
 from robot.core.seeds import trial_seeds
 from robot.execution.driver import execute_plan
@@ -112,7 +121,7 @@ def test_a_killed_run_resumes_and_loses_only_the_trial_in_progress(tmp_path):
     # each trial has 6 touches; the sensor dies in the 2nd touch of trial 3
     with pytest.raises(KeyboardInterrupt):
         execute(groups(tmp_path), TINY, GratingSensor(fail_after=14), tmp_path, progress=False)
-    path = tmp_path / "robot" / "random06s0" / "run-random06s0_task-fabric4afc_beh.tsv"
+    path = robot_path(tmp_path, "random06s0", "beh")
     assert read_table(path, TRIALS)["trial"].tolist() == [1, 2]
     summary = execute(groups(tmp_path), TINY, GratingSensor(), tmp_path, progress=False)
     assert (summary.trials_run, summary.trials_skipped) == (1, 2)
@@ -120,7 +129,7 @@ def test_a_killed_run_resumes_and_loses_only_the_trial_in_progress(tmp_path):
     # same result as an uninterrupted run
     fresh = tmp_path / "fresh"
     execute(groups(fresh), TINY, GratingSensor(), fresh, progress=False)
-    expected = read_table(fresh / "robot" / "random06s0" / path.name, TRIALS)
+    expected = read_table(robot_path(fresh, "random06s0", "beh"), TRIALS)
     assert resumed["response"].tolist() == expected["response"].tolist()
     assert resumed["trial"].tolist() == [1, 2, 3]
     again = execute(groups(tmp_path), TINY, GratingSensor(), tmp_path, progress=False)
@@ -147,16 +156,14 @@ def test_matched_budgets_copy_the_human_touches_and_raise_those_under_five(tmp_p
     summary = execute(found, TINY, GratingSensor(), tmp_path / "out", progress=False)
     assert sorted(summary.runs) == ["entropym07s0", "yotom07s0"]
     assert summary.raised_budgets == 1
-    folder = tmp_path / "out" / "robot" / "entropym07s0"
-    path = folder / "run-entropym07s0_task-fabric4afc_beh.tsv"
+    path = robot_path(tmp_path / "out", "entropym07s0", "beh")
     table = read_table(path, TRIALS)
     assert table["n_touches"].tolist() == [5, 7, 5]
     assert table["design_trial"].tolist() == [11, 12, 13]
     assert set(table["matched_to"]) == {"07"}
     # the raise is on disk, not only printed: trial 1 (3 touches) in the sidecar
     assert read_sidecar(path)["Provenance"]["raised_budgets"] == [1]
-    yoto_dir = tmp_path / "out" / "robot" / "yotom07s0"
-    yoto = read_table(yoto_dir / "run-yotom07s0_task-fabric4afc_beh.tsv", TRIALS)
+    yoto = read_table(robot_path(tmp_path / "out", "yotom07s0", "beh"), TRIALS)
     assert yoto["n_touches"].tolist() == [5, 5, 5]
 
 
@@ -180,7 +187,7 @@ def two_participants(tmp_path):
 
 
 def rounds_of(out, label):
-    path = out / "robot" / label / f"run-{label}_task-fabric4afc_rounds.tsv"
+    path = robot_path(out, label, "rounds")
     return read_table(path, ROUNDS).drop(columns=["agent", "compute_s"])
 
 
@@ -215,7 +222,7 @@ def test_matched_runs_of_two_participants_are_independent_and_reproducible(tmp_p
     assert first.equals(again)
     # the sidecars name two distinct trajectories per trial
     def ids(label):
-        path = tmp_path / "a" / "robot" / label / f"run-{label}_task-fabric4afc_beh.tsv"
+        path = robot_path(tmp_path / "a", label, "beh")
         return read_sidecar(path)["Provenance"]["trajectories"]
     assert set(ids("variancem07s0").values()).isdisjoint(ids("variancem08s0").values())
 
@@ -237,10 +244,10 @@ def test_a_matched_robot_that_retouches_the_reference_spends_the_humans_touch_co
                             strategies=[{"name": "eig", "reference": "choose"}])
     found = plan_matched(spec, tmp_path / "data")
     execute(found, TINY, GratingSensor(), tmp_path / "out", progress=False)
-    (folder,) = (tmp_path / "out" / "robot").iterdir()
-    label = folder.name
-    trials = read_table(folder / f"run-{label}_task-fabric4afc_beh.tsv", TRIALS)
-    touches = read_table(folder / f"run-{label}_task-fabric4afc_events.tsv", TOUCHES)
+    (folder,) = (tmp_path / "out" / "derivatives" / "tart-robot").glob("sub-*")
+    label = folder.name.removeprefix("sub-")
+    trials = read_table(robot_path(tmp_path / "out", label, "beh"), TRIALS)
+    touches = read_table(robot_path(tmp_path / "out", label, "events"), TOUCHES)
     assert trials["n_touches"].tolist() == [7, 12, 9]
     assert touches.groupby("trial").size().tolist() == [7, 12, 9]
     # the initial phase touches the reference once; later reference touches are choices

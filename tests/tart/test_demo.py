@@ -18,12 +18,12 @@ def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monk
     out = tmp_path / "demo"
     args = ["demo", "--out", str(out), "--participants", "2", "--trials", "2", "--no-progress"]
     assert main(args) == 0
-    runs = sorted(p.name for p in (out / "data" / "robot").iterdir())
-    assert runs == sorted(f"{s}msim{p}s7" for s in ("variance", "random", "yoto")
+    runs = sorted(p.name for p in (out / "data" / "derivatives" / "tart-robot").glob("sub-*"))
+    assert runs == sorted(f"sub-{s}msim{p}s7" for s in ("variance", "random", "yoto")
                           for p in ("01", "02"))
     people = read_table(next(out.rglob("sub-sim01_ses-01_task-fabric4afc_beh.tsv")), TRIALS)
     assert set(people["agent_kind"]) == {"simulated"} and len(people) == 2
-    robot = read_table(next(out.rglob("run-variancemsim01s7_task-fabric4afc_beh.tsv")), TRIALS)
+    robot = read_table(next(out.rglob("sub-variancemsim01s7_task-fabric4afc_beh.tsv")), TRIALS)
     # matched: the participant's layouts and touch budgets
     assert robot["matched_to"].tolist() == ["sim01", "sim01"]
     assert robot["n_touches"].tolist() == people["n_touches"].clip(lower=5).tolist()
