@@ -23,7 +23,7 @@ def build_parser() -> argparse.ArgumentParser:
     from analysis import cli as analysis_cli
     from robot.cli import commands as robot_cli
     from study import cli as study_cli
-    from tart import pipeline
+    from tart import pipeline, records
 
     parser = argparse.ArgumentParser(
         prog="tart",
@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"tart {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (study_cli, robot_cli, analysis_cli, pipeline):
+    for module in (study_cli, robot_cli, analysis_cli, pipeline, records):
         module.register(subparsers)
     return parser
 
