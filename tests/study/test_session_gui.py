@@ -33,6 +33,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -42,6 +43,7 @@ if not (shutil.which("Xvfb") and shutil.which("xdotool")):
     pytest.skip("needs Xvfb and xdotool", allow_module_level=True)
 
 from protocols import DESIGN, DesignRow, read_sidecar, read_table, write_table
+from tests.bids_validator import MISSING, describe, find_validator, issue_summary, validate
 
 pytestmark = [pytest.mark.gui, pytest.mark.slow]
 
@@ -216,6 +218,16 @@ def test_session_with_correction_killed_mid_trial_then_resumed(display, tmp_path
     # the resumed session's first setup screen says that trial 3 is a rerun
     assert any(p.stem.endswith("-setup-rerun") for p in (shots / "resumed").glob("*.png"))
     assert not any(p.stem.endswith("-setup-rerun") for p in (shots / "first").glob("*.png"))
+    # the session's data folder is a BIDS dataset the validator accepts (.ci/run installs it)
+    assert (data / "participants.tsv").read_text().splitlines()[1] == "sub-01\thuman\tpassed"
+    validator = find_validator()
+    if validator is None:
+        warnings.warn(MISSING, stacklevel=1)
+    else:
+        report = validate(data, validator)
+        found = issue_summary(report)
+        assert found["errors"] == {}, describe(report)
+        assert "CUSTOM_COLUMN_WITHOUT_DESCRIPTION" not in found["warnings"], describe(report)
 
 
 SLACK = 0.001  # X server times are whole milliseconds, truncated
