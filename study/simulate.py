@@ -89,7 +89,7 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from protocols import TOUCHES, TRIALS, DesignError, TartError, human_path, write_table
-from protocols.dataset import ensure_dataset, register_participant
+from protocols.dataset import ensure_dataset, read_participants, register_participant
 from study.simulate_settings import SimulateSettings, SimulationModel
 
 __all__ = ["SimulateSettings", "SimulationModel", "layout_difficulty", "simulate_participant",
@@ -370,6 +370,7 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
             raise DesignError(f"{similarity_source}: {exc}") from None
     out = Path(out)
     ensure_dataset(out)
+    read_participants(out)  # one it could not update stops it before any record is written
     written = []
     for index, label in enumerate(labels[:n]):
         agent = f"{prefix}{label}"

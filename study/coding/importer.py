@@ -42,7 +42,7 @@ from protocols import (
     records_from_frame,
     write_table,
 )
-from protocols.dataset import ensure_dataset, register_participant
+from protocols.dataset import ensure_dataset, read_participants, register_participant
 from protocols.records import OBJECTS
 from protocols.tsv import sidecar_extras
 from study.coding.errors import CodingError
@@ -327,6 +327,7 @@ def import_video_coding(
                if k not in ("tool", "version", "command")}
     provenance = {**earlier, "video_coding": info}
     ensure_dataset(data_root)
+    read_participants(data_root)  # one it could not update stops the import before writing
     write_table(paths["touches"], all_touches, TOUCHES, provenance)
     write_table(paths["trials"], new_trials, TRIALS, provenance, description)
     kinds = set(new_trials["agent_kind"].astype(str))

@@ -15,7 +15,7 @@ import json
 
 import pytest
 
-from protocols import read_sidecar, read_table
+from protocols import DESIGN, DesignRow, RecordError, read_sidecar, read_table, write_table
 from study.coding import import_video_coding
 from study.design_files import write_study_design
 from study.session import SessionRunner
@@ -99,3 +99,22 @@ def test_the_bids_validator_accepts_the_session_folder(data):
     assert set(found["warnings"]) <= {"NO_AUTHORS"}, describe(report)
     assert report["summary"]["subjects"] == ["01", "02"]
     assert report["summary"]["tasks"] == ["fabric4afc"]
+
+
+def test_a_participants_file_the_suite_cannot_update_stops_before_any_record(tmp_path, capsys):
+    from tart.cli import main
+
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "participants.tsv").write_text("subject\tage\n01\t30\n")  # no participant_id
+    design = write_table(tmp_path / "design.tsv",
+                         [DesignRow("01", 1, 1, "F1", "F2", "F1", "F3", "F4", 2)], DESIGN)
+    with pytest.raises(RecordError, match=r"participants.tsv: row 1: no participant_id"):
+        SessionRunner(data, "01", "01", design, screening_required=False)
+    assert not (data / "sub-01").exists()
+    write_study_design(fabrics=["F01", "F02", "F03", "F04", "F05"], participants=1, seed=3,
+                       out=tmp_path / "design")
+    assert main(["simulate", "participants", "--design", str(tmp_path / "design"), "--n", "1",
+                 "--out", str(data)]) == 2
+    assert "participants.tsv: row 1: no participant_id column" in capsys.readouterr().err
+    assert not list(data.glob("sub-*"))
