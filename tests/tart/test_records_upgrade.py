@@ -124,3 +124,30 @@ def test_the_upgraded_folder_is_valid_bids(old):
         found = issue_summary(report)
         assert not found["errors"], describe(report)
         assert "CUSTOM_COLUMN_WITHOUT_DESCRIPTION" not in found["warnings"], describe(report)
+
+
+@pytest.mark.sim
+def test_an_interrupted_run_of_the_old_layout_resumes_there_with_the_same_trial(old):
+    pytest.importorskip("taxim")
+    from robot.execution.driver import run_protocol
+
+    # the demo's YOTO run for sim02 as if killed before its 4th trial was written
+    run = old / "data" / "robot" / "yotomsim02s7"
+    before = {p.name: read_table(p) for p in sorted(run.glob("*.tsv"))}
+    for path in run.glob("*.tsv"):
+        header, *rows = path.read_text().splitlines()
+        column = header.split("\t").index("trial")
+        path.write_text("\n".join([header, *(r for r in rows if r.split("\t")[column] != "4")])
+                        + "\n")
+    summary = run_protocol(old / "robot-demo.yaml", old / "data", matched_to=old / "data",
+                           progress=False, workers=1)
+    assert (summary.trials_run, summary.trials_skipped) == (1, 23)  # found in the old layout
+    assert not (old / "data" / "derivatives").exists()  # continued where it began
+    assert "/robot/" in (old / "data" / ".bidsignore").read_text().splitlines()
+    for name, frame in before.items():
+        again = read_table(run / name)
+        numbers = [c for c in frame.columns if frame[c].dtype == float and c != "compute_s"]
+        exact = [c for c in frame.columns if c not in numbers and c != "compute_s"]
+        pd.testing.assert_frame_equal(again[exact], frame[exact], check_exact=True)
+        # the learner's floats: to 1e-4 relative across instruction sets (choices exact)
+        pd.testing.assert_frame_equal(again[numbers], frame[numbers], rtol=1e-4)
