@@ -114,7 +114,8 @@ def site_folders(given: list[str]) -> dict[str, str] | list[str] | str:
     """``tart analyze``'s DATA_DIR arguments as :func:`analysis.load.data_sites` takes them.
 
     ``NAME=PATH`` names a site; a plain ``PATH`` is named by its folder (an existing
-    folder whose name holds ``=`` is a plain path). Named and unnamed may be mixed.
+    path that holds ``=`` is a plain path). Named and unnamed may be mixed; the names
+    are checked by :func:`analysis.load.data_sites`.
 
     Examples
     --------
@@ -125,14 +126,12 @@ def site_folders(given: list[str]) -> dict[str, str] | list[str] | str:
     """
     from pathlib import Path
 
-    from analysis.load import SITE_LABEL
-
     if len(given) == 1 and "=" not in given[0]:
         return given[0]
     named: dict[str, str] = {}
     for arg in given:
         name, sep, path = arg.partition("=")
-        if not sep or Path(arg).is_dir() or not SITE_LABEL.fullmatch(name):
+        if not sep or Path(arg).exists():
             name, path = Path(arg).resolve().name, arg
         if name in named:
             from protocols import TartError

@@ -549,7 +549,7 @@ def load_records(root: DataFolders, touches: str = "prefer-video",
                      f"{INITIAL_TOUCHES} (the initial touches: every object once)")
     kept, replayed = drop_replayed_trials(trials)
     if replayed:
-        across = kept.loc[kept["trajectory"].notna(), "site"].nunique() > 1 if multi else False
+        across = multi and _replayed_across_sites(trials, kept)
         notes.append(f"{replayed} robot trial(s) replay a trajectory already counted (same "
                      "seeds, layout and strategy: runs copied from one another"
                      + (", or two sites' runs with the same seed matched to participants of "
@@ -589,6 +589,16 @@ def load_records(root: DataFolders, touches: str = "prefer-video",
     return Records(trials=trials, touches=chosen.reset_index(drop=True), rounds=rounds,
                    notes=notes, files=files, touch_sources=sources, touch_rule=touches,
                    strategies=strategy_order(declared, trials), sites=sites)
+
+
+def _replayed_across_sites(trials: pd.DataFrame, kept: pd.DataFrame) -> bool:
+    """Whether a dropped replay's first trial is another site's (the same seeds at two sites)."""
+    keys = ["configuration", "strategy", "trajectory"]
+    gone = trials.loc[trials.index.difference(kept.index)]
+    first = kept[kept["trajectory"].notna() & (kept["agent_kind"] == "robot")]
+    site = dict(zip(map(tuple, first[keys].astype(str).to_numpy()), first["site"], strict=True))
+    return any(site.get(tuple(k)) != s for k, s in zip(gone[keys].astype(str).to_numpy(),
+                                                      gone["site"], strict=True))
 
 
 def _label_site(frame: pd.DataFrame, site: str, multi: bool) -> None:
