@@ -409,44 +409,77 @@ def prepare_trials(trials: pd.DataFrame, configuration: str | None = None) -> pd
     return out
 
 
-def _text_rows(path: Path) -> tuple[tuple[str, ...], list[list[str]]] | None:
-    """A TSV's header and rows as text, or None when it is not plain well-formed TSV."""
+_OTHER_BREAKS = re.compile("[\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029\ufeff\x00]")
+"""Characters :meth:`str.splitlines` breaks a line at (besides ``\\n``), a BOM and NUL
+(where a C reader may stop): a file holding one is read line by line by
+:func:`protocols.read_table`, as the suite's files never hold them."""
+_BLANK_LINE = re.compile(r"^[^\S\n]*\n", re.MULTILINE)
+"""A line of blanks (or none) before its end: :func:`protocols.read_table` skips it."""
+
+
+def _text_body(path: Path) -> tuple[tuple[str, ...], str, int] | None:
+    """A TSV's header, the text of its rows and their number, or None unless it is plain.
+
+    Plain: UTF-8, lines ending in ``\\n``, a header of distinct names, no line of
+    blanks (every row's length is checked when the rows are parsed). Anything else is
+    left to :func:`protocols.read_table`, which names the fault.
+    """
     try:
-        lines = path.read_bytes().decode("utf-8").splitlines()
+        text = path.read_bytes().decode("utf-8")
     except (OSError, UnicodeDecodeError):
         return None
-    if not lines or not lines[0].strip():
+    first, _, body = text.partition("\n")
+    header = tuple(first.split("\t"))
+    if (not first.strip() or _OTHER_BREAKS.search(text) or _BLANK_LINE.search(body)
+            or len(set(header)) != len(header)):
         return None
-    header = tuple(lines[0].split("\t"))
-    rows = [line.split("\t") for line in lines[1:] if line.strip()]
-    if any(len(cells) != len(header) for cells in rows):
-        return None
-    return header, rows
+    if body and not body.endswith("\n"):
+        body += "\n"
+    return header, body, body.count("\n")
+
+
+def _text_cells(header: tuple[str, ...], bodies: list[str], rows: int) -> pd.DataFrame:
+    """The cells of rows that share ``header``, as text, parsed at once by pandas' C reader;
+    :class:`protocols.RecordError` when a row is not as long as the header."""
+    import csv
+    import io
+
+    text = "\t".join(header) + "\n" + "".join(bodies)
+    try:
+        frame = pd.read_csv(io.StringIO(text), sep="\t", dtype=object, header=0,
+                            keep_default_na=False, na_filter=False, quoting=csv.QUOTE_NONE,
+                            skip_blank_lines=False, engine="c")
+    except (ValueError, pd.errors.ParserError):
+        raise RecordError(["a row longer than its header"]) from None
+    if (tuple(frame.columns) != header or len(frame) != rows
+            or frame.isna().to_numpy().any()):  # a short row: pandas fills it with NaN
+        raise RecordError(["a row shorter than its header"])
+    return frame
 
 
 def _read_all(paths: list[Path], schema) -> list[pd.DataFrame]:
     """Each file's rows, typed and checked as :func:`protocols.read_table` checks them.
 
-    The files that share a header are checked together, in one
-    :func:`protocols.tsv.parse_table` call: hundreds of small robot files read in
-    one pass instead of hundreds. Should any file hold a fault, every file is read
-    alone with :func:`protocols.read_table`, so the error names its file, row and
-    column exactly as it would have.
+    The files that share a header are read and checked together, in one
+    :func:`pandas.read_csv` and one :func:`protocols.tsv.parse_table` call:
+    hundreds of small robot files read in one pass instead of hundreds. Should any
+    file hold a fault, every file is read alone with :func:`protocols.read_table`,
+    so the error names its file, row and column exactly as it would have.
     """
-    texts = [_text_rows(path) for path in paths]
+    texts = [_text_body(path) for path in paths]
     typed: list[pd.DataFrame | None] = [None] * len(paths)
     headers: dict[tuple[str, ...], list[int]] = {}
     try:
         if any(t is None for t in texts):
             raise RecordError(["a file is not plain TSV"])
-        for i, (header, _) in enumerate(texts):
+        for i, (header, _, _) in enumerate(texts):
             headers.setdefault(header, []).append(i)
         for header, members in headers.items():
-            rows = [cells for i in members for cells in texts[i][1]]
-            frame = parse_table(pd.DataFrame(rows, columns=list(header), dtype=object), schema)
+            sizes = [texts[i][2] for i in members]
+            cells = _text_cells(header, [texts[i][1] for i in members], sum(sizes))
+            frame = parse_table(cells, schema)
             start = 0
-            for i in members:
-                n = len(texts[i][1])
+            for i, n in zip(members, sizes, strict=True):
                 typed[i] = frame.iloc[start:start + n].reset_index(drop=True)
                 start += n
     except RecordError:

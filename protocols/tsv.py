@@ -75,7 +75,24 @@ def sidecar_path(path: str | Path) -> Path:
 # --- validation ---------------------------------------------------------------------------
 
 def _cell_faults(cells: pd.Series, column: Column) -> tuple[pd.Series, pd.Series, str]:
-    """Return (bad mask, typed values, what a good value looks like) for one text column."""
+    """Return (bad mask, typed values, what a good value looks like) for one text column.
+
+    A column of few distinct values (labels, fabrics, small whole numbers: most of a
+    record's columns) is checked once per distinct value and the answers spread back
+    to its cells, which gives the same mask and values as checking every cell.
+    """
+    if column.kind != "float" and len(cells) > 64:
+        codes, uniques = pd.factorize(cells)
+        if 2 * len(uniques) < len(cells) and (codes >= 0).all():
+            bad, typed, expect = _distinct_cell_faults(pd.Series(uniques, dtype=cells.dtype),
+                                                       column)
+            return (pd.Series(bad.to_numpy(dtype=bool)[codes], index=cells.index),
+                    pd.Series(typed.array.take(codes), index=cells.index), expect)
+    return _distinct_cell_faults(cells, column)
+
+
+def _distinct_cell_faults(cells: pd.Series, column: Column
+                          ) -> tuple[pd.Series, pd.Series, str]:
     missing = cells == MISSING
     present = ~missing
     bad = pd.Series(False, index=cells.index)
