@@ -1,10 +1,11 @@
 """Accuracy: per agent, per group, per participant and per fabric, and the confusions.
 
 A group's accuracy is the mean of its agents' accuracies (mean of ``correct``
-per unit) ± the SD across those units, with a Wilson CI and an exact binomial
-test against chance over the group's pooled trials (the paper's Tables I and
-II). Per reference fabric it is pooled over trials, and the confusion matrix
-says which fabric was chosen instead.
+per unit) ± the SD across those units, with a t interval over those units (the
+independent ones: a participant's 32 trials are one participant), and, for
+reading, the Wilson interval of the pooled trials and an exact binomial test
+against chance (the paper's Tables I and II). Per reference fabric it is pooled
+over trials, and the confusion matrix says which fabric was chosen instead.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 from scipy.stats import binomtest
+from scipy.stats import t as t_dist
 
 from analysis.groups import first_appearance, group_order
 from protocols.records import COMPARISONS
@@ -25,6 +27,7 @@ __all__ = [
     "confusion_matrix",
     "fabric_accuracy",
     "participant_accuracy",
+    "unit_interval",
     "wilson_ci",
 ]
 
@@ -55,6 +58,23 @@ def wilson_ci(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
     """
     ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
+
+
+def unit_interval(mean: float, sd: float, n: int, confidence: float = 0.95
+                  ) -> tuple[float, float]:
+    """t interval of a mean over ``n`` independent units: ``mean ± t(n − 1) · sd / √n``.
+
+    Clipped to [0, 1] (an accuracy); NaN for fewer than two units.
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in unit_interval(0.6688, 0.1693, 10)]   # the paper's humans
+    [0.5477, 0.7899]
+    """
+    if n < 2 or not np.isfinite(sd):
+        return float("nan"), float("nan")
+    half = float(t_dist.ppf(0.5 + confidence / 2, n - 1)) * sd / np.sqrt(n)
+    return float(max(mean - half, 0.0)), float(min(mean + half, 1.0))
 
 
 def binomial_test(k: int, n: int, p: float = 0.25, confidence: float = 0.95) -> dict[str, float]:
@@ -108,10 +128,13 @@ def accuracy(
     pandas.DataFrame
         One row per group: the group column(s), ``n_units``, ``n_trials``,
         ``n_correct``, ``mean`` (mean of the units' accuracies), ``sd`` (across
-        units; NaN with a single unit), ``pooled`` (``n_correct / n_trials``),
-        ``ci_low``/``ci_high`` (Wilson, pooled trials), ``cp_low``/``cp_high``
-        (Clopper–Pearson), ``p_val`` (exact two-sided binomial test against
-        ``chance``).
+        units; NaN with a single unit), ``t_low``/``t_high`` (t interval of the
+        mean over the units, :func:`unit_interval`; NaN with one unit), ``pooled``
+        (``n_correct / n_trials``), ``ci_low``/``ci_high`` (Wilson, pooled trials:
+        as if every trial were an independent agent), ``cp_low``/``cp_high``
+        (Clopper–Pearson, pooled), ``p_val`` (exact two-sided binomial test against
+        ``chance``: exact under its null, every unit at chance, where trials are
+        independent).
 
     Examples
     --------
@@ -135,6 +158,10 @@ def accuracy(
         "mean": units.mean(),
         "sd": units.std(ddof=ddof),
     })
+    interval = [unit_interval(m, sd, n, confidence)
+                for m, sd, n in zip(out["mean"], out["sd"], out["n_units"], strict=True)]
+    out["t_low"] = [c[0] for c in interval]
+    out["t_high"] = [c[1] for c in interval]
     out["pooled"] = out["n_correct"] / out["n_trials"]
     ci = [wilson_ci(k, n, confidence) for k, n in zip(out["n_correct"], out["n_trials"],
                                                        strict=True)]

@@ -192,7 +192,7 @@ def text_overlaps(fig: Figure) -> list[tuple[str, str]]:
 
 def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25,
                     colours: Mapping[str, str] | None = None) -> Figure:
-    """Bars of each group's mean accuracy with its Wilson 95 % CI, chance dashed.
+    """Bars of each group's mean accuracy with its t interval over agents, chance dashed.
 
     ``colours`` (group → colour, :func:`analysis.groups.group_colours`) defaults to
     the groups' places in ``acc``; the other figures of groups take it alike.
@@ -201,11 +201,11 @@ def accuracy_figure(acc: pd.DataFrame, chance: float = 0.25,
         fig, ax = _figure(max(3.2, 0.9 * len(acc) + 1.2), 2.8)
         x = np.arange(len(acc))
         mean = acc["mean"].to_numpy(float)
-        low = np.clip(acc["pooled"].to_numpy(float) - acc["ci_low"].to_numpy(float), 0, None)
-        high = np.clip(acc["ci_high"].to_numpy(float) - acc["pooled"].to_numpy(float), 0, None)
+        low = np.nan_to_num(np.clip(mean - acc["t_low"].to_numpy(float), 0, None))
+        high = np.nan_to_num(np.clip(acc["t_high"].to_numpy(float) - mean, 0, None))
         ax.bar(x, mean, color=_colours(list(acc["group"]), colours), width=0.65)
-        ax.errorbar(x, acc["pooled"].to_numpy(float), yerr=[low, high], fmt="none",
-                    ecolor="black", capsize=3, linewidth=1)
+        ax.errorbar(x, mean, yerr=[low, high], fmt="none", ecolor="black", capsize=3,
+                    linewidth=1)
         ax.axhline(chance, color="black", linestyle="--", linewidth=0.8)
         ax.text(len(acc) - 0.5, chance + 0.01, "chance", ha="right", va="bottom", fontsize=7)
         for xi, m in zip(x, mean, strict=True):

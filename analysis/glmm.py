@@ -477,10 +477,10 @@ def logistic_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group"
         One row: ``versus``, ``group``, ``n_units``, ``n_trials``,
         ``accuracy_versus`` and ``accuracy_group`` (the model's accuracies averaged
         over units and layouts like these), ``difference`` (group − versus), ``se``,
-        ``ci_low``/``ci_high``, ``T`` (difference / se), ``dof`` (units − 1: the
-        difference's variance is the units' spread), ``p_val`` (two-sided, t with
-        ``dof``), ``odds_ratio`` (the group's against a typical unit of ``versus``:
-        ``exp(β)``) with ``or_ci_low``/``or_ci_high`` (t with ``dof``),
+        ``ci_low``/``ci_high`` (clipped to [−1, 1]), ``T`` (difference / se),
+        ``dof`` (units − 1: the difference's variance is the units' spread),
+        ``p_val`` (two-sided, t with ``dof``), ``odds_ratio`` (the group's against a
+        typical unit of ``versus``: ``exp(β)``) with ``or_ci_low``/``or_ci_high`` (t with ``dof``),
         ``sd_units_versus``, ``sd_units_group`` (the units' SDs in log-odds),
         ``sd_shared`` (the shared groupings' SDs, ``;``-separated in their order),
         ``singular`` (terms estimated at SD 0, ``;``-separated) and ``loglik``.
@@ -507,7 +507,8 @@ def logistic_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group"
     log_or, se_or = float(fit.beta[1]), float(fit.se[1])
     row = {"versus": versus, "group": other, "n_units": n_units, "n_trials": y_len,
            "accuracy_versus": a, "accuracy_group": b, "difference": diff, "se": se,
-           "ci_low": diff - quantile * se, "ci_high": diff + quantile * se, "T": t_value,
+           "ci_low": max(diff - quantile * se, -1.0), "ci_high": min(diff + quantile * se, 1.0),
+           "T": t_value,
            "dof": dof, "p_val": p, "odds_ratio": math.exp(log_or),
            "or_ci_low": math.exp(log_or - quantile * se_or),
            "or_ci_high": math.exp(log_or + quantile * se_or),

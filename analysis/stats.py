@@ -1,10 +1,26 @@
-"""Statistics: humans against each strategy on the same trials, and strategies against each other.
+"""Statistics: participants against each strategy on the same trials, and strategies together.
 
-The tests themselves come from scipy (McNemar: the exact binomial test of the
-discordant pairs, as ``statsmodels``' ``mcnemar(exact=True)``), pingouin ≥ 0.7
-(Cochran's Q, paired t-test, Wilcoxon); this module only pairs the trials. pingouin 0.7
-names its p-value column ``p_val`` (``p-val`` before) and the Wilcoxon
-statistic ``W_val``; the columns here are named independently of that.
+Every test here counts the participant as the independent unit: one person's 32
+trials are not 32 people, and a claim that people differ from a robot must hold
+for people, not only for the ones tested. In the order the report gives them:
+
+- :func:`mixed_vs_participants` — the primary test: a logistic mixed model of
+  the trials, clustered in participants and crossed with layouts
+  (:func:`analysis.glmm.logistic_mixed`), the difference of the accuracies with
+  its interval and p (t on participants − 1);
+- :func:`paired_participants` — each participant's accuracy paired with the
+  strategy's on that participant's trials: paired t-test and Wilcoxon;
+- :func:`clustered_mcnemar` — McNemar's test for clustered matched pairs
+  (Durkalski et al. 2003): the discordant pairs counted per participant;
+- :func:`friedman_strategies` — the strategies against each other, blocks = the
+  participants they were matched to (Cochran's Q is Friedman's test on 0/1
+  outcomes; on the matched participants' accuracies it is the clustered version).
+
+The pooled tests they replace (the exact McNemar on all pairs, Cochran's Q on all
+trials) reject a true "people are as accurate as the robot" far more often than α
+when participants differ (the README's power section): :func:`mcnemar_test`
+stays, for one 2 × 2 table of independent pairs. pingouin ≥ 0.7 names its p-value
+column ``p_val`` (``p-val`` before); the columns here are named independently of that.
 """
 
 from __future__ import annotations
@@ -16,9 +32,11 @@ import numpy as np
 import pandas as pd
 from scipy.stats import binomtest, chi2
 
+from analysis.glmm import MIXED_COLUMNS, logistic_mixed
 from analysis.groups import HUMANS, first_appearance, group_order, is_participant
 
-__all__ = ["cochran_strategies", "mcnemar_test", "mcnemar_vs_humans", "paired_participants"]
+__all__ = ["clustered_mcnemar", "durkalski_test", "friedman_strategies", "mcnemar_test",
+           "mixed_vs_participants", "paired_participants"]
 
 
 def mcnemar_test(table: np.ndarray | list[list[int]]) -> dict[str, float]:
@@ -78,17 +96,67 @@ def _versus_groups(pairs: pd.DataFrame, trials: pd.DataFrame,
                                  .unique().tolist(), known)]
 
 
-def mcnemar_vs_humans(trials: pd.DataFrame, order: Sequence[str] | None = None
+def durkalski_test(human: np.ndarray, robot: np.ndarray, cluster: np.ndarray
+                   ) -> dict[str, float]:
+    r"""McNemar's test for clustered matched pairs (Durkalski et al. 2003).
+
+    Parameters
+    ----------
+    human, robot : numpy.ndarray of 0/1
+        The two outcomes of each pair.
+    cluster : numpy.ndarray
+        Each pair's cluster (the participant).
+
+    Returns
+    -------
+    dict
+        ``n_clusters``, ``chi2`` and ``p_val`` (χ² with 1 df); NaN with fewer than two
+        clusters or no discordant pair.
+
+    Notes
+    -----
+    With ``b_k`` and ``c_k`` the two kinds of discordant pair of cluster ``k`` and
+    ``n_k`` its pairs, ``d_k = (b_k − c_k) / n_k``:
+    :math:`X^2 = (\sum_k d_k)^2 / \sum_k d_k^2`, asymptotically χ²(1) in the number
+    of clusters (Durkalski, Palesch, Lipsitz & Rust 2003, *Statistics in Medicine*
+    22, 2417–2428; with ``d_k`` as shares, as R's ``clust.bin.pair`` computes it: equal
+    clusters give the same statistic either way). Each cluster is one observation,
+    its pairs may be correlated in any way, and the denominator is the variance of
+    ``Σ d_k`` under the null (no centring), so with K clusters X² ≤ K and, against
+    the paired t statistic of the ``d_k``, X² = K t² / (K − 1 + t²): the test is
+    conservative with few clusters (its α at 6 participants is about 0.03).
+
+    Examples
+    --------
+    >>> h = np.array([1, 1, 0, 1, 1, 1, 0, 1])
+    >>> r = np.array([0, 1, 1, 0, 0, 0, 1, 1])
+    >>> c = np.array([1, 1, 1, 1, 2, 2, 2, 2])
+    >>> out = durkalski_test(h, r, c)   # d = (1/4, 1/4): X² = (1/2)² / (1/8) = 2
+    >>> out["n_clusters"], round(out["chi2"], 6)
+    (2, 2.0)
+    """
+    human = np.asarray(human, dtype=np.int64)
+    robot = np.asarray(robot, dtype=np.int64)
+    frame = pd.DataFrame({"c": np.asarray(cluster), "d": human - robot})
+    d = frame.groupby("c", sort=True)["d"].mean().to_numpy(np.float64)
+    denominator = float(np.sum(d ** 2))
+    if len(d) < 2 or denominator == 0:
+        return {"n_clusters": len(d), "chi2": np.nan, "p_val": np.nan}
+    statistic = float(np.sum(d)) ** 2 / denominator
+    return {"n_clusters": len(d), "chi2": statistic, "p_val": float(chi2.sf(statistic, df=1))}
+
+
+def clustered_mcnemar(trials: pd.DataFrame, order: Sequence[str] | None = None
                       ) -> pd.DataFrame:
-    """Exact McNemar test of each strategy against the humans on the same trials.
+    """McNemar's test for clustered matched pairs: each strategy against the participants.
 
     A robot trial matched to participant ``p`` is paired with ``p``'s trial of
-    the same design trial. Returns one row per participant group (``versus``:
-    ``humans``, or ``simulated`` for simulated participants) and strategy
-    (``group``): ``n_pairs``,
-    ``both_correct``, ``human_only``, ``robot_only``, ``both_wrong``,
-    ``p_exact``, ``chi2`` and ``p_chi2`` (see :func:`mcnemar_test`); ``order`` as in
-    :func:`analysis.accuracy.accuracy`.
+    the same design trial; the pairs are clustered in participants
+    (:func:`durkalski_test`). Returns one row per participant group (``versus``:
+    ``humans``, or ``simulated``) and strategy (``group``): ``n_units``
+    (participants), ``n_pairs``, ``both_correct``, ``human_only``, ``robot_only``,
+    ``both_wrong`` (pooled counts, for reading), ``chi2`` and ``p_val``; ``order``
+    as in :func:`analysis.accuracy.accuracy`.
 
     Examples
     --------
@@ -96,8 +164,8 @@ def mcnemar_vs_humans(trials: pd.DataFrame, order: Sequence[str] | None = None
     >>> t = pd.DataFrame({"agent_kind": ["human", "robot"], "participant": ["01", "01"],
     ...     "design_trial": [1, 1], "matched_to": pd.array([pd.NA, "01"], dtype="string"),
     ...     "group": ["humans", "variance"], "correct": [0, 1]})
-    >>> mcnemar_vs_humans(t)[["versus", "group", "robot_only", "p_exact"]].values.tolist()
-    [['humans', 'variance', 1, 1.0]]
+    >>> clustered_mcnemar(t)[["versus", "group", "robot_only", "n_units"]].values.tolist()
+    [['humans', 'variance', 1, 1]]
     """
     pairs = _paired(trials)
     rows = []
@@ -105,48 +173,96 @@ def mcnemar_vs_humans(trials: pd.DataFrame, order: Sequence[str] | None = None
         part = pairs[(pairs["group"] == group) & (pairs["versus"] == versus)]
         h = part["correct_human"].to_numpy(np.int64)
         r = part["correct_robot"].to_numpy(np.int64)
-        table = np.array([[np.sum((h == 1) & (r == 1)), np.sum((h == 1) & (r == 0))],
-                          [np.sum((h == 0) & (r == 1)), np.sum((h == 0) & (r == 0))]])
-        rows.append({"versus": versus, "group": group, "n_pairs": len(part),
-                     "both_correct": int(table[0, 0]),
-                     "human_only": int(table[0, 1]), "robot_only": int(table[1, 0]),
-                     "both_wrong": int(table[1, 1]), **mcnemar_test(table)})
-    columns = ["versus", "group", "n_pairs", "both_correct", "human_only", "robot_only",
-               "both_wrong", "p_exact", "chi2", "p_chi2"]
+        test = durkalski_test(h, r, part["participant"].astype(str).to_numpy())
+        rows.append({"versus": versus, "group": group, "n_units": test["n_clusters"],
+                     "n_pairs": len(part),
+                     "both_correct": int(np.sum((h == 1) & (r == 1))),
+                     "human_only": int(np.sum((h == 1) & (r == 0))),
+                     "robot_only": int(np.sum((h == 0) & (r == 1))),
+                     "both_wrong": int(np.sum((h == 0) & (r == 0))),
+                     "chi2": test["chi2"], "p_val": test["p_val"]})
+    columns = ["versus", "group", "n_units", "n_pairs", "both_correct", "human_only",
+               "robot_only", "both_wrong", "chi2", "p_val"]
     return pd.DataFrame(rows, columns=columns)
 
 
-def cochran_strategies(trials: pd.DataFrame) -> pd.DataFrame:
-    """Cochran's Q across robot strategies on the trials every strategy did.
+def mixed_vs_participants(trials: pd.DataFrame, order: Sequence[str] | None = None,
+                          shared: Sequence[str] = ("design_trial",),
+                          confidence: float = 0.95) -> pd.DataFrame:
+    """The primary test: a logistic mixed model of each strategy against the participants.
 
-    A subject is a (participant matched to, design trial) pair (design trial
-    alone for unmatched runs); subjects that some strategy lacks, or has more
-    than once, are left out. Returns one row: ``n_strategies``, ``n_trials``,
-    ``Q``, ``dof``, ``p_val`` (from ``pingouin.cochran``); empty with fewer than
-    two strategies.
+    On the matched pairs (as :func:`clustered_mcnemar`), the participants' trials and
+    the strategy's are fitted together by :func:`analysis.glmm.logistic_mixed`:
+    an intercept per participant on the participant's trials (their ability), one
+    per participant on the runs matched to them (their budgets), one per layout
+    (``shared``: the design trial, the same for both), crossed. The difference is
+    the strategy's accuracy minus the participants', each averaged over people (or
+    runs) and layouts like these; its interval and p use t with participants − 1
+    degrees of freedom.
+
+    Returns one row per participant group (``versus``) and strategy (``group``), with
+    the columns of :func:`analysis.glmm.logistic_mixed`; ``order`` as in
+    :func:`analysis.accuracy.accuracy`. A pair (participant group, strategy) with
+    fewer than two participants is left out.
+    """
+    pairs = _paired(trials)
+    rows = []
+    for versus, group in _versus_groups(pairs, trials, order):
+        part = pairs[(pairs["group"] == group) & (pairs["versus"] == versus)]
+        if part["participant"].nunique() < 2:
+            continue
+        keep = ["participant", "design_trial", *[c for c in shared if c != "design_trial"]]
+        long = pd.concat([
+            part[keep].assign(group=versus, correct=part["correct_human"].to_numpy()),
+            part[keep].assign(group=f"robot:{group}", correct=part["correct_robot"].to_numpy())],
+            ignore_index=True)
+        row = logistic_mixed(long, versus=versus, shared=shared, confidence=confidence)
+        rows.append(row.assign(group=group))
+    if not rows:
+        return pd.DataFrame(columns=MIXED_COLUMNS)
+    return pd.concat(rows, ignore_index=True)
+
+
+def friedman_strategies(trials: pd.DataFrame, order: Sequence[str] | None = None
+                        ) -> pd.DataFrame:
+    """The strategies against each other, blocks = the participants they were matched to.
+
+    For each participant a strategy was matched to, each strategy's accuracy on the
+    design trials every strategy did for that participant; Friedman's test across
+    strategies with participants as blocks (``pingouin.friedman``, ties corrected).
+    Cochran's Q is Friedman's test on single 0/1 outcomes; here the block is the
+    participant, whose budgets all of the strategy's runs replay, not the trial.
+    Unmatched runs have no participant: their trials are left out. Returns one
+    row: ``n_strategies``, ``n_units``, ``n_trials`` (per strategy), ``Q``,
+    ``dof``, ``p_val``; empty with fewer than two strategies or two participants.
     """
     import pingouin as pg
 
-    columns = ["n_strategies", "n_trials", "Q", "dof", "p_val"]
-    robot = trials[(trials["agent_kind"] == "robot") & trials["design_trial"].notna()]
-    robot = robot.assign(
-        subject=robot["participant"].astype(object).where(robot["participant"].notna(), "")
-        + "|" + robot["design_trial"].astype(object).astype(str),
-        group=robot["group"].astype(str), correct=robot["correct"].astype(np.int64))
-    counts = robot.groupby(["subject", "group"]).size().unstack(fill_value=0)
+    columns = ["n_strategies", "n_units", "n_trials", "Q", "dof", "p_val"]
+    robot = trials[(trials["agent_kind"] == "robot") & trials["design_trial"].notna()
+                   & trials["participant"].notna()]
+    robot = robot.assign(participant=robot["participant"].astype(str),
+                         design_trial=robot["design_trial"].astype(object).astype(str),
+                         group=robot["group"].astype(str),
+                         correct=robot["correct"].astype(np.float64))
+    counts = robot.groupby(["participant", "design_trial", "group"]).size().unstack(
+        fill_value=0)
     if counts.shape[1] < 2:
         return pd.DataFrame(columns=columns)
     complete = counts.index[(counts == 1).all(axis=1)]
-    data = robot[robot["subject"].isin(complete)][["subject", "group", "correct"]]
-    if len(complete) < 2:
+    keyed = robot.set_index(["participant", "design_trial"])
+    data = keyed[keyed.index.isin(complete)].reset_index()
+    acc = data.groupby(["participant", "group"], sort=True)["correct"].mean().reset_index()
+    n_units = acc["participant"].nunique()
+    if n_units < 2:
         return pd.DataFrame(columns=columns)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        result = pg.cochran(data=data, dv="correct", within="group", subject="subject")
-    return pd.DataFrame([{"n_strategies": counts.shape[1], "n_trials": len(complete),
-                          "Q": _value(result, "Q"), "dof": int(_value(result, "dof")),
-                          "p_val": _value(result, "p_unc", "p-unc")}],
-                        columns=columns)
+        result = pg.friedman(data=acc, dv="correct", within="group", subject="participant")
+    return pd.DataFrame([{"n_strategies": counts.shape[1], "n_units": n_units,
+                          "n_trials": len(complete), "Q": _value(result, "Q"),
+                          "dof": int(_value(result, "ddof1", "dof")),
+                          "p_val": _value(result, "p_unc", "p-unc")}], columns=columns)
 
 
 def paired_participants(trials: pd.DataFrame, order: Sequence[str] | None = None

@@ -34,8 +34,8 @@ def test_the_checker_sees_an_overlap():
 def test_bar_figures_with_many_groups(n):
     groups = GROUPS[:n]
     acc = pd.DataFrame({"group": groups, "mean": np.linspace(0.5, 0.9, n),
-                        "pooled": np.linspace(0.5, 0.9, n), "ci_low": np.linspace(0.4, 0.8, n),
-                        "ci_high": np.linspace(0.6, 0.95, n)})
+                        "pooled": np.linspace(0.5, 0.9, n), "t_low": np.linspace(0.4, 0.8, n),
+                        "t_high": np.linspace(0.6, 0.95, n)})
     assert text_overlaps(accuracy_figure(acc)) == []
     table = pd.DataFrame({"group": groups, "share": np.linspace(0.2, 0.7, n)})
     assert text_overlaps(most_touched_figure(table)) == []

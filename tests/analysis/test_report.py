@@ -39,7 +39,7 @@ def test_analyze_writes_every_table_and_figure_deterministically(small_records, 
                        "dwell_by_group", "js_inter_participant", "js_participant_strategy",
                        "js_strategy_strategy", "most_touched", "confusion_humans",
                        "confusion_variance", "fabric_accuracy", "learning_curves",
-                       "stats_mcnemar", "stats_paired", "stats_cochran"}
+                       "stats_mixed", "stats_mcnemar", "stats_paired", "stats_friedman"}
     assert expected_tables <= set(tables)
     assert {"accuracy", "touches_per_trial", "touches_distribution", "js_inter_participant",
             "js_participant_strategy", "js_strategy_strategy", "confusion", "most_touched",
@@ -165,7 +165,7 @@ def test_partial_inputs_are_left_out_with_a_note(small_records, tmp_path):
     report = build_report(robots_only)
     assert any("No participant trials" in n for n in report.notes)
     names = {i.name for s in report.sections for i in s.items}
-    assert "stats_cochran" in names and "accuracy_participants" not in names
+    assert "stats_friedman" in names and "accuracy_participants" not in names
 
     # a session cut short: touches of a trial that has no completed trial record
     cut = tmp_path / "cut"

@@ -1,13 +1,22 @@
-"""McNemar, Cochran's Q and the paired per-participant tests against published / hand values."""
+"""The participant-level tests against R's and hand-computed values."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from scipy.stats import t as t_dist
+from scipy.stats import ttest_1samp
 
-from analysis.stats import cochran_strategies, mcnemar_test, mcnemar_vs_humans, paired_participants
+from analysis.stats import (
+    clustered_mcnemar,
+    durkalski_test,
+    friedman_strategies,
+    mcnemar_test,
+    mixed_vs_participants,
+    paired_participants,
+)
 
 from .conftest import frame, trial
 
@@ -21,33 +30,83 @@ def test_mcnemar_reference_table():
     assert r["p_exact"] == pytest.approx(3.305e-06, rel=1e-3)
 
 
-def test_mcnemar_vs_humans_pairs_matched_trials():
-    # Build the same table from trials: 20 both right, 40 human only, 8 robot only, 12 neither.
-    cells = [(1, 1)] * 20 + [(1, 0)] * 40 + [(0, 1)] * 8 + [(0, 0)] * 12
+def _study(robot_right: dict[str, list[int]], human_right: dict[str, list[int]]) -> list[dict]:
     rows = []
-    for d, (h, r) in enumerate(cells, start=1):
-        rows.append(trial("01", d, h))
-        rows.append(trial("var", d, r, kind="robot", strategy="variance", matched_to="01",
-                          session="r"))
-    out = mcnemar_vs_humans(frame(rows)).iloc[0]
+    for i, (p, outcomes) in enumerate(human_right.items()):
+        for d, (h, r) in enumerate(zip(outcomes, robot_right[p], strict=True), start=1):
+            rows.append(trial(p, d, h))
+            rows.append(trial("var", d, r, kind="robot", strategy="variance", matched_to=p,
+                              trial=100 * i + d, session="r"))
+    return rows
+
+
+def test_durkalski_statistic_is_rs_and_the_t_identity():
+    # six participants of 16 pairs, d_k = (b_k - c_k) / 16 = (4, 8, -2, 6, 1, 5) / 16;
+    # R: d <- c(.25, .5, -.125, .375, .0625, .3125); sum(d)^2 / sum(d^2) = 3.31506849315068,
+    # pchisq(., 1, lower.tail = FALSE) = 0.0686474601424763
+    b = [4, 8, 0, 6, 1, 5]
+    c = [0, 0, 2, 0, 0, 0]
+    human, robot, cluster = [], [], []
+    for k, (bk, ck) in enumerate(zip(b, c, strict=True)):
+        pairs = [(1, 0)] * bk + [(0, 1)] * ck + [(1, 1)] * (16 - bk - ck)
+        human += [h for h, _ in pairs]
+        robot += [r for _, r in pairs]
+        cluster += [k] * 16
+    out = durkalski_test(np.array(human), np.array(robot), np.array(cluster))
+    assert out["n_clusters"] == 6
+    assert out["chi2"] == pytest.approx(3.31506849315068, rel=1e-12)
+    assert out["p_val"] == pytest.approx(0.0686474601424763, rel=1e-12)
+    # X² = K t² / (K - 1 + t²), t the one-sample t of the d_k (scipy)
+    t = ttest_1samp(np.array(b) / 16 - np.array(c) / 16, 0).statistic
+    assert out["chi2"] == pytest.approx(6 * t ** 2 / (5 + t ** 2), rel=1e-12)
+
+
+def test_clustered_mcnemar_pairs_matched_trials_per_participant():
+    # participant 01: 3 human-only, 1 robot-only of 4 pairs (d = 2/4); 02: 0 and 2 (d = -2/4);
+    # 03: 1 and 0 (d = 1/4). X² = (1/4)² / (1/4 + 1/4 + 1/16) = 1/9
+    human = {"01": [1, 1, 1, 0], "02": [0, 0, 1, 1], "03": [1, 1, 1, 1]}
+    robot = {"01": [0, 0, 0, 1], "02": [1, 1, 1, 1], "03": [0, 1, 1, 1]}
+    out = clustered_mcnemar(frame(_study(robot, human))).iloc[0]
+    assert (out["n_units"], out["n_pairs"]) == (3, 12)
     assert (out["both_correct"], out["human_only"], out["robot_only"], out["both_wrong"]) == \
-        (20, 40, 8, 12)
-    assert out["p_exact"] == pytest.approx(3.305e-06, rel=1e-3)
+        (5, 4, 3, 0)
+    assert out["chi2"] == pytest.approx(1 / 9)
+    assert out["p_val"] == pytest.approx(math.erfc(math.sqrt(1 / 9) / math.sqrt(2)))
 
 
-def test_cochran_q_hand_computed():
-    # Q = (k-1)[k*sum(C^2) - N^2] / [k*N - sum(R^2)] with columns (3, 3, 1), rows (2, 1, 3, 1):
-    # 2 * (3*19 - 49) / (21 - 15) = 8/3; p = chi2.sf(8/3, 2) = exp(-4/3).
-    table = {"01": (1, 1, 0), "02": (1, 0, 0), "03": (1, 1, 1), "04": (0, 1, 0)}
+def test_friedman_across_strategies_is_rs():
+    # per-participant accuracies over two design trials (rows 01-04; V, E, R):
+    # (1, .5, 0), (.5, .5, 0), (1, 0, .5), (1, 1, .5). R: friedman.test(matrix(c(1, .5, 0,
+    # .5, .5, 0, 1, 0, .5, 1, 1, .5), byrow = TRUE, ncol = 3)): 5.14285714285714,
+    # p = 0.0764262869907681 (ties corrected)
+    table = {"01": ((1, 1), (1, 0), (0, 0)), "02": ((1, 0), (1, 0), (0, 0)),
+             "03": ((1, 1), (0, 0), (1, 0)), "04": ((1, 1), (1, 1), (1, 0))}
     rows = []
     for s_index, strategy in enumerate(("variance", "entropy", "random")):
-        for p, outcome in table.items():
-            rows.append(trial(strategy, 1, outcome[s_index], kind="robot", strategy=strategy,
-                              matched_to=p, trial=int(p), session="r"))
-    out = cochran_strategies(frame(rows)).iloc[0]
-    assert out["Q"] == pytest.approx(8 / 3)
-    assert out["dof"] == 2 and out["n_trials"] == 4
-    assert out["p_val"] == pytest.approx(math.exp(-4 / 3))
+        for p, outcomes in table.items():
+            for d, correct in enumerate(outcomes[s_index], start=1):
+                rows.append(trial(strategy, d, correct, kind="robot", strategy=strategy,
+                                  matched_to=p, trial=10 * int(p) + d, session="r"))
+    out = friedman_strategies(frame(rows)).iloc[0]
+    assert out["Q"] == pytest.approx(5.14285714285714, rel=1e-12)
+    assert out["p_val"] == pytest.approx(0.0764262869907681, rel=1e-12)
+    assert (out["dof"], out["n_units"], out["n_trials"], out["n_strategies"]) == (2, 4, 8, 3)
+
+
+def test_mixed_model_row_per_strategy_with_participants_as_units():
+    rng = np.random.default_rng(5)
+    human = {f"{p:02d}": list((rng.random(16) < 0.55).astype(int)) for p in range(1, 9)}
+    robot = {p: list((rng.random(16) < 0.95).astype(int)) for p in human}
+    out = mixed_vs_participants(frame(_study(robot, human)))
+    assert len(out) == 1
+    row = out.iloc[0]
+    assert (row["versus"], row["group"], row["n_units"], row["dof"]) == ("humans", "variance",
+                                                                       8, 7)
+    assert row["difference"] > 0.2 and row["p_val"] < 0.01
+    assert row["ci_low"] < row["difference"] < row["ci_high"]
+    # one participant: no interval (t with 0 df), so no row
+    one = {"01": human["01"]}
+    assert mixed_vs_participants(frame(_study({"01": robot["01"]}, one))).empty
 
 
 def test_paired_t_and_wilcoxon_hand_computed():

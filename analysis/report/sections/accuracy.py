@@ -34,7 +34,8 @@ def table1_cell(row) -> str:
 
 
 def _interval(low: pd.Series, high: pd.Series) -> list[str]:
-    return [f"{fmt_percent(a)} – {fmt_percent(b)}" for a, b in zip(low, high, strict=True)]
+    return ["n/a" if pd.isna(a) else f"{fmt_percent(a)} – {fmt_percent(b)}"
+            for a, b in zip(low, high, strict=True)]
 
 
 @section(10, "Accuracy")
@@ -45,18 +46,22 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
     where = f"robot trials of configuration '{conf}'" if conf else "no robot trials"
     table2 = pd.DataFrame(
         [[mean_sd(m, s) for m, s in zip(acc["mean"], acc["sd"], strict=True)],
-         _interval(acc["ci_low"], acc["ci_high"]),
+         _interval(acc["t_low"], acc["t_high"]),
          [fmt_p(p) for p in acc["p_val"]],
          [f"{u} / {n}" for u, n in zip(acc["n_units"], acc["n_trials"], strict=True)]],
         columns=titles(acc["group"]),
-        index=["Accuracy (mean ± SD)", "Wilson 95 % CI", "Binomial p vs 0.25",
+        index=["Accuracy (mean ± SD)", "95 % CI over agents (t)", "Binomial p vs 0.25",
                "Agents / trials"])
     yield Table(
         "table2_accuracy", "Table II — accuracy of participants and robot strategies",
         "Mean over agents of each agent's share of correct trials ± SD across agents "
         "(ddof = 1; a robot run matched to a participant counts as one agent per participant); "
-        "Wilson 95 % interval and exact two-sided binomial test against 0.25 over the "
-        "group's pooled trials. Participants: every trial of a human (Humans) or of a "
+        "the 95 % interval is over agents, the independent units: mean ± t(agents − 1) · "
+        "SD / √agents (clipped to 0–100 %; n/a for one agent), so it says where the mean "
+        "of people (or runs) like these lies, not only these trials. The exact two-sided "
+        "binomial test against 0.25 pools the group's trials, which is exact under its "
+        "null (every agent guessing: then trials are independent); it says the group is "
+        "not guessing, not by how much. Participants: every trial of a human (Humans) or of a "
         "simulated participant (Simulated participants, model-made, never pooled with "
         f"humans); robots: the {where}"
         + (", matched trials only when there are any." if conf else ".")
@@ -65,7 +70,8 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
         acc, table2, index=True)
     yield Plot(
         "accuracy", "Accuracy per group",
-        "Bar = mean over agents; whisker = Wilson 95 % CI of the pooled trials; dashed = chance.",
+        "Bar = mean over agents; whisker = 95 % t interval over agents (none for one "
+        "agent); dashed = chance.",
         lambda: figures().accuracy_figure(acc, colours=ctx.colours))
 
     sweep = sweep_set(records.trials)
@@ -96,14 +102,17 @@ def accuracy_section(ctx: Context) -> Iterator[Table | Plot]:
 
     yield Table(
         "accuracy_groups", "Accuracy per group, in full",
-        "As Table II, with the counts, the pooled share (correct / trials) and the exact "
-        "Clopper–Pearson interval beside the Wilson one.", acc.copy(), pd.DataFrame({
+        "As Table II, with the counts, the pooled share (correct / trials) and, for "
+        "reading, the Wilson and exact Clopper–Pearson intervals of the pooled trials, "
+        "which treat every trial as an independent agent (too narrow when agents "
+        "differ).", acc.copy(), pd.DataFrame({
             "Group": titles(acc["group"]), "Agents": acc["n_units"],
             "Trials": acc["n_trials"], "Correct": acc["n_correct"],
             "Mean ± SD": [mean_sd(m, s) for m, s in zip(acc["mean"], acc["sd"], strict=True)],
+            "95 % CI over agents (t)": _interval(acc["t_low"], acc["t_high"]),
             "Pooled": [fmt_percent(v) for v in acc["pooled"]],
-            "Wilson 95 % CI": _interval(acc["ci_low"], acc["ci_high"]),
-            "Clopper–Pearson 95 % CI": _interval(acc["cp_low"], acc["cp_high"]),
+            "Wilson 95 % CI (pooled)": _interval(acc["ci_low"], acc["ci_high"]),
+            "Clopper–Pearson 95 % CI (pooled)": _interval(acc["cp_low"], acc["cp_high"]),
             "Binomial p": [fmt_p(p) for p in acc["p_val"]]}))
 
     parts = participant_accuracy(records.trials)
