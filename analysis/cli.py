@@ -54,9 +54,12 @@ def register_power(subparsers: argparse._SubParsersAction) -> None:
     power = subparsers.add_parser(
         "power", help="power vs number of participants, by simulation",
         description="By simulation: the power to detect an accuracy difference between "
-                    "participants and a matched robot strategy (exact McNemar, paired t, "
-                    "Wilcoxon: the report's tests) and a Jensen-Shannon difference, for each "
-                    "number of participants. Writes power.csv/.md and power.png/.pdf. "
+                    "participants and a matched robot strategy (the report's tests, each "
+                    "with the participant as its unit: the mixed model with --tests mixed, "
+                    "paired t, Wilcoxon, McNemar for clustered pairs) and a Jensen-Shannon "
+                    "difference, for each number of participants, and each test's type I "
+                    "error (its rejection rate when the robot is as accurate as the "
+                    "participants). Writes power.csv/.md and power.png/.pdf. "
                     "Defaults: the paper's human study (participants 66.88 % ± 16.93 %, "
                     "32 trials) against Variance's 90.00 %.")
     metavars = {"participants": "SIZES", "out": "DIR", "trials": "N", "sims": "N",
@@ -65,6 +68,8 @@ def register_power(subparsers: argparse._SubParsersAction) -> None:
         default = field.default
         if name == "participants":
             default = f"{default[0]}:{default[-1]}"
+        elif name == "tests":
+            default = ",".join(default)
         shown = "" if default is None else f" (default: {default})"
         power.add_argument(f"--{name.replace('_', '-')}", default=None,
                            metavar=metavars.get(name, "X"),
@@ -87,10 +92,16 @@ def run_power(args: argparse.Namespace) -> int:
     table = power_table(power)
     s = settings
     header = (f"Power (share of {s.sims} simulated studies with p < {s.alpha}; ± = "
-              f"Monte-Carlo SE). Accuracy: participants {s.humans:.3f} (SD "
+              f"Monte-Carlo SE) and, in the columns marked α, the type I error (the same "
+              f"share when there is no difference: the robot at {s.humans:.3f}, a JS "
+              f"difference of 0). Accuracy: participants {s.humans:.3f} (SD "
               f"{s.humans_sd}) vs robot {s.robot:.3f} (SD {s.robot_sd}), "
-              f"{s.trials} matched trials each; JS: difference {s.js_difference} "
-              f"(SD {s.js_sd}).")
+              f"{s.trials} matched trials each"
+              + (f", layouts' logit difficulty SD {s.layout_sd}" if s.layout_sd else "")
+              + f"; JS: difference {s.js_difference} (SD {s.js_sd}). Every test counts a "
+              "participant once"
+              + ("." if "mixed" in s.tests else "; the report's primary test, the mixed "
+                 "model, with --tests mixed,ttest,wilcoxon,mcnemar (it fits each study)."))
     markdown = f"{header}\n\n{to_markdown(table, True)}"
     print(markdown)
     if s.out:

@@ -402,7 +402,8 @@ def power_figure(power: pd.DataFrame, alpha: float = 0.05, target: float = 0.8) 
     target : float
         The usual target power (dashed line).
     """
-    names = {"mcnemar": "McNemar (exact)", "ttest": "paired t", "wilcoxon": "Wilcoxon"}
+    names = {"mixed": "mixed model", "mcnemar": "McNemar (clustered)", "ttest": "paired t",
+             "wilcoxon": "Wilcoxon"}
     with matplotlib.rc_context(RC):
         comparisons = list(dict.fromkeys(power["comparison"].astype(str)))
         fig, axes = _figure(4.2 * len(comparisons), 2.8, ncols=len(comparisons),

@@ -497,25 +497,60 @@ def logistic_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group"
     ('humans', 'robot', 8, 7, True)
     """
     fit, versus, other, n_units = fit_mixed(data, dv, group, versus, unit, shared)
-    y_len = fit.n_obs
+    test = difference_test(fit, n_units, confidence)
+    log_or, se_or, quantile = float(fit.beta[1]), float(fit.se[1]), test.pop("quantile")
+    row = {"versus": versus, "group": other, "n_units": n_units, "n_trials": fit.n_obs,
+           **test, "odds_ratio": math.exp(log_or),
+           "or_ci_low": math.exp(log_or - quantile * se_or),
+           "or_ci_high": math.exp(log_or + quantile * se_or),
+           "sd_units_versus": float(fit.sd[0]), "sd_units_group": float(fit.sd[1]),
+           "sd_shared": ";".join(f"{v:.6g}" for v in fit.sd[2:]),
+           "singular": ";".join(fit.singular), "loglik": fit.loglik}
+    return pd.DataFrame([row], columns=MIXED_COLUMNS)
+
+
+def mixed_terms(is_other: np.ndarray, unit_codes: np.ndarray, n_units: int,
+                shared: Sequence[tuple[str, np.ndarray, int]] = (),
+                names: tuple[str, str] = ("units:versus", "units:group")
+                ) -> list[Intercepts]:
+    """The random-effect terms of :func:`logistic_mixed`: per unit and group, then shared.
+
+    Parameters
+    ----------
+    is_other : numpy.ndarray
+        1 on the other group's rows (the strategy's), 0 on the reference group's.
+    unit_codes : numpy.ndarray of int
+        Each row's unit (the participant; for a strategy's row, the one it was matched
+        to), ``0 .. n_units − 1``.
+    n_units : int
+        Number of units.
+    shared : sequence of (name, codes, n_levels)
+        Groupings shared by both groups' rows (the layout; a site).
+    names : (str, str)
+        Names of the two per-unit terms.
+    """
+    is_other = np.asarray(is_other, dtype=np.float64)
+    return [Intercepts(names[0], unit_codes, n_units, 1 - is_other),
+            Intercepts(names[1], unit_codes, n_units, is_other),
+            *(Intercepts(name, codes, size) for name, codes, size in shared)]
+
+
+def difference_test(fit: GlmmFit, n_units: int, confidence: float = 0.95) -> dict[str, float]:
+    """The test :func:`logistic_mixed` reports, from a fit of :func:`mixed_terms`' model.
+
+    Returns ``accuracy_versus``, ``accuracy_group``, ``difference``, ``se``,
+    ``ci_low``, ``ci_high`` (clipped to [−1, 1]), ``T``, ``dof`` (``n_units − 1``),
+    ``p_val`` and the t ``quantile`` of the interval (NaN without degrees of freedom).
+    """
     shared_idx = list(range(2, len(fit.terms)))
-    a, b, diff, se = marginal_difference(fit, other, [0, *shared_idx], [1, *shared_idx])
+    a, b, diff, se = marginal_difference(fit, fit.names[1], [0, *shared_idx], [1, *shared_idx])
     dof = n_units - 1
     quantile = float(stats.t.ppf(0.5 + confidence / 2, dof)) if dof > 0 else math.nan
     t_value = diff / se if se > 0 else math.nan
     p = float(2 * stats.t.sf(abs(t_value), dof)) if dof > 0 and se > 0 else math.nan
-    log_or, se_or = float(fit.beta[1]), float(fit.se[1])
-    row = {"versus": versus, "group": other, "n_units": n_units, "n_trials": y_len,
-           "accuracy_versus": a, "accuracy_group": b, "difference": diff, "se": se,
-           "ci_low": max(diff - quantile * se, -1.0), "ci_high": min(diff + quantile * se, 1.0),
-           "T": t_value,
-           "dof": dof, "p_val": p, "odds_ratio": math.exp(log_or),
-           "or_ci_low": math.exp(log_or - quantile * se_or),
-           "or_ci_high": math.exp(log_or + quantile * se_or),
-           "sd_units_versus": float(fit.sd[0]), "sd_units_group": float(fit.sd[1]),
-           "sd_shared": ";".join(f"{fit.sd[i]:.6g}" for i in shared_idx),
-           "singular": ";".join(fit.singular), "loglik": fit.loglik}
-    return pd.DataFrame([row], columns=MIXED_COLUMNS)
+    return {"accuracy_versus": a, "accuracy_group": b, "difference": diff, "se": se,
+            "ci_low": max(diff - quantile * se, -1.0), "ci_high": min(diff + quantile * se, 1.0),
+            "T": t_value, "dof": dof, "p_val": p, "quantile": quantile}
 
 
 def fit_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group",
@@ -547,11 +582,12 @@ def fit_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group",
     is_other = (frame[group].astype(str) == other).to_numpy(np.float64)
     y = frame[dv].astype("float64").to_numpy()
     units, unit_codes = np.unique(frame[unit].astype(str).to_numpy(), return_inverse=True)
-    terms = [Intercepts(f"{unit}:{versus}", unit_codes, len(units), 1 - is_other),
-             Intercepts(f"{unit}:{other}", unit_codes, len(units), is_other)]
+    groupings = []
     for name in shared:
         values, codes = np.unique(frame[name].astype(str).to_numpy(), return_inverse=True)
-        terms.append(Intercepts(name, codes, len(values)))
+        groupings.append((name, codes, len(values)))
+    terms = mixed_terms(is_other, unit_codes, len(units), groupings,
+                        names=(f"{unit}:{versus}", f"{unit}:{other}"))
     x_fixed = np.column_stack([np.ones(len(y)), is_other])
     fit = fit_logistic_glmm(y, x_fixed, terms, names=("(Intercept)", other))
     return fit, versus, other, len(units)

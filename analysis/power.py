@@ -1,7 +1,9 @@
 """Power analysis by simulation: how many participants does a study need?
 
 ``tart power`` answers it for the two comparisons the report makes between
-participants and a robot strategy matched to them:
+participants and a robot strategy matched to them, and gives each test's power
+*and* its type I error (the share of studies it rejects when the robot is exactly
+as accurate as the participants' mean: ``--robot`` set to ``--humans``).
 
 **Accuracy.** Each of ``n`` participants does ``n_trials`` trials and the robot
 repeats every one of them (matched runs, as ``tart robot run --matched-to``).
@@ -10,13 +12,28 @@ robot run's around ``p_robot``; the spread between agents follows the same
 convention as the simulated participants (:mod:`study.simulate`): the given SD
 is that of the *observed* accuracies, and the true spread is what is left after
 the binomial variance of ``n_trials`` trials (none when the SD is below that
-floor). Given the accuracies, trials are independent Bernoulli draws and a
-participant's and the robot's outcome on one trial are independent (no shared
-trial difficulty; a positive correlation would raise the McNemar power, so this
-is the cautious case). Each simulated study is analysed with the report's
-tests: the exact McNemar test on all pairs (:func:`analysis.stats.mcnemar_test`)
-and, on the per-participant accuracies, the paired t-test and the Wilcoxon
-signed-rank test (the report's exact/approximate choice).
+floor). Layouts may differ in difficulty as the simulator's do with a
+fabric-similarity matrix (``--similarity``): trial ``t`` of every agent has the
+logit offset ``−o_t`` and an agent of accuracy ``a`` succeeds on it with
+probability ``sigmoid(θ − o_t)``, ``θ`` solving ``mean_t sigmoid(θ − o_t) = a``
+(the simulator's step 1–3, ``o_t = difficulty_slope · z_t``); ``layout_sd``
+draws the ``o_t`` of each simulated study from ``Normal(0, layout_sd)``
+(the simulator's ``z_t`` have SD 1 and its slope is 0.8), ``layout_offsets``
+fixes them. The same layouts are hard for participants and robot alike, which
+correlates their outcomes on a trial. Each simulated study is analysed with the
+report's tests, the participant the unit of each (:mod:`analysis.stats`):
+
+- ``mixed``: the logistic mixed model (:func:`analysis.glmm.logistic_mixed`'s
+  model and test, fitted to every simulated study: about 20–60 ms each);
+- ``ttest`` and ``wilcoxon``: on the per-participant accuracy differences (the
+  report's exact/approximate Wilcoxon choice);
+- ``mcnemar``: McNemar's test for clustered matched pairs (Durkalski 2003,
+  :func:`analysis.stats.durkalski_test`).
+
+The exact McNemar test on all pooled pairs is not offered: with participants as
+different as the paper's it rejects a true null in about a fifth of the studies
+(one participant's trials are not independent pairs); :func:`mcnemar_exact_power`
+keeps its power for independent pairs.
 
 **Jensen–Shannon distance.** Whether participants explore more like each other
 than like a strategy: per participant ``d_i`` = mean JS distance to the
@@ -54,17 +71,23 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 from scipy import stats
+from scipy.special import expit
 
 from analysis.power_settings import PowerSettings
 from protocols import TartError
 
-__all__ = ["POWER_TESTS", "mcnemar_exact_power", "power_accuracy", "power_js", "power_study",
-           "power_table"]
+__all__ = ["FAST_TESTS", "POWER_TESTS", "mcnemar_exact_power", "power_accuracy", "power_js",
+           "power_study", "power_table"]
 
-POWER_TESTS: tuple[str, ...] = ("mcnemar", "ttest", "wilcoxon")
+POWER_TESTS: tuple[str, ...] = ("mixed", "ttest", "wilcoxon", "mcnemar")
+"""Every accuracy test ``tart power`` simulates, the primary test first."""
+
+FAST_TESTS: tuple[str, ...] = ("ttest", "wilcoxon", "mcnemar")
+"""The tests simulated in milliseconds for thousands of studies (the mixed model fits
+each study: opt in with ``--tests``)."""
 
 def power_study(settings: PowerSettings) -> pd.DataFrame:
-    """Both comparisons of ``tart power`` for one option set.
+    """Both comparisons of ``tart power`` for one option set: power and type I error.
 
     Parameters
     ----------
@@ -74,19 +97,36 @@ def power_study(settings: PowerSettings) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        The rows of :func:`power_accuracy` followed by those of :func:`power_js`.
+        The rows of :func:`power_accuracy` followed by those of :func:`power_js`, each
+        with ``type_i`` and ``type_i_se``: the same test's rejection rate and its
+        Monte-Carlo SE at the null (the robot as accurate as the participants; a JS
+        difference of 0), from studies simulated apart.
 
     Examples
     --------
     >>> r = power_study(PowerSettings(participants=(6,), sims=50))
-    >>> sorted(set(r["comparison"])), len(r)
-    (['accuracy', 'js'], 5)
+    >>> sorted(set(r["comparison"])), list(r["test"])
+    (['accuracy', 'js'], ['ttest', 'wilcoxon', 'mcnemar', 'ttest', 'wilcoxon'])
     """
     s = settings
-    accuracy = power_accuracy(s.participants, s.humans, s.robot, s.humans_sd, s.robot_sd,
-                              s.trials, s.alpha, s.sims, s.seed)
+    common = {"sd_participants": s.humans_sd, "sd_robot": s.robot_sd, "n_trials": s.trials,
+              "alpha": s.alpha, "n_sim": s.sims, "seed": s.seed, "tests": s.tests,
+              "layout_sd": s.layout_sd, "workers": s.workers}
+    accuracy = power_accuracy(s.participants, s.humans, s.robot, **common)
+    null = (accuracy if s.robot == s.humans else
+            power_accuracy(s.participants, s.humans, s.humans, **{**common, "seed": s.seed + 1}))
     js = power_js(s.participants, s.js_difference, s.js_sd, s.alpha, s.sims, s.seed)
-    return pd.concat([accuracy, js], ignore_index=True)
+    js_null = (js if s.js_difference == 0 else
+               power_js(s.participants, 0.0, s.js_sd, s.alpha, s.sims, s.seed + 1))
+    out = []
+    for power, at_null in ((accuracy, null), (js, js_null)):
+        keyed = at_null.set_index(["n_participants", "test"])
+        out.append(power.assign(
+            type_i=[float(keyed.at[(n, t), "power"]) for n, t in
+                    zip(power["n_participants"], power["test"], strict=True)],
+            type_i_se=[float(keyed.at[(n, t), "mc_se"]) for n, t in
+                       zip(power["n_participants"], power["test"], strict=True)]))
+    return pd.concat(out, ignore_index=True)
 
 
 def _true_sd(observed_sd: float, p: float, n_trials: int) -> float:
@@ -99,6 +139,28 @@ def _abilities(rng: np.random.Generator, shape: tuple[int, int], p: float, sd: f
     if spread == 0:
         return np.full(shape, p)
     return np.clip(rng.normal(p, spread, size=shape), 0.0, 1.0)
+
+
+def _trial_probabilities(ability: np.ndarray, offsets: np.ndarray | None) -> np.ndarray:
+    """P(correct) of each agent on each layout: ``sigmoid(θ − o_t)``, θ matching the ability.
+
+    ``ability`` is (sims, agents), ``offsets`` (sims, trials) or None (every layout alike:
+    the ability itself on every trial). Newton's method on θ, vectorised.
+    """
+    if offsets is None:
+        return ability[..., None]
+    a = np.clip(ability, 1e-4, 1 - 1e-4)[..., None]
+    o = offsets[:, None, :]
+    theta = np.log(a / (1 - a))
+    for _ in range(60):
+        p = expit(theta - o)
+        gap = p.mean(axis=2, keepdims=True) - a
+        step = gap / np.maximum((p * (1 - p)).mean(axis=2, keepdims=True), 1e-12)
+        theta = theta - step
+        if np.abs(gap).max() < 1e-12:
+            break
+    return np.where(ability[..., None] <= 0, 0.0,
+                    np.where(ability[..., None] >= 1, 1.0, expit(theta - o)))
 
 
 def _ttest_p(d: np.ndarray) -> np.ndarray:
@@ -171,6 +233,56 @@ def _mcnemar_p(b: np.ndarray, c: np.ndarray) -> np.ndarray:
     return np.where(n > 0, p, 1.0)
 
 
+def _durkalski_p(d: np.ndarray) -> np.ndarray:
+    """McNemar for clustered pairs of each row of per-participant differences ``d``
+    (:func:`analysis.stats.durkalski_test`: ``d_k = (b_k − c_k) / n_k``); 1 with no
+    discordant pair."""
+    denominator = (d ** 2).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        statistic = np.where(denominator > 0, d.sum(axis=1) ** 2 / denominator, 0.0)
+    return stats.chi2.sf(statistic, df=1)
+
+
+def _mixed_p(study: tuple[np.ndarray, np.ndarray]) -> float:
+    """The mixed model's p of one simulated study (participants' and robot's outcomes)."""
+    from analysis.glmm import difference_test, fit_logistic_glmm, mixed_terms
+
+    h, r = study
+    n, trials = h.shape
+    unit = np.tile(np.repeat(np.arange(n), trials), 2)
+    layout = np.tile(np.arange(trials), 2 * n)
+    robot = np.repeat([0.0, 1.0], n * trials)
+    y = np.concatenate([h.ravel(), r.ravel()]).astype(np.float64)
+    terms = mixed_terms(robot, unit, n, [("layout", layout, trials)])
+    fit = fit_logistic_glmm(y, np.column_stack([np.ones(len(y)), robot]), terms,
+                            names=("(Intercept)", "robot"))
+    p = difference_test(fit, n)["p_val"]
+    return 1.0 if math.isnan(p) else p
+
+
+def _mixed_ps(h: np.ndarray, r: np.ndarray, workers: int) -> np.ndarray:
+    """The mixed model's p of every simulated study, in ``workers`` processes."""
+    from threadpoolctl import threadpool_limits
+
+    studies = [(h[i], r[i]) for i in range(len(h))]
+    if workers <= 1:
+        with threadpool_limits(1):  # tiny matrices: BLAS threads only wait on each other
+            return np.array([_mixed_p(st) for st in studies])
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_one_thread) as pool:
+        return np.array(list(pool.map(_mixed_p, studies, chunksize=max(1, len(studies)
+                                                                        // (8 * workers)))))
+
+
+def _one_thread() -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+
+
 def _summary(rejected: dict[str, np.ndarray], n: int, n_sim: int, **fields) -> list[dict]:
     rows = []
     for test, hits in rejected.items():
@@ -184,7 +296,9 @@ def power_accuracy(n_participants: Sequence[int] = tuple(range(4, 31)),
                    p_participants: float = 0.669, p_robot: float = 0.90,
                    sd_participants: float = 0.1693, sd_robot: float = 0.0,
                    n_trials: int = 32, alpha: float = 0.05, n_sim: int = 2000,
-                   seed: int = 0, tests: Sequence[str] = POWER_TESTS) -> pd.DataFrame:
+                   seed: int = 0, tests: Sequence[str] = FAST_TESTS,
+                   layout_sd: float = 0.0, layout_offsets: Sequence[float] | None = None,
+                   workers: int = 1) -> pd.DataFrame:
     """Power to detect an accuracy difference between participants and a matched strategy.
 
     Parameters
@@ -204,20 +318,29 @@ def power_accuracy(n_participants: Sequence[int] = tuple(range(4, 31)),
     seed : int
         Seed of the simulation.
     tests : sequence of str
-        Any of ``mcnemar``, ``ttest``, ``wilcoxon``.
+        Any of :data:`POWER_TESTS` (``mixed``, ``ttest``, ``wilcoxon``, ``mcnemar``).
+    layout_sd : float
+        SD of the layouts' logit difficulty, drawn anew for each simulated study (0:
+        layouts alike).
+    layout_offsets : sequence of float, optional
+        The layouts' logit difficulties ``o_t`` (``n_trials`` values), the same in every
+        study (e.g. the simulator's ``difficulty_slope · z_t`` of a design and a
+        similarity matrix); overrides ``layout_sd``.
+    workers : int
+        Processes fitting the mixed model (the other tests are vectorised).
 
     Returns
     -------
     pandas.DataFrame
-        One row per study size and test: ``n_participants``, ``test``,
-        ``comparison`` (``accuracy``), ``power``, ``mc_se`` (Monte-Carlo SE),
-        ``n_sim``.
+        One row per study size and test (in the order of ``tests``):
+        ``n_participants``, ``test``, ``comparison`` (``accuracy``), ``power``,
+        ``mc_se`` (Monte-Carlo SE), ``n_sim``.
 
     Examples
     --------
-    >>> r = power_accuracy([10], n_sim=200, tests=["mcnemar"])
-    >>> r[["n_participants", "test"]].values.tolist(), float(r["power"].iloc[0]) > 0.99
-    ([[10, 'mcnemar']], True)
+    >>> r = power_accuracy([10], n_sim=200, tests=["ttest"])
+    >>> r[["n_participants", "test"]].values.tolist(), float(r["power"].iloc[0]) > 0.9
+    ([[10, 'ttest']], True)
     """
     tests = list(tests)
     bad = [t for t in tests if t not in POWER_TESTS]
@@ -226,23 +349,32 @@ def power_accuracy(n_participants: Sequence[int] = tuple(range(4, 31)),
     _check(n_participants, alpha, n_sim)
     if n_trials < 1:
         raise TartError(f"n_trials must be at least 1, not {n_trials}")
+    fixed = None
+    if layout_offsets is not None:
+        fixed = np.asarray(layout_offsets, dtype=np.float64)
+        if fixed.shape != (n_trials,):
+            raise TartError(f"layout_offsets must give one value per trial ({n_trials}), "
+                            f"not {fixed.shape}")
     rows = []
     for n in n_participants:
         rng = np.random.default_rng([int(seed), int(n), 0xACC])
         human = _abilities(rng, (n_sim, n), p_participants, sd_participants, n_trials)
         robot = _abilities(rng, (n_sim, n), p_robot, sd_robot, n_trials)
-        h = rng.random((n_sim, n, n_trials)) < human[..., None]
-        r = rng.random((n_sim, n, n_trials)) < robot[..., None]
-        rejected = {}
-        if "mcnemar" in tests:
-            b = (h & ~r).sum(axis=(1, 2))
-            c = (~h & r).sum(axis=(1, 2))
-            rejected["mcnemar"] = _mcnemar_p(b, c) < alpha
+        offsets = (np.broadcast_to(fixed, (n_sim, n_trials)) if fixed is not None else
+                   rng.normal(0.0, layout_sd, (n_sim, n_trials)) if layout_sd > 0 else None)
+        h = rng.random((n_sim, n, n_trials)) < _trial_probabilities(human, offsets)
+        r = rng.random((n_sim, n, n_trials)) < _trial_probabilities(robot, offsets)
         diff = h.mean(axis=2) - r.mean(axis=2)
-        if "ttest" in tests:
-            rejected["ttest"] = _ttest_p(diff) < alpha
-        if "wilcoxon" in tests:
-            rejected["wilcoxon"] = _wilcoxon_p(diff) < alpha
+        rejected = {}
+        for test in tests:
+            if test == "mixed":
+                rejected[test] = _mixed_ps(h, r, workers) < alpha
+            elif test == "ttest":
+                rejected[test] = _ttest_p(diff) < alpha
+            elif test == "wilcoxon":
+                rejected[test] = _wilcoxon_p(diff) < alpha
+            else:
+                rejected[test] = _durkalski_p(diff) < alpha
         rows += _summary(rejected, int(n), n_sim, comparison="accuracy")
     return pd.DataFrame(rows)
 
@@ -344,32 +476,41 @@ def mcnemar_exact_power(n_pairs: int, p10: float, p01: float, alpha: float = 0.0
 
 
 def power_table(power: pd.DataFrame) -> pd.DataFrame:
-    """Wide table: one row per study size, a ``power ± MC SE`` column per comparison and test.
+    """Wide table: one row per study size; per comparison and test, power and type I error.
 
     Parameters
     ----------
     power : pandas.DataFrame
-        Rows of :func:`power_accuracy` and/or :func:`power_js`.
+        Rows of :func:`power_study` (with ``type_i``), or of :func:`power_accuracy` /
+        :func:`power_js` (power alone).
 
     Returns
     -------
     pandas.DataFrame
-        Index ``n_participants``; columns like ``accuracy: mcnemar``.
+        Index ``n_participants``; columns like ``accuracy: mixed`` (power ± MC SE) and,
+        with ``type_i``, ``accuracy: mixed, α`` (the rejection rate at the null ± MC SE),
+        in the order of the rows (the primary test first).
 
     Examples
     --------
     >>> import pandas as pd
     >>> p = pd.DataFrame({"n_participants": [4], "test": ["ttest"], "comparison": ["js"],
-    ...                   "power": [0.5], "mc_se": [0.0112]})
-    >>> power_table(p).iloc[0, 0]
-    '0.500 ± 0.011'
+    ...                   "power": [0.5], "mc_se": [0.0112], "type_i": [0.048],
+    ...                   "type_i_se": [0.0048]})
+    >>> power_table(p).iloc[0].tolist()
+    ['0.500 ± 0.011', '0.048 ± 0.005']
     """
-    cells = power.assign(
-        column=power["comparison"] + ": " + power["test"],
-        cell=[f"{p:.3f} ± {s:.3f}" for p, s in zip(power["power"], power["mc_se"],
-                                                    strict=True)])
+    name = power["comparison"] + ": " + power["test"]
+    parts = [power.assign(column=name, cell=[f"{p:.3f} ± {s:.3f}" for p, s in
+                                            zip(power["power"], power["mc_se"], strict=True)])]
+    if "type_i" in power:
+        parts.append(power.assign(column=name + ", α", cell=[
+            f"{p:.3f} ± {s:.3f}" for p, s in zip(power["type_i"], power["type_i_se"],
+                                                 strict=True)]))
+    cells = pd.concat(parts, ignore_index=True)
     table = cells.pivot(index="n_participants", columns="column", values="cell")
-    order = list(dict.fromkeys(cells["column"]))
+    order = [c for pair in zip(*(dict.fromkeys(p["column"]) for p in parts), strict=True)
+             for c in pair]
     table = table[order]
     table.columns.name = None
     return table

@@ -73,6 +73,14 @@ class PowerSettings(BaseModel):
                                  "participants)")
     js_sd: float = Field(0.05, gt=0, le=1, description="SD of that difference across "
                                                        "participants")
+    layout_sd: float = Field(0.0, ge=0, le=5, description="SD of the layouts' logit "
+                             "difficulty, the same layouts hard for participants and robot "
+                             "(the simulator's difficulty with --similarity: 0.8)")
+    tests: tuple[str, ...] = Field(("ttest", "wilcoxon", "mcnemar"), description=(
+        "accuracy tests to simulate, comma-separated: mixed (the mixed model, the "
+        "report's primary test; it fits every simulated study, 20-60 ms each), ttest, "
+        "wilcoxon, mcnemar (clustered)"))
+    workers: int = Field(1, ge=1, le=64, description="processes fitting the mixed model")
     alpha: float = Field(0.05, gt=0, lt=1, description="significance level (two-sided)")
     sims: int = Field(2000, ge=10, description="simulated studies per study size")
     seed: int = Field(0, ge=0, description="seed of the simulation")
@@ -96,6 +104,21 @@ class PowerSettings(BaseModel):
                     raise
                 raise ValueError("give LOW:HIGH (e.g. 4:30) or a list (e.g. 8,10,12)") from None
         return value
+
+    @field_validator("tests", mode="before")
+    @classmethod
+    def _test_list(cls, value: Any) -> Any:
+        if isinstance(value, str):
+            value = tuple(v.strip() for v in value.split(",") if v.strip())
+        known = ("mixed", "ttest", "wilcoxon", "mcnemar")
+        for test in value:
+            if test not in known:
+                raise ValueError(f"{test!r} is not one of {', '.join(known)}")
+        if not value:
+            raise ValueError("give at least one test")
+        if len(set(value)) != len(value):
+            raise ValueError("a test appears twice")
+        return tuple(sorted(value, key=known.index))
 
     @field_validator("participants")
     @classmethod

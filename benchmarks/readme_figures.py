@@ -29,10 +29,11 @@ Sections:
 - ``suite``: the main test suite's wall time (its two pytest runs, :data:`SUITE_PHASES`).
 - ``power``: ``tart power --participants 4,5,6,8,10,12,15,20,30 --sims 4000``
   at the defaults (the paper's participants, 66.88 % ± 16.93 % over 32 trials,
-  against Variance's 90.00 %), the same against YOTO's 80.63 %
-  (``--robot 0.806``) and against a robot no better than the participants
-  (``--robot 0.669``: each test's type I error); the table, the prose that
-  quotes the three runs, and ``docs/img/power.png`` (the Variance run's figure).
+  against Variance's 90.00 %: every test's power and type I error) and the same
+  against YOTO's 80.63 % (``--robot 0.806``); the table, the prose that quotes the
+  runs, ``docs/img/power.png`` (the Variance run's figure), and the mixed model's
+  table from ``benchmarks/results/power-alpha.tsv`` (``benchmarks/bench_power_alpha.py``,
+  not re-run here: it fits every simulated study).
 """
 
 from __future__ import annotations
@@ -120,15 +121,17 @@ def read_tsv(path: Path) -> list[dict[str, str]]:
 
 POWER_SIZES = "4,5,6,8,10,12,15,20,30"
 POWER_SIMS = 4000
-POWER_RUNS = {"variance": [], "yoto": ["--robot", "0.806"],
-              "null": ["--robot", f"{PowerSettings().humans:g}"]}
-"""The runs the power section quotes: the defaults (Variance 90.00 %), YOTO's 80.63 %, and
-no difference at all (the robot as accurate as the participants: each test's type I error)."""
+POWER_RUNS = {"variance": [], "yoto": ["--robot", "0.806"]}
+"""The runs the power section quotes: the defaults (Variance 90.00 %) and YOTO's 80.63 %; each
+gives every test's power and its type I error (the robot as accurate as the participants)."""
 POWER_FIELDS = ["run", "command", "humans", "humans_sd", "robot", "robot_sd", "trials",
                 "alpha", "js_difference", "js_sd", "n_participants", "comparison", "test",
-                "power", "mc_se", "n_sim"]
-_TESTS = {("accuracy", "mcnemar"): "McNemar (exact)", ("accuracy", "ttest"): "paired t",
-          ("accuracy", "wilcoxon"): "Wilcoxon"}
+                "power", "mc_se", "type_i", "type_i_se", "n_sim"]
+_TESTS = {("accuracy", "ttest"): "paired t", ("accuracy", "wilcoxon"): "Wilcoxon",
+          ("accuracy", "mcnemar"): "McNemar (clustered)", ("accuracy", "mixed"): "mixed model"}
+ALPHA_RESULTS = RESULTS / "power-alpha.tsv"
+"""The mixed model's (and every test's) type I error and power at 6, 10 and 20
+participants: ``benchmarks/bench_power_alpha.py`` (it fits every simulated study)."""
 
 
 def _measure_power(results: Path, figure: Path) -> None:
@@ -157,7 +160,8 @@ def _measure_power(results: Path, figure: Path) -> None:
                              "n_participants": int(r.n_participants),
                              "comparison": r.comparison, "test": r.test,
                              "power": repr(float(r.power)), "mc_se": repr(float(r.mc_se)),
-                             "n_sim": int(r.n_sim)})
+                             "type_i": repr(float(r.type_i)),
+                             "type_i_se": repr(float(r.type_i_se)), "n_sim": int(r.n_sim)})
             if run == "variance":
                 shutil.copyfile(out / "power.png", figure)
     write_tsv(results, POWER_FIELDS, rows)
@@ -176,12 +180,18 @@ def _percent(x: float) -> str:
     return f"{100 * x:.1f} %"
 
 
-def _render_power(rows: list[dict[str, str]]) -> str:
-    """The power section's block: the parameters, the table and the prose quoting it."""
-    runs: dict[str, dict[tuple[str, str], dict[int, tuple[float, float]]]] = {}
+def _cell(value: float, se: float) -> str:
+    return f"{value:.3f} ± {se:.3f}"
+
+
+def _render_power(rows: list[dict[str, str]], alpha_rows: list[dict[str, str]] | None = None
+                  ) -> str:
+    """The power section's block: the parameters, the tables and the prose quoting them."""
+    runs: dict[str, dict[tuple[str, str], dict[int, tuple[float, float, float, float]]]] = {}
     for r in rows:
         cells = runs.setdefault(r["run"], {}).setdefault((r["comparison"], r["test"]), {})
-        cells[int(r["n_participants"])] = (float(r["power"]), float(r["mc_se"]))
+        cells[int(r["n_participants"])] = (float(r["power"]), float(r["mc_se"]),
+                                           float(r["type_i"]), float(r["type_i_se"]))
     first = next(r for r in rows if r["run"] == "variance")
     yoto_row = next(r for r in rows if r["run"] == "yoto")
     humans, sd, robot = float(first["humans"]), float(first["humans_sd"]), float(first["robot"])
@@ -190,23 +200,28 @@ def _render_power(rows: list[dict[str, str]]) -> str:
     paper = (" (the paper's 66.88 % ± 16.93 %, its table of final accuracies)"
              if (humans, sd, trials) == (0.669, 0.1693, 32) else "")
     variance = runs["variance"]
-    sizes = sorted(variance[("accuracy", "mcnemar")])
-    columns = [("accuracy", "mcnemar"), ("accuracy", "ttest"), ("accuracy", "wilcoxon"),
-               ("js", "ttest"), ("js", "wilcoxon")]
-    headers = {**_TESTS, ("js", "ttest"): f"JS {js_d:g} (SD {js_sd:g}): t",
-               ("js", "wilcoxon"): "JS: Wilcoxon"}
-    names = [headers[c] for c in columns]
+    tests = [("accuracy", "ttest"), ("accuracy", "wilcoxon"), ("accuracy", "mcnemar")]
+    sizes = sorted(variance[tests[0]])
+    names = []
+    for c in tests:
+        names += [_TESTS[c], "α"]
+    names += [f"JS {js_d:g} (SD {js_sd:g}): t", "α", "JS: Wilcoxon", "α"]
     lines = [
         _wrap(f"For the paper's design ({trials} trials per participant; participants "
               f"{_percent(humans)} ± {_percent(sd)}{paper} vs Variance {_percent(robot)}; "
               f"α = {alpha:g}, {int(first['n_sim'])} simulated studies per size; "
-              f"`{first['command']}`):"),
+              f"`{first['command']}`), each test's power and, in its α column, its type I "
+              f"error (the share of studies it rejects when the robot is exactly as accurate "
+              f"as the participants):"),
         "",
         "| participants | " + " | ".join(names) + " |",
-        "| --- |" + " --- |" * len(columns),
+        "| --- |" + " --- |" * len(names),
     ]
     for n in sizes:
-        cells = [f"{variance[c][n][0]:.3f} ± {variance[c][n][1]:.3f}" for c in columns]
+        cells = []
+        for c in [*tests, ("js", "ttest"), ("js", "wilcoxon")]:
+            v = variance[c][n]
+            cells += [_cell(v[0], v[1]), _cell(v[2], v[3])]
         lines.append(f"| {n} | " + " | ".join(cells) + " |")
 
     def at(run: str, test: str, n: int) -> str:
@@ -227,8 +242,8 @@ def _render_power(rows: list[dict[str, str]]) -> str:
         return f"{n} participants ({at(run, test, before)} at {before}, " \
                f"{at(run, test, n)} at {n})"
 
-    def span(run: str, test: str) -> str:
-        values = sorted(power_of(run, test).values())
+    def span(test: str) -> str:
+        values = sorted(v[2] for v in variance[("accuracy", test)].values())
         return f"{100 * values[0]:.1f}–{100 * values[-1]:.1f} %"
 
     floor = (humans * (1 - humans) / trials) ** 0.5
@@ -237,31 +252,72 @@ def _render_power(rows: list[dict[str, str]]) -> str:
     exact_note = (f": its power is {' and '.join(at('variance', 'wilcoxon', n) for n in small)} "
                   f"at {' and '.join(str(n) for n in small)}" if small else "")
     yoto = float(yoto_row["robot"])
-    null_robot = float(next(r for r in rows if r["run"] == "null")["robot"])
-    y_at = _first_reaching(power_of("yoto", "ttest"), 0.8) or sizes[-1]
     prose = (
         f"With participants as different from one another as the paper's (an SD of "
         f"{_percent(sd)} over {trials} trials: the binomial spread of {trials} trials alone "
         f"gives {100 * floor:.1f} points, so about {100 * spread:.1f} are real differences "
-        f"between people, SDs adding in squares), the per-participant tests reach a power "
-        f"of 0.8 against Variance at {reach('variance', 'ttest')} with the paired t-test "
-        f"and {reach('variance', 'wilcoxon')} with Wilcoxon. The exact Wilcoxon test "
-        f"cannot reach p < 0.05 below 6 participants (its smallest two-sided p with 4 or 5 "
-        f"pairs is 0.125 and 0.0625){exact_note}. McNemar pools all pairs "
-        f"({sizes[0] * trials} with {sizes[0]} participants) and shows "
-        f"{at('variance', 'mcnemar', sizes[0])} already at {sizes[0]}, but its column "
-        f"overstates: with no difference at all (`--robot {null_robot:g}`) it rejects in "
-        f"{span('null', 'mcnemar')} of the studies at these sizes instead of "
-        f"{100 * alpha:g} %, because one participant's trials are not independent pairs "
-        f"when participants differ; the paired t-test rejects in {span('null', 'ttest')} "
-        f"and Wilcoxon in {span('null', 'wilcoxon')}."
+        f"between people, SDs adding in squares), every test here counts a participant "
+        f"once and keeps its α: with no difference the paired t-test rejects in "
+        f"{span('ttest')} of the studies, Wilcoxon in {span('wilcoxon')} and McNemar for "
+        f"clustered pairs in {span('mcnemar')}. Against Variance the paired t-test reaches "
+        f"a power of 0.8 at {reach('variance', 'ttest')}, Wilcoxon at "
+        f"{reach('variance', 'wilcoxon')} and clustered McNemar at "
+        f"{reach('variance', 'mcnemar')} (conservative with few participants: its "
+        f"statistic cannot exceed their number). The exact Wilcoxon test cannot reach "
+        f"p < 0.05 below 6 participants (its smallest two-sided p with 4 or 5 pairs is "
+        f"0.125 and 0.0625){exact_note}. The exact McNemar test on all pooled pairs is gone: "
+        f"it counted 32 trials of one person as 32 people and rejected a true null in "
+        f"about a fifth of these studies."
     )
     prose_yoto = (
         f"YOTO's smaller gap ({_percent(yoto)}, `--robot {yoto:g}`) needs "
         f"{reach('yoto', 'ttest')} with the paired t-test and {reach('yoto', 'wilcoxon')} "
-        f"with Wilcoxon (McNemar {at('yoto', 'mcnemar', y_at)} at {y_at})."
+        f"with Wilcoxon."
     )
-    return "\n".join(lines) + "\n\n" + _wrap(prose) + "\n\n" + _wrap(prose_yoto)
+    block = "\n".join(lines) + "\n\n" + _wrap(prose) + "\n\n" + _wrap(prose_yoto)
+    if alpha_rows:
+        block += "\n\n" + _render_alpha(alpha_rows)
+    return block
+
+
+def _render_alpha(rows: list[dict[str, str]]) -> str:
+    """The mixed model's table: type I error (layouts alike, layouts differing) and power."""
+    cell = {(r["condition"], r["test"], int(r["n_participants"])):
+            (float(r["rejected"]), float(r["mc_se"])) for r in rows}
+    sims = sorted({int(r["n_sim"]) for r in rows})
+    sizes = sorted({int(r["n_participants"]) for r in rows})
+    tests = [t for t in ("mixed", "ttest", "wilcoxon", "mcnemar")
+             if any(k[1] == t for k in cell)]
+    conditions = [("null", "α, layouts alike"), ("null-layouts", "α, layouts differ"),
+                  ("power", "power vs 90 %")]
+    header = "| participants | test | " + " | ".join(t for _, t in conditions) + " |"
+    lines = [header, "| --- | --- |" + " --- |" * len(conditions)]
+    for n in sizes:
+        for test in tests:
+            values = [_cell(*cell[(c, test, n)]) if (c, test, n) in cell else "–"
+                      for c, _ in conditions]
+            lines.append(f"| {n} | {_TESTS[('accuracy', test)]} | " + " | ".join(values) + " |")
+    null_mixed = [cell[k][0] for k in cell if k[1] == "mixed" and k[0].startswith("null")]
+    worst = max(v for k, v in cell.items() if k[0].startswith("null"))
+    cpu = max(int(r["cpu_s"]) for r in rows if r["condition"] == "null")
+    loads = sorted(float(r[f]) for r in rows for f in ("load_before", "load_after"))
+    intro = _wrap(
+        f"The report's primary test, the mixed model (`stats_mixed`: trials clustered in "
+        f"participants, crossed with layouts; t on participants − 1 df), fits every "
+        f"simulated study, so `tart power` runs it only when asked (`--tests "
+        f"mixed,ttest,wilcoxon,mcnemar`, `--workers`); `benchmarks/bench_power_alpha.py` "
+        f"ran it at the issue's sizes ({', '.join(str(s) for s in sims)} studies each; "
+        f"seed 34), with layouts alike and with layouts as different as the simulator's "
+        f"with a similarity matrix (`--layout-sd 0.8`: the same layouts hard for "
+        f"participants and robot):")
+    outro = _wrap(
+        f"With no difference the mixed model rejects in "
+        f"{100 * min(null_mixed):.1f}–{100 * max(null_mixed):.1f} % of the studies"
+        f" and no test above {100 * worst:.1f} % (the bound the suite holds them to: 6.5 %). "
+        f"The null conditions took {cpu} s of CPU (load average "
+        f"{loads[0]:g}–{loads[-1]:g} on 2 cores: re-run on a quiet machine for timings)."
+        if null_mixed else "")
+    return intro + "\n\n" + "\n".join(lines) + ("\n\n" + outro if outro else "")
 
 
 def _wrap(text: str, width: int = 80) -> str:
@@ -297,7 +353,8 @@ def power(measure: bool = True) -> str:
     results = RESULTS / "readme-power.tsv"
     if measure:
         _measure_power(results, ROOT / "docs" / "img" / "power.png")
-    return _render_power(read_tsv(results))
+    alpha = read_tsv(ALPHA_RESULTS) if ALPHA_RESULTS.exists() else None
+    return _render_power(read_tsv(results), alpha)
 
 
 def _load() -> str:

@@ -34,15 +34,20 @@ def test_the_power_block_quotes_its_results_file():
             for r in rows}
     block = figures.readme_block("power")
     eight = next(line for line in block.splitlines() if line.startswith("| 8 |"))
-    expected = [f"{cell[('variance', c, t, 8)]:.3f}" for c, t in (
-        ("accuracy", "mcnemar"), ("accuracy", "ttest"), ("accuracy", "wilcoxon"),
-        ("js", "ttest"), ("js", "wilcoxon"))]
+    type_i = {(r["run"], r["comparison"], r["test"], int(r["n_participants"])):
+              float(r["type_i"]) for r in rows}
+    expected = []
+    for c, t in (("accuracy", "ttest"), ("accuracy", "wilcoxon"), ("accuracy", "mcnemar"),
+                 ("js", "ttest"), ("js", "wilcoxon")):
+        expected += [f"{cell[('variance', c, t, 8)]:.3f}", f"{type_i[('variance', c, t, 8)]:.3f}"]
     assert [part.split(" ± ")[0].strip() for part in eight.strip("|").split("|")[1:]] == expected
     # the defaults it was run at: the paper's participants, 66.88 % ± 16.93 % over 32 trials
     assert {(r["humans"], r["humans_sd"], r["trials"]) for r in rows} == {("0.669", "0.1693",
                                                                           "32")}
-    assert {r["run"]: r["robot"] for r in rows} == {"variance": "0.9", "yoto": "0.806",
-                                                    "null": "0.669"}
+    assert {r["run"]: r["robot"] for r in rows} == {"variance": "0.9", "yoto": "0.806"}
+    # every accuracy test it offers keeps its α at the paper's spread (issue 34)
+    assert all(float(r["type_i"]) <= 0.065 for r in rows if r["comparison"] == "accuracy")
+    assert not any(r["test"] == "mcnemar" and "exact" in r["command"] for r in rows)
 
 
 def test_rewriting_replaces_only_the_block_between_the_markers(tmp_path, monkeypatch):

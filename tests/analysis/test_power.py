@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.power import mcnemar_exact_power, power_accuracy, power_js
+from analysis.power import mcnemar_exact_power, power_accuracy, power_js, power_study
 from analysis.power_settings import PowerSettings
 from tart.cli import main
 
@@ -35,26 +35,40 @@ def exact_power_by_hand(n_pairs: int, p10: float, p01: float, alpha: float = 0.0
     return total
 
 
-@pytest.mark.parametrize(("n", "trials", "ph", "pr"), [(4, 8, 0.70, 0.85), (6, 8, 0.75, 0.85)])
-def test_mcnemar_power_matches_the_exact_and_normal_formulas(n, trials, ph, pr):
-    # homogeneous agents (SD 0): the pairs are i.i.d., so the closed forms apply
+@pytest.mark.parametrize(("n_pairs", "p10", "p01"), [(32, 0.1, 0.25), (48, 0.15, 0.05)])
+def test_exact_mcnemar_power_is_the_sum_by_hand(n_pairs, p10, p01):
+    # the closed form the docs quote for independent pairs (the pooled test is not offered)
+    assert mcnemar_exact_power(n_pairs, p10, p01) == pytest.approx(
+        exact_power_by_hand(n_pairs, p10, p01), abs=1e-9)
+    assert abs(mcnemar_exact_power(400, p10, p01) - connor_power(400, p10, p01)) < 0.03
+
+
+def test_paired_t_power_matches_the_noncentral_t_for_alike_agents():
+    """Agents alike (SD 0): d_i = (H_i - R_i) / T with binomial counts, nearly normal with
+    variance (ph(1 - ph) + pr(1 - pr)) / T, so the power is the noncentral t's."""
+    n, trials, ph, pr = 8, 32, 0.70, 0.80
     sim = power_accuracy([n], ph, pr, 0.0, 0.0, trials, n_sim=4000, seed=1,
-                         tests=["mcnemar"]).iloc[0]
-    p10, p01 = ph * (1 - pr), (1 - ph) * pr
-    exact = exact_power_by_hand(n * trials, p10, p01)
-    assert mcnemar_exact_power(n * trials, p10, p01) == pytest.approx(exact, abs=1e-9)
-    assert abs(sim["power"] - exact) < 4 * sim["mc_se"] + 1e-9
+                         tests=["ttest"]).iloc[0]
+    sd = math.sqrt((ph * (1 - ph) + pr * (1 - pr)) / trials)
+    nc = (pr - ph) / sd * math.sqrt(n)
+    crit = stats.t.ppf(0.975, n - 1)
+    closed = stats.nct.sf(crit, n - 1, nc) + stats.nct.cdf(-crit, n - 1, nc)
+    assert 0.3 < closed < 0.9
+    assert abs(sim["power"] - closed) < 4 * sim["mc_se"] + 0.02
     assert sim["mc_se"] == pytest.approx(math.sqrt(sim["power"] * (1 - sim["power"]) / 4000))
 
 
-def test_mcnemar_power_approaches_the_normal_formula_for_many_pairs():
-    """Connor's approximation holds for many pairs (the exact test is conservative for few)."""
-    n, trials, ph, pr = 20, 16, 0.80, 0.86
-    sim = power_accuracy([n], ph, pr, 0.0, 0.0, trials, n_sim=3000, seed=5,
-                         tests=["mcnemar"]).iloc[0]
-    closed = connor_power(n * trials, ph * (1 - pr), (1 - ph) * pr)
-    assert 0.3 < closed < 0.9
-    assert abs(sim["power"] - closed) < 4 * sim["mc_se"] + 0.03
+def test_layout_difficulty_keeps_each_agents_accuracy_and_spreads_the_layouts():
+    from analysis.power import _trial_probabilities
+
+    ability = np.array([[0.3, 0.669, 0.95]])
+    offsets = np.random.default_rng(0).normal(0, 0.8, (1, 32))
+    p = _trial_probabilities(ability, offsets)
+    assert p.shape == (1, 3, 32)
+    assert p.mean(axis=2) == pytest.approx(ability, abs=1e-10)  # the simulator's theta_p
+    # the same layouts are the hard ones for every agent
+    order = np.argsort(offsets[0])
+    assert all(np.all(np.diff(p[0, i, order]) <= 1e-12) for i in range(3))
 
 
 def test_js_power_matches_the_noncentral_t():
@@ -73,6 +87,28 @@ def test_no_difference_gives_alpha_at_most():
         assert row.power <= 0.05 + 3 * math.sqrt(0.05 * 0.95 / 2000)
 
 
+@pytest.mark.parametrize("layout_sd", [0.0, 0.8])
+def test_the_fast_tests_keep_alpha_with_the_papers_spread(layout_sd):
+    # the issue's null: robot = participants' mean 66.9 %, participants' SD 16.93 % over
+    # 32 trials, layouts alike or as different as the simulator's (slope 0.8); 2000
+    # studies at each size. The pooled exact McNemar rejected 18-21 % here.
+    sim = power_accuracy([6, 10, 20], 0.669, 0.669, 0.1693, 0.0, 32, n_sim=2000, seed=11,
+                         layout_sd=layout_sd)
+    assert set(sim["test"]) == {"ttest", "wilcoxon", "mcnemar"}
+    for row in sim.itertuples():
+        assert row.power <= 0.065, (row.test, row.n_participants, row.power)
+
+
+def test_the_mixed_model_keeps_alpha_where_it_is_hardest():
+    """A smaller check of benchmarks/bench_power_alpha.py (2000 studies a size): 400 null
+    studies at 6 participants with layouts that differ (MC SE 1.1 points at 5 %). A
+    Wald z on 6 participants rejected 9-10 % here; t on participants − 1 df does not."""
+    sim = power_accuracy([6], 0.669, 0.669, 0.1693, 0.0, 32, n_sim=400, seed=12,
+                         tests=["mixed"], layout_sd=0.8, workers=2).iloc[0]
+    assert sim["mc_se"] == pytest.approx(math.sqrt(sim["power"] * (1 - sim["power"]) / 400))
+    assert sim["power"] <= 0.065
+
+
 def test_power_grows_with_n_and_same_seed_same_table():
     a = power_accuracy([4, 12], 0.75, 0.85, 0.05, 0.0, 16, n_sim=500, seed=4)
     b = power_accuracy([4, 12], 0.75, 0.85, 0.05, 0.0, 16, n_sim=500, seed=4)
@@ -87,6 +123,8 @@ def test_power_command_writes_table_and_figure(tmp_path, capsys):
     assert main(["power", "--participants", "4,10", "--sims", "100", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "| n_participants |" in text and "accuracy: mcnemar" in text
+    assert "accuracy: ttest, α" in text  # every test's type I error beside its power
+    assert text.index("accuracy: ttest") < text.index("accuracy: mcnemar")
     assert (out / "power.png").stat().st_size > 0 and (out / "power.csv").exists()
 
 
@@ -129,6 +167,10 @@ def test_the_defaults_are_the_papers_human_study():
     ("--sims", "ten", "valid integer"),
     ("--seed", "-1", "greater than or equal to 0"),
     ("--seed", "1.5", "valid integer"),
+    ("--tests", "pooled", "'pooled' is not one of mixed, ttest, wilcoxon, mcnemar"),
+    ("--tests", "ttest,ttest", "appears twice"),
+    ("--layout-sd", "-1", "greater than or equal to 0"),
+    ("--workers", "0", "greater than or equal to 1"),
     ("--out", "FILE", "is a file, not a folder"),
     ("--out", "FILE/sub", "is a file, not a folder"),
 ])
@@ -174,3 +216,18 @@ def test_vectorised_wilcoxon_equals_scipy_row_by_row():
                        stats.wilcoxon(row, zero_method="wilcox", method="approx",
                                       correction=True))
                 assert p == pytest.approx(ref.pvalue, abs=1e-12)
+
+
+def test_power_study_gives_each_tests_type_i_error_beside_its_power():
+    from analysis.power_settings import PowerSettings
+
+    s = PowerSettings(participants=(6, 12), sims=300, robot=0.9)
+    out = power_study(s)
+    null = power_accuracy((6, 12), s.humans, s.humans, s.humans_sd, s.robot_sd, s.trials,
+                          s.alpha, s.sims, s.seed + 1, s.tests)
+    acc = out[out["comparison"] == "accuracy"]
+    assert list(acc["test"]) == ["ttest", "wilcoxon", "mcnemar"] * 2
+    assert acc["type_i"].tolist() == null["power"].tolist()
+    assert (acc["power"] > acc["type_i"]).all()
+    same = power_study(PowerSettings(participants=(6,), sims=300, robot=0.669))
+    assert same["power"].iloc[0] == same["type_i"].iloc[0]  # at the null they are one run
