@@ -650,13 +650,17 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
         "participants, each strategy matched to every participant trial with that trial's "
         "number of touches. The participants here are simulated (`tart simulate participants`, "
         "drawn at the paper's 66.88 % ± 16.93 %, touches from the behavioural model), so no "
-        "human finding can be tested; the robot side can. Robot intervals are Wilson's over "
-        "the pooled trials, as if independent: every participant's 32 trials are the design's "
-        "32 layouts, each played with that participant's own trial seeds (other poses, other "
-        "images), so a layout recurs ten times and, where layouts differ in difficulty, the "
-        "interval is too narrow; the ± over participants is the spread of the independent "
-        "units. The robot-vs-participants comparison is against the paper's human mean (a "
-        "fixed number).")
+        "human finding can be tested; the robot side can. The unit of the robot rows is the "
+        "participant a run was matched to, not the trial: the runs matched to one "
+        "participant replay that participant's budgets, and every participant's 32 trials "
+        "are the design's 32 layouts, so a layout recurs ten times; the interval is t over "
+        "those ten (mean ± t(9) · SD / √10 of the runs' accuracies: a claim about these 32 "
+        "layouts, which every run met), and a difference of "
+        "strategies is Welch's over them (it ignores that both strategies replayed the same "
+        "participants' budgets: with positively correlated runs it errs wide). The "
+        "robot-vs-participants comparison is against the paper's human mean (a fixed "
+        "number); the suite's mixed model (`tart analyze`, stats_mixed) needs the trial "
+        "records, which the results files do not keep.")
     info = runs.get("matched", {})
     n_part = info.get("n_participants", "?")
     cond = (f"synthetic fabrics F01–F08, the human-study design, {n_part} of 10 simulated "
@@ -683,31 +687,32 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
             rows.append([f"{TITLE[s]}, matched", paper, NOT_RUN, f"`{FULL_MATCHED}`", "—", "—"])
             continue
         r = acc[s]
-        k, n = int(r["n_correct"]), int(r["n_trials"])
-        lo, hi = wilson(k, n)
+        n = int(r["n_trials"])
+        units, mean, sd = int(r["n_units"]), _f(r["mean_units"]), _f(r["sd_units"])
+        lo, hi = t_ci(mean, sd, units)
         verdict = ("yes (above the paper's 66.88 %)" if lo > 0.6688 else
                    "no (below the paper's 66.88 %)" if hi < 0.6688 else
                    "not shown at this n (the interval includes 66.88 %)")
-        mde = mde_proportions(0.6688, 10 ** 9, n)  # against a fixed 66.88 %
+        mde = (Z_ALPHA + Z_POWER) * sd / math.sqrt(units)  # one mean against a fixed 66.88 %
         rows.append([f"{TITLE[s]} matched, above the participants", paper,
-                     f"{_pct(k / n, 2)} {_interval_pct(lo, hi)}; ± {_pct(_f(r['sd_units']), 2)}"
-                     f" over {r['n_units']} participants (n = {n} trials, "
-                     f"{_f(r['mean_touches']):.2f} touches a trial)", cond, verdict,
-                     _mde_pts(mde) + " above 66.88 %"])
+                     f"{_pct(mean, 2)} ± {_pct(sd, 2)} over {units} participants "
+                     f"{_interval_pct(lo, hi)} (t over participants; n = {units} "
+                     f"participants, {n} trials, {_f(r['mean_touches']):.2f} touches a trial)",
+                     cond, verdict, _mde_pts(mde) + " above 66.88 %"])
     active = [s for s in ("variance", "entropy", "random") if s in acc]
     if len(active) == 3:
         pairs = [(a, b) for i, a in enumerate(active) for b in active[i + 1:]]
-        share = {g: int(acc[g]["n_correct"]) / int(acc[g]["n_trials"]) for g in active}
-        worst = max(pairs, key=lambda p: abs(share[p[0]] - share[p[1]]))
+        unit = {g: (_f(acc[g]["mean_units"]), _f(acc[g]["sd_units"]), int(acc[g]["n_units"]))
+                for g in active}
+        worst = max(pairs, key=lambda p: abs(unit[p[0]][0] - unit[p[1]][0]))
         a, b = worst
-        d, lo, hi = newcombe(int(acc[a]["n_correct"]), int(acc[a]["n_trials"]),
-                             int(acc[b]["n_correct"]), int(acc[b]["n_trials"]))
-        mde = mde_proportions(share[b], int(acc[b]["n_trials"]), int(acc[a]["n_trials"]))
+        d, lo, hi = welch(*unit[a], *unit[b])
+        mde = mde_means(unit[a][1], unit[a][2], unit[b][1], unit[b][2])
         rows.append(["The strategy plays a minor role (Variance ≈ Entropy ≈ Random)",
                      "90.00 / 88.13 / 89.38 % (largest gap 1.87 points)",
                      f"largest gap {TITLE[a]} − {TITLE[b]}: {_pts(d)} points "
-                     f"[{_pts(lo)}, {_pts(hi)}] (n = {acc[a]['n_trials']} vs "
-                     f"{acc[b]['n_trials']})", cond,
+                     f"[{_pts(lo)}, {_pts(hi)}] (Welch over participants; n = "
+                     f"{unit[a][2]} vs {unit[b][2]} participants)", cond,
                      ("yes (no difference detected)" if lo <= 0 <= hi else
                       "no (the interval excludes 0)"), _mde_pts(mde)])
     js = data["js"] or []
