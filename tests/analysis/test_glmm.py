@@ -29,12 +29,12 @@ from scipy.special import expit
 
 from analysis.glmm import (
     Intercepts,
-    _Model,
     fit_logistic_glmm,
     fit_mixed,
     logistic_mixed,
     population_accuracy,
 )
+from analysis.glmm.laplace import _Model
 
 DATA = Path(__file__).parent / "data" / "glmm"
 TOLERANCE = {"tight": {"beta": 2e-3, "se": 1e-3, "sd": 2e-3, "loglik": 1e-4},
