@@ -231,3 +231,13 @@ def test_power_study_gives_each_tests_type_i_error_beside_its_power():
     assert (acc["power"] > acc["type_i"]).all()
     same = power_study(PowerSettings(participants=(6,), sims=300, robot=0.669))
     assert same["power"].iloc[0] == same["type_i"].iloc[0]  # at the null they are one run
+
+
+def test_the_power_command_puts_the_mixed_model_first_when_asked(capsys):
+    assert main(["power", "--participants", "4", "--sims", "20", "--tests",
+                 "mcnemar,mixed,ttest"]) == 0
+    text = capsys.readouterr().out
+    header = next(line for line in text.splitlines() if line.startswith("| n_participants"))
+    assert header.split(" | ")[1:4] == ["accuracy: mixed", "accuracy: mixed, α",
+                                        "accuracy: ttest"]
+    assert "Every test counts a participant once." in text
