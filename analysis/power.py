@@ -76,8 +76,8 @@ from scipy.special import expit
 from analysis.power_settings import PowerSettings
 from protocols import TartError
 
-__all__ = ["FAST_TESTS", "POWER_TESTS", "mcnemar_exact_power", "power_accuracy", "power_js",
-           "power_study", "power_table"]
+__all__ = ["FAST_TESTS", "POWER_TESTS", "mcnemar_exact_power", "pooled_mcnemar_p",
+           "power_accuracy", "power_js", "power_study", "power_table", "simulated_studies"]
 
 POWER_TESTS: tuple[str, ...] = ("mixed", "ttest", "wilcoxon", "mcnemar")
 """Every accuracy test ``tart power`` simulates, the primary test first."""
@@ -283,6 +283,53 @@ def _one_thread() -> None:
     threadpool_limits(1)
 
 
+def simulated_studies(n: int, p_participants: float = 0.669, p_robot: float = 0.90,
+                      sd_participants: float = 0.1693, sd_robot: float = 0.0,
+                      n_trials: int = 32, n_sim: int = 2000, seed: int = 0,
+                      layout_sd: float = 0.0, layout_offsets: Sequence[float] | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The simulated studies :func:`power_accuracy` analyses (same arguments, same draws).
+
+    Returns
+    -------
+    (participants, robot) : numpy.ndarray of bool, shape (n_sim, n, n_trials)
+        Each study's outcomes: participant ``i``'s trial ``t`` and the robot's trial
+        matched to it.
+
+    Examples
+    --------
+    >>> h, r = simulated_studies(6, n_sim=3)
+    >>> h.shape, r.shape, h.dtype.name
+    ((3, 6, 32), (3, 6, 32), 'bool')
+    """
+    rng = np.random.default_rng([int(seed), int(n), 0xACC])
+    human = _abilities(rng, (n_sim, n), p_participants, sd_participants, n_trials)
+    robot = _abilities(rng, (n_sim, n), p_robot, sd_robot, n_trials)
+    fixed = None
+    if layout_offsets is not None:
+        fixed = np.asarray(layout_offsets, dtype=np.float64)
+        if fixed.shape != (n_trials,):
+            raise TartError(f"layout_offsets must give one value per trial ({n_trials}), "
+                            f"not {fixed.shape}")
+    offsets = (np.broadcast_to(fixed, (n_sim, n_trials)) if fixed is not None else
+               rng.normal(0.0, layout_sd, (n_sim, n_trials)) if layout_sd > 0 else None)
+    h = rng.random((n_sim, n, n_trials)) < _trial_probabilities(human, offsets)
+    r = rng.random((n_sim, n, n_trials)) < _trial_probabilities(robot, offsets)
+    return h, r
+
+
+def pooled_mcnemar_p(h: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The exact McNemar p of each study over all its pooled pairs — not a test of people.
+
+    Kept to measure why it is not offered: it counts one participant's trials as
+    independent pairs, so with participants who differ it rejects a true null far more
+    often than α (the README's power section gives the rate).
+    """
+    b = (h & ~r).sum(axis=(1, 2))
+    c = (~h & r).sum(axis=(1, 2))
+    return _mcnemar_p(b, c)
+
+
 def _summary(rejected: dict[str, np.ndarray], n: int, n_sim: int, **fields) -> list[dict]:
     rows = []
     for test, hits in rejected.items():
@@ -349,21 +396,11 @@ def power_accuracy(n_participants: Sequence[int] = tuple(range(4, 31)),
     _check(n_participants, alpha, n_sim)
     if n_trials < 1:
         raise TartError(f"n_trials must be at least 1, not {n_trials}")
-    fixed = None
-    if layout_offsets is not None:
-        fixed = np.asarray(layout_offsets, dtype=np.float64)
-        if fixed.shape != (n_trials,):
-            raise TartError(f"layout_offsets must give one value per trial ({n_trials}), "
-                            f"not {fixed.shape}")
+    fixed = None if layout_offsets is None else np.asarray(layout_offsets, dtype=np.float64)
     rows = []
     for n in n_participants:
-        rng = np.random.default_rng([int(seed), int(n), 0xACC])
-        human = _abilities(rng, (n_sim, n), p_participants, sd_participants, n_trials)
-        robot = _abilities(rng, (n_sim, n), p_robot, sd_robot, n_trials)
-        offsets = (np.broadcast_to(fixed, (n_sim, n_trials)) if fixed is not None else
-                   rng.normal(0.0, layout_sd, (n_sim, n_trials)) if layout_sd > 0 else None)
-        h = rng.random((n_sim, n, n_trials)) < _trial_probabilities(human, offsets)
-        r = rng.random((n_sim, n, n_trials)) < _trial_probabilities(robot, offsets)
+        h, r = simulated_studies(int(n), p_participants, p_robot, sd_participants, sd_robot,
+                                 n_trials, n_sim, seed, layout_sd, fixed)
         diff = h.mean(axis=2) - r.mean(axis=2)
         rejected = {}
         for test in tests:

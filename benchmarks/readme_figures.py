@@ -164,7 +164,35 @@ def _measure_power(results: Path, figure: Path) -> None:
                              "type_i_se": repr(float(r.type_i_se)), "n_sim": int(r.n_sim)})
             if run == "variance":
                 shutil.copyfile(out / "power.png", figure)
+    rows += _measure_pooled(PowerSettings.from_options(
+        {"participants": POWER_SIZES, "sims": str(POWER_SIMS)}))
     write_tsv(results, POWER_FIELDS, rows)
+
+
+def _measure_pooled(settings: PowerSettings) -> list[dict]:
+    """The pooled exact McNemar's rejection rate at the null, on the studies the α columns
+    use (power_study's null draws: seed + 1): why it is not offered."""
+    import math
+
+    import numpy as np
+
+    from analysis.power import pooled_mcnemar_p, simulated_studies
+
+    s = settings
+    rows = []
+    for n in s.participants:
+        h, r = simulated_studies(n, s.humans, s.humans, s.humans_sd, s.robot_sd, s.trials,
+                                 s.sims, s.seed + 1)
+        rate = float(np.mean(pooled_mcnemar_p(h, r) < s.alpha))
+        se = math.sqrt(rate * (1 - rate) / s.sims)
+        rows.append({"run": "pooled", "command": "analysis.power.pooled_mcnemar_p on the "
+                     "null studies", "humans": s.humans, "humans_sd": s.humans_sd,
+                     "robot": s.humans, "robot_sd": s.robot_sd, "trials": s.trials,
+                     "alpha": s.alpha, "js_difference": s.js_difference, "js_sd": s.js_sd,
+                     "n_participants": n, "comparison": "accuracy", "test": "mcnemar-pooled",
+                     "power": repr(rate), "mc_se": repr(se), "type_i": repr(rate),
+                     "type_i_se": repr(se), "n_sim": s.sims})
+    return rows
 
 
 def _first_reaching(powers: dict[int, float], target: float) -> int | None:
@@ -252,6 +280,9 @@ def _render_power(rows: list[dict[str, str]], alpha_rows: list[dict[str, str]] |
     exact_note = (f": its power is {' and '.join(at('variance', 'wilcoxon', n) for n in small)} "
                   f"at {' and '.join(str(n) for n in small)}" if small else "")
     yoto = float(yoto_row["robot"])
+    pooled_rates = sorted(float(r["type_i"]) for r in rows if r["run"] == "pooled")
+    pooled = (f"{100 * pooled_rates[0]:.1f}–{100 * pooled_rates[-1]:.1f} %" if pooled_rates
+              else "far more than α")
     prose = (
         f"With participants as different from one another as the paper's (an SD of "
         f"{_percent(sd)} over {trials} trials: the binomial spread of {trials} trials alone "
@@ -265,9 +296,9 @@ def _render_power(rows: list[dict[str, str]], alpha_rows: list[dict[str, str]] |
         f"{reach('variance', 'mcnemar')} (conservative with few participants: its "
         f"statistic cannot exceed their number). The exact Wilcoxon test cannot reach "
         f"p < 0.05 below 6 participants (its smallest two-sided p with 4 or 5 pairs is "
-        f"0.125 and 0.0625){exact_note}. The exact McNemar test on all pooled pairs is gone: "
-        f"it counted 32 trials of one person as 32 people and rejected a true null in "
-        f"about a fifth of these studies."
+        f"0.125 and 0.0625){exact_note}. The exact McNemar test on all pooled pairs is not "
+        f"offered: it counts {trials} trials of one person as {trials} independent pairs, "
+        f"and on the same null studies it rejected in {pooled} of them."
     )
     prose_yoto = (
         f"YOTO's smaller gap ({_percent(yoto)}, `--robot {yoto:g}`) needs "
@@ -298,7 +329,7 @@ def _render_alpha(rows: list[dict[str, str]]) -> str:
                       for c, _ in conditions]
             lines.append(f"| {n} | {_TESTS[('accuracy', test)]} | " + " | ".join(values) + " |")
     null_mixed = [cell[k][0] for k in cell if k[1] == "mixed" and k[0].startswith("null")]
-    worst = max(v for k, v in cell.items() if k[0].startswith("null"))
+    worst = max(v[0] for k, v in cell.items() if k[0].startswith("null"))
     cpu = max(int(r["cpu_s"]) for r in rows if r["condition"] == "null")
     loads = sorted(float(r[f]) for r in rows for f in ("load_before", "load_after"))
     intro = _wrap(

@@ -44,10 +44,14 @@ def test_the_power_block_quotes_its_results_file():
     # the defaults it was run at: the paper's participants, 66.88 % ± 16.93 % over 32 trials
     assert {(r["humans"], r["humans_sd"], r["trials"]) for r in rows} == {("0.669", "0.1693",
                                                                           "32")}
-    assert {r["run"]: r["robot"] for r in rows} == {"variance": "0.9", "yoto": "0.806"}
-    # every accuracy test it offers keeps its α at the paper's spread (issue 34)
-    assert all(float(r["type_i"]) <= 0.065 for r in rows if r["comparison"] == "accuracy")
-    assert not any(r["test"] == "mcnemar" and "exact" in r["command"] for r in rows)
+    assert {r["run"]: r["robot"] for r in rows} == {"variance": "0.9", "yoto": "0.806",
+                                                    "pooled": "0.669"}
+    # every accuracy test tart power offers keeps its α at the paper's spread (issue 34);
+    # the pooled exact McNemar, measured on the same null studies and not offered, does not
+    offered = [r for r in rows if r["comparison"] == "accuracy" and r["run"] != "pooled"]
+    assert offered and all(float(r["type_i"]) <= 0.065 for r in offered)
+    pooled = [float(r["type_i"]) for r in rows if r["run"] == "pooled"]
+    assert len(pooled) == 9 and min(pooled) > 0.1
 
 
 def test_rewriting_replaces_only_the_block_between_the_markers(tmp_path, monkeypatch):
