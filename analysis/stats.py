@@ -69,10 +69,12 @@ def mcnemar_test(table: np.ndarray | list[list[int]]) -> dict[str, float]:
             "p_chi2": float(chi2.sf(statistic, df=1))}
 
 
-def _paired(trials: pd.DataFrame) -> pd.DataFrame:
+def _paired(trials: pd.DataFrame, carry: Sequence[str] = ()) -> pd.DataFrame:
     """Each matched robot trial next to its participant's trial (same participant, design
-    trial); ``versus`` is the participant's group (humans or simulated participants)."""
+    trial); ``versus`` is the participant's group (humans or simulated participants);
+    ``carry``: further columns of the participant's trial to keep (e.g. a site)."""
     keys = ["participant", "design_trial"]
+    carry = [c for c in carry if c not in keys]
     has_design = trials["design_trial"].notna()
     human = trials[is_participant(trials) & has_design]
     if "group" in human:
@@ -80,7 +82,7 @@ def _paired(trials: pd.DataFrame) -> pd.DataFrame:
     else:
         human = human.assign(versus=HUMANS)
     robot = trials[(trials["agent_kind"] == "robot") & trials["matched_to"].notna() & has_design]
-    lhs = human[[*keys, "versus", "correct"]].astype(
+    lhs = human[[*keys, *carry, "versus", "correct"]].astype(
         {"participant": object, "design_trial": object})
     rhs = robot[[*keys, "group", "correct"]].astype(
         {"participant": object, "design_trial": object, "group": object})
@@ -198,14 +200,15 @@ def mixed_vs_participants(trials: pd.DataFrame, order: Sequence[str] | None = No
     (``shared``: the design trial, the same for both), crossed. The difference is
     the strategy's accuracy minus the participants', each averaged over people (or
     runs) and layouts like these; its interval and p use t with participants − 1
-    degrees of freedom.
+    degrees of freedom. A further crossed grouping (a site) is one more name in
+    ``shared``: a column of the participants' trials.
 
     Returns one row per participant group (``versus``) and strategy (``group``), with
     the columns of :func:`analysis.glmm.logistic_mixed`; ``order`` as in
     :func:`analysis.accuracy.accuracy`. A pair (participant group, strategy) with
     fewer than two participants is left out.
     """
-    pairs = _paired(trials)
+    pairs = _paired(trials, carry=shared)
     rows = []
     for versus, group in _versus_groups(pairs, trials, order):
         part = pairs[(pairs["group"] == group) & (pairs["versus"] == versus)]

@@ -146,3 +146,17 @@ def test_wilcoxon_with_ties_uses_the_normal_approximation_like_r():
     z = 7 / math.sqrt(13.5)
     assert out["p_w"] == pytest.approx(math.erfc(z / math.sqrt(2)), rel=1e-9)
     assert out["p_w"] == pytest.approx(0.05676, abs=5e-6)
+
+
+def test_a_further_grouping_is_one_argument():
+    # a column of the participants' trials (here a site) joins the layouts as a crossed
+    # random intercept; on a site that explains nothing the estimate is the same
+    rng = np.random.default_rng(9)
+    human = {f"{p:02d}": list((rng.random(8) < 0.6).astype(int)) for p in range(1, 7)}
+    robot = {p: list((rng.random(8) < 0.9).astype(int)) for p in human}
+    trials = frame(_study(robot, human))
+    trials["site"] = np.where(trials["participant"].astype(str) < "04", "A", "B")
+    plain = mixed_vs_participants(trials).iloc[0]
+    sited = mixed_vs_participants(trials, shared=("design_trial", "site")).iloc[0]
+    assert len(sited["sd_shared"].split(";")) == 2
+    assert sited["difference"] == pytest.approx(plain["difference"], abs=0.02)
