@@ -99,6 +99,7 @@ def test_the_fast_tests_keep_alpha_with_the_papers_spread(layout_sd):
         assert row.power <= 0.065, (row.test, row.n_participants, row.power)
 
 
+@pytest.mark.slow
 def test_the_mixed_model_keeps_alpha_where_it_is_hardest():
     """A smaller check of benchmarks/bench_power_alpha.py (2000 studies a size): 400 null
     studies at 6 participants with layouts that differ (MC SE 1.1 points at 5 %). A
