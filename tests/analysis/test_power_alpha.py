@@ -41,8 +41,14 @@ def test_every_test_keeps_alpha_at_the_null_with_layouts_alike_and_differing(row
 
 def test_the_power_against_variance_is_what_tart_power_reports(rows):
     power = {(int(r["n_participants"]), r["test"]): r for r in rows if r["condition"] == "power"}
-    if not power:
-        pytest.skip("the power condition was not measured (see the benchmark's docstring)")
+    assert set(power) == {(n, t) for n in (6, 10, 20)
+                          for t in ("mixed", "ttest", "wilcoxon", "mcnemar")}
+    # the mixed model detects the paper's difference (66.9 vs 90 %) at least as often as
+    # the paired t-test, its check (within Monte-Carlo error)
+    for n in (6, 10, 20):
+        mixed, t = power[n, "mixed"], power[n, "ttest"]
+        se = math.hypot(float(mixed["mc_se"]), float(t["mc_se"]))
+        assert float(mixed["rejected"]) >= float(t["rejected"]) - 3 * se
     readme = {(int(r["n_participants"]), r["test"]): r
               for r in read_rows(RESULTS / "readme-power.tsv")
               if r["run"] == "variance" and r["comparison"] == "accuracy"}
