@@ -231,3 +231,38 @@ def test_many_participants_give_a_summary_table_and_the_whole_matrix_in_the_csv(
     texts = [t for ax in fig.axes for t in ax.texts]
     assert texts == []  # no number written in a cell
     assert np.isfinite(fig.axes[0].images[0].get_array()).sum() == n * (n - 1)
+
+
+def test_the_mixed_model_of_several_sites_has_the_site_as_a_crossed_grouping(reports):
+    alone, pooled = reports
+    mixed = pooled["stats_mixed"].data
+    assert (mixed["n_units"] == 7).all()  # participants of both sites, once each
+    assert all(len(sd.split(";")) == 2 for sd in mixed["sd_shared"])  # layouts; sites
+    assert "(1 | site)" in pooled["stats_mixed"].how
+    for own in alone.values():
+        assert all(len(sd.split(";")) == 1 for sd in own["stats_mixed"].data["sd_shared"])
+
+
+def test_a_design_trial_is_one_layout_across_sites_only_when_its_fabrics_are_the_same(
+        two_sites, tmp_path):
+    from analysis.load import comparison_set
+    from analysis.report.items import Context
+    from analysis.report.sections.stats import _groupings
+
+    def layouts(sites):
+        records = load_records(sites)
+        comp, conf = comparison_set(records.trials)
+        ctx = Context(records=records, comparison=comp, configuration=conf,
+                      classify=pd.DataFrame(), notes=[])
+        data, shared = _groupings(ctx, comp)
+        assert shared == ("layout", "site")
+        return data
+
+    # the two synthetic sites drew their designs with different seeds: 16 layouts each
+    differ = layouts(two_sites)
+    assert differ["layout"].nunique() == 32
+    assert set(differ.loc[differ["site"] == "N", "layout"]) == {f"N/{t}" for t in range(1, 17)}
+    # one design run at both sites (a copy of the north site as a second site)
+    shutil.copytree(two_sites["N"], tmp_path / "copy")
+    same = layouts({"N": two_sites["N"], "C": tmp_path / "copy"})
+    assert same["layout"].nunique() == 16

@@ -20,6 +20,7 @@ from analysis.stats import (
     mixed_vs_participants,
     paired_participants,
 )
+from protocols.records import COMPARISONS
 
 
 @section(90, "Statistics")
@@ -31,13 +32,14 @@ def stats_section(ctx: Context) -> Iterator[Table]:
         ctx.notes.append("No participant trials with matched robot trials: the mixed model, "
                          "the paired per-participant tests and McNemar's test are left out.")
     else:
-        mixed = mixed_vs_participants(comp, order=ctx.order)
+        data, shared = _groupings(ctx, comp)
+        mixed = mixed_vs_participants(data, order=ctx.order, shared=shared)
         if mixed.empty:
             ctx.notes.append("Fewer than two participants with matched robot trials: the "
                              "mixed model is left out (its interval needs participants − 1 "
                              "≥ 1 degrees of freedom).")
         else:
-            yield _mixed(mixed)
+            yield _mixed(mixed, by_site="site" in shared)
         yield _paired(paired_participants(comp, order=ctx.order))
         yield _mcnemar(clustered_mcnemar(comp, order=ctx.order))
     fq = friedman_strategies(comp, order=ctx.order)
@@ -58,41 +60,77 @@ def stats_section(ctx: Context) -> Iterator[Table]:
                       "p": [fmt_p(p) for p in fq["p_val"]]}))
 
 
+def _groupings(ctx: Context, comp: pd.DataFrame) -> tuple[pd.DataFrame, tuple[str, ...]]:
+    """The mixed model's crossed groupings: the layout, and the site when there are several.
+
+    With several sites, a design trial is one layout only when every site ran it with the
+    same fabrics at the same places; otherwise each site's design trial is its own layout.
+    """
+    if len(ctx.sites) < 2:
+        return comp, ("design_trial",)
+    people = comp[is_participant(comp)]
+    columns = ["reference", *COMPARISONS, "match_position"]
+    alike = bool((people.groupby("design_trial")[columns].nunique(dropna=False) <= 1)
+                 .all(axis=None))
+    trial = comp["design_trial"].astype("string")
+    layout = trial if alike else comp["site"].astype("string") + "/" + trial
+    return comp.assign(layout=layout), ("layout", "site")
+
+
 def _points(value: float) -> str:
     return "–" if pd.isna(value) else f"{100 * value:+.1f}"
 
 
-def _mixed(mx: pd.DataFrame) -> Table:
-    return Table(
-        "stats_mixed", "Participants vs each strategy: mixed model (primary test)",
-        "Logistic mixed model of the matched trials (lme4: correct ~ robot + (0 + participant "
-        "| id) + (0 + robot | id) + (1 | layout)), fitted by the Laplace approximation as "
-        "glmer fits it: an intercept per participant on their trials (ability), one per "
-        "participant on the runs matched to them (their budgets), one per layout (design "
-        "trial), crossed. Accuracies are the model's, averaged over people (runs) and "
-        "layouts like these; the difference is the strategy's minus the participants' in "
-        "points, its 95 % interval and p from t with participants − 1 df (delta-method SE "
-        "including the spread's uncertainty). Odds ratio: the strategy against a typical "
-        "participant. The participant is the unit: a difference that holds for people, not "
-        "only for these.", mx,
-        pd.DataFrame({
-            "Participants": titles(mx["versus"]), "Strategy": titles(mx["group"]),
-            "n": mx["n_units"],
-            "Participant accuracy": [fmt_percent(v) for v in mx["accuracy_versus"]],
-            "Robot accuracy": [fmt_percent(v) for v in mx["accuracy_group"]],
-            "Difference (points)": [_points(v) for v in mx["difference"]],
-            "95 % CI": [f"{_points(a)} – {_points(b)}"
-                        for a, b in zip(mx["ci_low"], mx["ci_high"], strict=True)],
-            "t": [fmt_number(v, 3) for v in mx["T"]],
-            "dof": [fmt_number(v, 0) for v in mx["dof"]],
-            "p": [fmt_p(p) for p in mx["p_val"]],
-            "Odds ratio [95 % CI]": [
-                f"{fmt_number(o, 2)} [{fmt_number(a, 2)}, {fmt_number(b, 2)}]"
-                for o, a, b in zip(mx["odds_ratio"], mx["or_ci_low"], mx["or_ci_high"],
-                                   strict=True)],
-            "SD participants / runs (log-odds)": [
-                f"{fmt_number(a, 2)} / {fmt_number(b, 2)}"
-                for a, b in zip(mx["sd_units_versus"], mx["sd_units_group"], strict=True)]}))
+def _mixed(mx: pd.DataFrame, by_site: bool = False) -> Table:
+    shown = _mixed_cells(mx)
+    how = _HOW_MIXED
+    if by_site:
+        shown["SD layouts / sites (log-odds)"] = [
+            " / ".join(fmt_number(float(v), 2) for v in str(sd).split(";"))
+            for sd in mx["sd_shared"]]
+        how = how.replace("(1 | layout))", "(1 | layout) + (1 | site))").replace(
+            "one per layout (design trial), crossed.",
+            "one per layout (a design trial; each site's own unless every site ran it with "
+            "the same fabrics) and one per site (the data folder), crossed: a site whose "
+            "participants and robot both do better shifts its intercept, not the "
+            "difference. With few sites their SD is estimated from few values (0 when "
+            "they agree).")
+    return Table("stats_mixed", "Participants vs each strategy: mixed model (primary test)",
+                 how, mx, shown)
+
+
+_HOW_MIXED = (
+    "Logistic mixed model of the matched trials (lme4: correct ~ robot + (0 + participant "
+    "| id) + (0 + robot | id) + (1 | layout)), fitted by the Laplace approximation as "
+    "glmer fits it: an intercept per participant on their trials (ability), one per "
+    "participant on the runs matched to them (their budgets), one per layout (design "
+    "trial), crossed. Accuracies are the model's, averaged over people (runs) and "
+    "layouts like these; the difference is the strategy's minus the participants' in "
+    "points, its 95 % interval and p from t with participants − 1 df (delta-method SE "
+    "including the spread's uncertainty). Odds ratio: the strategy against a typical "
+    "participant. The participant is the unit: a difference that holds for people, not "
+    "only for these.")
+
+
+def _mixed_cells(mx: pd.DataFrame) -> pd.DataFrame:
+    return pd.DataFrame({
+        "Participants": titles(mx["versus"]), "Strategy": titles(mx["group"]),
+        "n": mx["n_units"],
+        "Participant accuracy": [fmt_percent(v) for v in mx["accuracy_versus"]],
+        "Robot accuracy": [fmt_percent(v) for v in mx["accuracy_group"]],
+        "Difference (points)": [_points(v) for v in mx["difference"]],
+        "95 % CI": [f"{_points(a)} – {_points(b)}"
+                    for a, b in zip(mx["ci_low"], mx["ci_high"], strict=True)],
+        "t": [fmt_number(v, 3) for v in mx["T"]],
+        "dof": [fmt_number(v, 0) for v in mx["dof"]],
+        "p": [fmt_p(p) for p in mx["p_val"]],
+        "Odds ratio [95 % CI]": [
+            f"{fmt_number(o, 2)} [{fmt_number(a, 2)}, {fmt_number(b, 2)}]"
+            for o, a, b in zip(mx["odds_ratio"], mx["or_ci_low"], mx["or_ci_high"],
+                               strict=True)],
+        "SD participants / runs (log-odds)": [
+            f"{fmt_number(a, 2)} / {fmt_number(b, 2)}"
+            for a, b in zip(mx["sd_units_versus"], mx["sd_units_group"], strict=True)]})
 
 
 def _mcnemar(mc: pd.DataFrame) -> Table:
