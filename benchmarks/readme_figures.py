@@ -34,6 +34,10 @@ Sections:
   runs, ``docs/img/power.png`` (the Variance run's figure), and the mixed model's
   table from ``benchmarks/results/power-alpha.tsv`` (``benchmarks/bench_power_alpha.py``,
   not re-run here: it fits every simulated study).
+- ``analyze``: ``tart analyze`` at 20 to 500 participants, with and without figures,
+  and the fitted exponent (``benchmarks/bench_analyze_scaling.py``, which writes
+  ``benchmarks/results/analyze-scaling.tsv``; the limits in ``docs/analysis.md`` are
+  rendered from the same file).
 """
 
 from __future__ import annotations
@@ -556,6 +560,31 @@ def latency(measure: bool = True) -> str:
         f"trial {row['first_trial_s']} s), of which round 0 — the initial update and "
         f"prediction after the five initial touches — **{row['round0_s']} s** and each later "
         f"round {row['later_s']} s.")
+
+
+# --- analyze ----------------------------------------------------------------------------
+
+@section("analyze")
+def analyze_scaling(measure: bool = True) -> str:
+    """README ``tart analyze`` block: time, memory and report size from 20 to 500 participants.
+
+    Parameters
+    ----------
+    measure : bool
+        Run ``benchmarks/bench_analyze_scaling.py`` (tens of minutes: it writes the
+        record sets first) and rewrite its results and docs/analysis.md's limits; otherwise
+        render from ``benchmarks/results/analyze-scaling.tsv`` alone.
+
+    Returns
+    -------
+    str
+        The Markdown block between the README's analyze markers.
+    """
+    from benchmarks import bench_analyze_scaling as scaling
+
+    if measure:
+        scaling.main(["--write-docs"])
+    return scaling.render_readme(read_tsv(scaling.RESULTS))
 
 
 # --- suite ------------------------------------------------------------------------------

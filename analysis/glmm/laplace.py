@@ -27,7 +27,13 @@ standard errors carry the uncertainty of the variances.
 The model matrices are built from level codes, never as dense indicator
 matrices: ``Zᵀ W Z`` is a few ``numpy.bincount`` calls, and a study's model
 (two variances per participant, one per layout: q ≈ 100 random effects) fits
-in tens of milliseconds. ``tests/analysis/test_glmm.py`` checks the fits
+in tens of milliseconds. From 160 random effects (about 70 participants) the
+per-participant intercepts, which never share a row, are a diagonal block and
+``H`` is solved through the Schur complement of the layouts' (and sites') block
+(:class:`_BlockFactor`): the cost grows with the participants instead of their
+cube (500 participants: 1.5 s a fit instead of 8 s), with the same fit to rounding
+(``tests/analysis/test_glmm_blocks.py``). BLAS runs on one thread: on matrices this
+small its threads only wait on each other. ``tests/analysis/test_glmm.py`` checks the fits
 against ``lme4`` on committed fixture data; :mod:`analysis.glmm.mixed` builds the
 participants-against-a-strategy model on it.
 """
@@ -124,6 +130,96 @@ _BOUNDARY = 1e-4
 ``isSingular`` tolerance)."""
 
 
+class _DenseFactor:
+    """``H = Λ Zᵀ W Z Λ + I`` factorised whole: its log-determinant, solves, inverse entries."""
+
+    def __init__(self, hess: np.ndarray) -> None:
+        self.hess = hess
+        self.chol = np.linalg.cholesky(hess)
+        self.logdet = 2.0 * float(np.log(np.diag(self.chol)).sum())
+        self._inverse: np.ndarray | None = None
+
+    @staticmethod
+    def step(hess: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        return cho_solve(cho_factor(hess, lower=True), rhs)
+
+    @property
+    def inverse(self) -> np.ndarray:
+        if self._inverse is None:
+            self._inverse = cho_solve((self.chol, True), np.eye(len(self.chol)))
+        return self._inverse
+
+    def inverse_times(self, v: np.ndarray) -> np.ndarray:
+        return self.inverse @ v
+
+    def row_blocks(self, idx: np.ndarray, lead: int) -> np.ndarray:
+        """``H⁻¹[idx[i, a], idx[i, b]]`` for every row ``i``: shape ``(n, k, k)``."""
+        return self.inverse[idx[:, :, None], idx[:, None, :]]
+
+
+class _BlockFactor:
+    """``H`` of a model whose leading effects never share a row, by its Schur complement.
+
+    With the per-unit intercepts first (each row has at most one of them: ``H_aa`` is
+    diagonal, ``d``) and the few shared ones after (layouts, sites: ``H_bb``),
+    ``H = [[diag d, C], [Cᵀ, H_bb]]`` is solved through ``S = H_bb − Cᵀ diag(1/d) C``:
+    ``log det H = Σ log d + log det S``, and every entry of ``H⁻¹`` from ``G = C / d``
+    and ``S⁻¹``. The cost grows with the units, not their cube (the dense factor's),
+    with the same numbers to rounding (``tests/analysis/test_glmm.py``).
+    """
+
+    def __init__(self, d: np.ndarray, c: np.ndarray, h_bb: np.ndarray) -> None:
+        self.d, self.c, self.qa = d, c, len(d)
+        self.g = c / d[:, None]
+        schur = h_bb - c.T @ self.g
+        self.s_chol = cho_factor(schur, lower=True)
+        self.logdet = float(np.log(d).sum()) + 2.0 * float(
+            np.log(np.diag(self.s_chol[0])).sum())
+        self._s_inverse: np.ndarray | None = None
+        self._m: np.ndarray | None = None
+
+    def solve(self, r: np.ndarray) -> np.ndarray:
+        ra, rb = r[:self.qa], r[self.qa:]
+        xb = cho_solve(self.s_chol, rb - self.g.T @ ra)
+        return np.concatenate([(ra - self.c @ xb) / self.d, xb])
+
+    inverse_times = solve
+
+    @property
+    def s_inverse(self) -> np.ndarray:
+        if self._s_inverse is None:
+            self._s_inverse = cho_solve(self.s_chol, np.eye(len(self.s_chol[0])))
+            self._m = self.g @ self._s_inverse
+        return self._s_inverse
+
+    def row_blocks(self, idx: np.ndarray, lead: int) -> np.ndarray:
+        """``H⁻¹[idx[i, a], idx[i, b]]`` for every row ``i``: shape ``(n, k, k)``.
+
+        ``idx``'s first ``lead`` columns are the per-unit effects (at most one of them
+        on in a row); the pairs of two of them are left 0, as a row never has both.
+        """
+        s_inv, m, qa = self.s_inverse, self._m, self.qa
+        n, k = idx.shape
+        diagonal = 1.0 / self.d + np.einsum("ab,ab->a", m, self.g)   # (D⁻¹ + G S⁻¹ Gᵀ)_jj
+        out = np.zeros((n, k, k))
+        for a in range(k):
+            for b in range(a, k):
+                if a < lead and b < lead:
+                    entry = diagonal[idx[:, a]] if a == b else 0.0
+                elif a < lead:                                       # −G S⁻¹
+                    entry = -m[idx[:, a], idx[:, b] - qa]
+                else:                                                # S⁻¹
+                    entry = s_inv[idx[:, a] - qa, idx[:, b] - qa]
+                out[:, a, b] = entry
+                out[:, b, a] = entry
+        return out
+
+
+_BLOCK_FROM = 160
+"""Random effects from which :class:`_BlockFactor` is used when the model allows it (about
+70 participants with 32 layouts); below, the dense factor, whose cost is still small."""
+
+
 class _Model:
     """The Laplace deviance of one data set and its gradient in (σ, β).
 
@@ -132,7 +228,8 @@ class _Model:
     conditional modes are warm-started from the previous call.
     """
 
-    def __init__(self, y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Intercepts]) -> None:
+    def __init__(self, y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Intercepts],
+                 block_from: int | None = None) -> None:
         self.y = np.asarray(y, dtype=np.float64)
         self.x_fixed = np.asarray(x_fixed, dtype=np.float64)
         self.terms = list(terms)
@@ -162,6 +259,50 @@ class _Model:
                                          for a, b in pairs])
         self.pair_on = np.concatenate([self.on[:, a] * self.on[:, b] for a, b in pairs])
         self.u = np.zeros(self.q)
+        self.lead = 0
+        self.split = self._leading_disjoint(block_from)
+
+    def _leading_disjoint(self, block_from: int | None) -> int:
+        """How many leading effects never share a row (their block of ``ZᵀWZ`` is
+        diagonal), when the block factor is to be used; 0 for the dense factor."""
+        threshold = _BLOCK_FROM if block_from is None else block_from
+        if self.q < threshold:
+            return 0
+        lead = 0
+        while lead < len(self.terms) and (self.on[:, :lead + 1] != 0).sum(axis=1).max() <= 1:
+            lead += 1
+        if lead == 0 or lead == len(self.terms):
+            return 0
+        qa = int(self.offsets[lead])
+        self.lead = lead
+        a_on = (self.on[:, :lead] != 0)
+        self.a_idx = (self.idx[:, :lead] * a_on).sum(axis=1)
+        self.a_w = self.on[:, :lead].sum(axis=1)  # the on-weight of a row's one a-effect
+        self.b_idx = self.idx[:, lead:] - qa
+        self.b_on = self.on[:, lead:]
+        qb = self.q - qa
+        kb = self.b_idx.shape[1]
+        self.ab_flat = np.concatenate([self.a_idx * qb + self.b_idx[:, j] for j in range(kb)])
+        self.ab_on = np.concatenate([self.a_w * self.b_on[:, j] for j in range(kb)])
+        self.bb_flat = np.concatenate([self.b_idx[:, a] * qb + self.b_idx[:, b]
+                                       for a in range(kb) for b in range(kb)])
+        self.bb_on = np.concatenate([self.b_on[:, a] * self.b_on[:, b]
+                                     for a in range(kb) for b in range(kb)])
+        return qa
+
+    def factor(self, lam: np.ndarray, w: np.ndarray):
+        """``H = Λ Zᵀ diag(w) Z Λ + I`` factorised (dense, or by blocks when it allows)."""
+        if not self.split:
+            return _DenseFactor(lam[:, None] * self.ztwz(w) * lam[None, :] + np.eye(self.q))
+        qa, qb = self.split, self.q - self.split
+        la, lb = lam[:qa], lam[qa:]
+        diag = np.bincount(self.a_idx, weights=self.a_w ** 2 * w, minlength=qa)
+        c = np.bincount(self.ab_flat, weights=self.ab_on * np.tile(w, len(self.ab_on) // len(w)),
+                        minlength=qa * qb).reshape(qa, qb)
+        bb = np.bincount(self.bb_flat, weights=self.bb_on * np.tile(w, len(self.bb_on) // len(w)),
+                         minlength=qb * qb).reshape(qb, qb)
+        return _BlockFactor(la ** 2 * diag + 1.0, la[:, None] * c * lb[None, :],
+                            lb[:, None] * bb * lb[None, :] + np.eye(qb))
 
     def z_times(self, b: np.ndarray) -> np.ndarray:
         """``Z b`` (one value per row)."""
@@ -197,8 +338,12 @@ class _Model:
         for _ in range(max_iter):
             mu = expit(offset + self.z_times(lam * u))
             w = mu * (1 - mu)
-            hess = lam[:, None] * self.ztwz(w) * lam[None, :] + np.eye(self.q)
-            step = cho_solve(cho_factor(hess, lower=True), u - lam * self.zt_times(self.y - mu))
+            rhs = u - lam * self.zt_times(self.y - mu)
+            if self.split:
+                step = self.factor(lam, w).solve(rhs)
+            else:
+                hess = lam[:, None] * self.ztwz(w) * lam[None, :] + np.eye(self.q)
+                step = _DenseFactor.step(hess, rhs)
             t = 1.0
             while True:
                 candidate = u - t * step
@@ -215,10 +360,9 @@ class _Model:
         eta = offset + self.z_times(lam * u)
         mu = expit(eta)
         w = mu * (1 - mu)
-        hess = lam[:, None] * self.ztwz(w) * lam[None, :] + np.eye(self.q)
-        chol = np.linalg.cholesky(hess)
-        return {"u": u, "lam": lam, "mu": mu, "w": w, "chol": chol, "penalised": current,
-                "logdet": 2.0 * float(np.log(np.diag(chol)).sum())}
+        factor = self.factor(lam, w)
+        return {"u": u, "lam": lam, "mu": mu, "w": w, "factor": factor, "penalised": current,
+                "logdet": factor.logdet}
 
     def deviance(self, theta: np.ndarray, beta: np.ndarray) -> float:
         """The Laplace deviance at (σ, β) (glmer's ``nAGQ = 1`` objective)."""
@@ -240,12 +384,12 @@ class _Model:
         u, lam, mu, w = m["u"], m["lam"], m["mu"], m["w"]
         r = self.y - mu
         dw = w * (1 - 2 * mu)
-        hinv = cho_solve((m["chol"], True), np.eye(self.q))
+        factor = m["factor"]
         c = self.on * np.asarray(theta)[None, :]                 # A's entries, row by row
-        block = hinv[self.idx[:, :, None], self.idx[:, None, :]]  # (n, k, k)
+        block = factor.row_blocks(self.idx, self.lead)                # (n, k, k)
         s = np.einsum("na,nab,nb->n", c, block, c)
         cross = np.einsum("na,nab->nb", c, block) * self.on        # (A H⁻¹ B_kᵀ)_ii
-        v = hinv @ (lam * self.zt_times(dw * s))
+        v = factor.inverse_times(lam * self.zt_times(dw * s))
         av = self.z_times(lam * v)
         grad_beta = self.x_fixed.T @ (-2 * r + dw * s - w * av)
         a = self.on * u[self.idx]                                 # ∂η/∂θ_k
@@ -281,8 +425,8 @@ def _glm_start(y: np.ndarray, x_fixed: np.ndarray) -> np.ndarray:
 
 
 def fit_logistic_glmm(y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Intercepts],
-                      names: Sequence[str] | None = None, start_sd: float = 1.0
-                      ) -> GlmmFit:
+                      names: Sequence[str] | None = None, start_sd: float = 1.0,
+                      block_from: int | None = None) -> GlmmFit:
     """Fit a logistic mixed model with random intercepts by the Laplace approximation.
 
     Parameters
@@ -297,6 +441,11 @@ def fit_logistic_glmm(y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Interc
         Fixed-effect names (default ``b0, b1, ...``).
     start_sd : float
         Starting SD of every term (glmer starts at 1).
+    block_from : int, optional
+        Random effects from which the leading terms that never share a row (the
+        per-unit intercepts) are solved by blocks (:class:`_BlockFactor`: cost linear
+        in the units) instead of as one dense matrix (cubic); default 160. The two
+        give the same fit to rounding; 0 always uses blocks where the model allows.
 
     Returns
     -------
@@ -320,7 +469,17 @@ def fit_logistic_glmm(y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Interc
     >>> fit.terms, bool(0.5 < fit.sd[0] < 1.6), fit.singular
     (('person',), True, ())
     """
-    model = _Model(y, x_fixed, terms)
+    from threadpoolctl import threadpool_limits
+
+    # matrices of a few hundred rows: BLAS threads only wait on each other (on 2 busy
+    # cores a 132 x 132 Cholesky took 71 ms with OpenBLAS's threads, 0.6 ms without)
+    with threadpool_limits(1, user_api="blas"):
+        return _fit(y, x_fixed, terms, names, start_sd, block_from)
+
+
+def _fit(y: np.ndarray, x_fixed: np.ndarray, terms: Sequence[Intercepts],
+         names: Sequence[str] | None, start_sd: float, block_from: int | None) -> GlmmFit:
+    model = _Model(y, x_fixed, terms, block_from)
     p, k = model.x_fixed.shape[1], len(model.terms)
     names = tuple(names) if names is not None else tuple(f"b{i}" for i in range(p))
     if len(names) != p:
