@@ -216,6 +216,13 @@ def _summarise(pairs: pd.DataFrame) -> pd.DataFrame:
     return out.astype({"row": str, "col": str})
 
 
+def _layout(dwell: pd.DataFrame) -> str:
+    """What makes two agents' trials the same: the layout where the records name one
+    (:func:`analysis.load.layouts`: a design trial, or a site's own where sites differ),
+    else the design trial."""
+    return "layout" if "layout" in dwell else "design_trial"
+
+
 def _usable(dwell: pd.DataFrame) -> pd.DataFrame:
     ok = dwell[DWELL_COLUMNS[0]].notna() & dwell["design_trial"].notna()
     return dwell[ok]
@@ -228,7 +235,8 @@ def js_inter_participant(dwell: pd.DataFrame) -> pd.DataFrame:
     ----------
     dwell : pandas.DataFrame
         Output of :func:`dwell_distributions` on trials with ``agent_kind``,
-        ``unit`` and ``design_trial``.
+        ``unit`` and ``design_trial`` (and ``layout``, when several sites' designs
+        differ: :func:`analysis.load.layouts`).
 
     Returns
     -------
@@ -251,7 +259,7 @@ def js_inter_participant(dwell: pd.DataFrame) -> pd.DataFrame:
     human = _usable(dwell[is_participant(dwell)])
     if "group" not in human:
         human = human.assign(group="humans")
-    return _summarise(_pairs(human, human, ["group", "design_trial"], "unit", "unit"))
+    return _summarise(_pairs(human, human, ["group", _layout(human)], "unit", "unit"))
 
 
 def js_participant_strategy(dwell: pd.DataFrame) -> pd.DataFrame:
@@ -269,7 +277,7 @@ def js_participant_strategy(dwell: pd.DataFrame) -> pd.DataFrame:
     free = robot[robot["matched_to"].isna()]
     parts = [
         _pairs(human, matched, ["participant", "design_trial"], "unit", "group"),
-        _pairs(human, free, ["design_trial"], "unit", "group"),
+        _pairs(human, free, [_layout(usable)], "unit", "group"),
     ]
     return _summarise(pd.concat(parts, ignore_index=True))
 
@@ -284,7 +292,7 @@ def js_strategy_strategy(dwell: pd.DataFrame) -> pd.DataFrame:
     robot = _usable(dwell[dwell["agent_kind"] == "robot"])
     robot = robot.assign(_p=robot["participant"].astype(object).where(
         robot["participant"].notna(), ""))
-    return _summarise(_pairs(robot, robot, ["_p", "design_trial"], "group", "group"))
+    return _summarise(_pairs(robot, robot, ["_p", _layout(robot)], "group", "group"))
 
 
 def js_matrix(long: pd.DataFrame, value: str = "mean", rows: Sequence[str] | None = None,

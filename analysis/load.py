@@ -78,7 +78,7 @@ from protocols import (
     read_sidecar,
     read_table,
 )
-from protocols.records import INITIAL_TOUCHES
+from protocols.records import COMPARISONS, INITIAL_TOUCHES
 from protocols.tsv import parse_table
 
 __all__ = [
@@ -88,6 +88,7 @@ __all__ = [
     "comparison_set",
     "data_sites",
     "drop_replayed_trials",
+    "layouts",
     "load_records",
     "prepare_trials",
     "split_budgets",
@@ -605,6 +606,7 @@ def load_records(root: DataFolders, touches: str = "prefer-video",
                            f"trial {row['trial']} in two sessions, so its rounds (keyed by "
                            f"agent and trial) cannot be joined"])
     trials = prepare_trials(trials)
+    trials["layout"] = layouts(trials)
     gone = pd.concat(left_out, ignore_index=True) if left_out else trials[key].iloc[:0]
 
     def children(kind: str) -> pd.DataFrame:
@@ -622,6 +624,32 @@ def load_records(root: DataFolders, touches: str = "prefer-video",
     return Records(trials=trials, touches=chosen.reset_index(drop=True), rounds=rounds,
                    notes=notes, files=files, touch_sources=sources, touch_rule=touches,
                    strategies=strategy_order(declared, trials), sites=sites)
+
+
+def layouts(trials: pd.DataFrame) -> pd.Series:
+    """Each trial's layout: its design trial, or ``site/design trial`` where sites differ.
+
+    A design trial is one layout for every site that ran it with the same fabrics at
+    the same places (one protocol); where two sites' trials of one design trial differ,
+    each site's is its own layout. What pairs trials across agents (Jensen–Shannon
+    distances) and what the mixed model's layout intercepts are.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"site": ["A", "B", "A", "B"], "design_trial": [1, 1, 2, 2],
+    ...                   "reference": ["F1", "F1", "F2", "F3"], "comparison_1": ["F1"] * 4,
+    ...                   "comparison_2": ["F2"] * 4, "comparison_3": ["F3"] * 4,
+    ...                   "comparison_4": ["F4"] * 4, "match_position": [1, 1, 2, 3]})
+    >>> layouts(t).tolist()
+    ['1', '1', 'A/2', 'B/2']
+    """
+    trial = trials["design_trial"].astype("string")
+    if "site" not in trials or trials["site"].nunique() < 2:
+        return trial
+    columns = ["reference", *COMPARISONS, "match_position"]
+    kinds = trials[columns].astype(str).agg("|".join, axis=1)
+    differ = kinds.groupby(trials["design_trial"]).transform("nunique") > 1
+    return trial.where(~differ, trials["site"].astype("string") + SITE_SEPARATOR + trial)
 
 
 def _replayed_across_sites(trials: pd.DataFrame, kept: pd.DataFrame) -> bool:

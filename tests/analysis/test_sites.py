@@ -43,6 +43,15 @@ def raw_trials(folder: Path) -> pd.DataFrame:
                       for p in sorted(folder.rglob("*_beh.tsv"))], ignore_index=True)
 
 
+def same_layouts(two_sites) -> set[int]:
+    """The design trials both sites ran with the same fabrics in the same places."""
+    cols = ["reference", "comparison_1", "comparison_2", "comparison_3", "comparison_4",
+            "match_position"]
+    own = {site: raw_trials(folder).query("agent_kind == 'human'").drop_duplicates(
+        "design_trial").set_index("design_trial")[cols] for site, folder in two_sites.items()}
+    return {t for t in own["N"].index if own["N"].loc[t].tolist() == own["S"].loc[t].tolist()}
+
+
 @pytest.fixture(scope="module")
 def reports(two_sites):
     return ({site: tables(build_report(folder)) for site, folder in two_sites.items()},
@@ -103,7 +112,7 @@ def test_the_by_site_table_is_each_sites_own_table(reports):
     assert overview.loc["N", "human_trials"] == 3 * 16
 
 
-def test_distances_within_a_site_are_that_sites_own(reports):
+def test_distances_within_a_site_are_that_sites_own(two_sites, reports):
     alone, pooled = reports
     inter = pooled["js_inter_participant"].data
     for site, own in alone.items():
@@ -120,6 +129,8 @@ def test_distances_within_a_site_are_that_sites_own(reports):
     assert between.loc[("N", "N"), "mean"] == pytest.approx(once["mean"].mean(), abs=1e-12)
     across = inter[inter["row"].str.startswith("N/") & inter["col"].str.startswith("S/")]
     assert between.loc[("N", "S"), "n_pairs"] == len(across) == 12
+    # two sites' participants are paired on the layouts both sites ran, not on the ids
+    assert (across["n_pairs"] == len(same_layouts(two_sites))).all()
     assert between.loc[("S", "N"), "mean"] == pytest.approx(across["mean"].mean(), abs=1e-12)
 
 
@@ -258,10 +269,14 @@ def test_a_design_trial_is_one_layout_across_sites_only_when_its_fabrics_are_the
         assert shared == ("layout", "site")
         return data
 
-    # the two synthetic sites drew their designs with different seeds: 16 layouts each
+    # the two synthetic sites drew their designs with different seeds: a design trial is
+    # one layout where both drew the same fabrics in the same places, else one per site
+    same = same_layouts(two_sites)
+    assert 0 < len(same) < 16  # both cases occur in this fixture
     differ = layouts(two_sites)
-    assert differ["layout"].nunique() == 32
-    assert set(differ.loc[differ["site"] == "N", "layout"]) == {f"N/{t}" for t in range(1, 17)}
+    assert differ["layout"].nunique() == len(same) + 2 * (16 - len(same))
+    north = set(differ.loc[differ["site"] == "N", "layout"])
+    assert north == {str(t) if t in same else f"N/{t}" for t in range(1, 17)}
     # one design run at both sites (a copy of the north site as a second site)
     shutil.copytree(two_sites["N"], tmp_path / "copy")
     same = layouts({"N": two_sites["N"], "C": tmp_path / "copy"})

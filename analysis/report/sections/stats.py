@@ -20,7 +20,6 @@ from analysis.stats import (
     mixed_vs_participants,
     paired_participants,
 )
-from protocols.records import COMPARISONS
 
 
 @section(90, "Statistics")
@@ -61,20 +60,12 @@ def stats_section(ctx: Context) -> Iterator[Table]:
 
 
 def _groupings(ctx: Context, comp: pd.DataFrame) -> tuple[pd.DataFrame, tuple[str, ...]]:
-    """The mixed model's crossed groupings: the layout, and the site when there are several.
-
-    With several sites, a design trial is one layout only when every site ran it with the
-    same fabrics at the same places; otherwise each site's design trial is its own layout.
-    """
+    """The mixed model's crossed groupings: the layout, and the site when there are several
+    (a design trial is one layout only where every site ran it with the same fabrics at
+    the same places: :func:`analysis.load.layouts`)."""
     if len(ctx.sites) < 2:
         return comp, ("design_trial",)
-    people = comp[is_participant(comp)]
-    columns = ["reference", *COMPARISONS, "match_position"]
-    alike = bool((people.groupby("design_trial")[columns].nunique(dropna=False) <= 1)
-                 .all(axis=None))
-    trial = comp["design_trial"].astype("string")
-    layout = trial if alike else comp["site"].astype("string") + "/" + trial
-    return comp.assign(layout=layout), ("layout", "site")
+    return comp, ("layout", "site")
 
 
 def _points(value: float) -> str:
