@@ -26,7 +26,7 @@ equal to what the results file renders. Run from the repository root::
 
     PYTHONPATH=$PWD python benchmarks/bench_analyze_scaling.py [--sizes 20,50,100,200,500]
         [--repeat 1] [--baseline DIR] [--baseline-sizes 20,50,100] [--profile 200]
-        [--work DIR] [--write-docs]
+        [--work DIR] [--append] [--write-docs]
 
 Targets (issue 39): 200 participants with figures in at most 15 s on a 2-core
 machine, the report at most 5 MB, the fitted exponent at most 1.2.
@@ -208,28 +208,32 @@ def render_readme(rows: list[dict]) -> str:
         f"{first['python']}): a fresh `tart analyze` process on synthetic records — each "
         "participant the 32 trials of the 8-fabric design with touches, Variance, Entropy, "
         "Random and YOTO matched to every participant trial, one 20-round sweep run per "
-        "strategy.", "",
-        "| participants | trials | touches | tables only | with figures | CPU (figures) | "
-        "peak memory | report |",
+        "strategy. Wall time follows the machine's load (the load column); CPU time (the "
+        "process and its figure workers) much less.", "",
+        "| participants | trials | touches | tables only: wall / CPU | with figures: wall / "
+        "CPU | peak memory | report | load |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for n in sizes:
         plain, full = cells.get((n, 0)), cells.get((n, 1))
         if plain is None or full is None:
             continue
+        both = plain["loads"] + full["loads"]
         lines.append(f"| {n} | {full['trials']:,} | {full['touches']:,} | "
-                     f"{plain['wall_s']:.1f} s | {full['wall_s']:.1f} s | "
-                     f"{full['cpu_s']:.1f} s | {full['max_rss_mb']:.0f} MB | "
-                     f"{_mb(full['report_bytes'])} |")
-    fig, plain = exponents(cells, 1), exponents(cells, 0)
-    cpu = exponents(cells, 1, "cpu_s")
+                     f"{plain['wall_s']:.1f} / {plain['cpu_s']:.1f} s | "
+                     f"{full['wall_s']:.1f} / {full['cpu_s']:.1f} s | "
+                     f"{full['max_rss_mb']:.0f} MB | {_mb(full['report_bytes'])} | "
+                     f"{min(both):.1f}–{max(both):.1f} |")
+    cpu, plain_cpu = exponents(cells, 1, "cpu_s"), exponents(cells, 0, "cpu_s")
+    wall = exponents(cells, 1)
     last = f"{sizes[-2]}-{sizes[-1]}" if len(sizes) > 1 else ""
+    nan = float("nan")
     lines += ["", (
         f"Fitted exponent of the time in the participants (time ≈ a · n^b, least squares "
-        f"over {sizes[0]}–{sizes[-1]}): **b = {fig.get('all', float('nan')):.2f}** with "
-        f"figures ({cpu.get('all', float('nan')):.2f} in CPU time), "
-        f"{plain.get('all', float('nan')):.2f} tables only; between {sizes[-2]} and "
-        f"{sizes[-1]} participants {fig.get(last, float('nan')):.2f} and "
-        f"{plain.get(last, float('nan')):.2f}. What grows faster than the records is the "
+        f"over {sizes[0]}–{sizes[-1]}): **b = {cpu.get('all', nan):.2f}** in CPU time with "
+        f"figures, {plain_cpu.get('all', nan):.2f} tables only ({wall.get('all', nan):.2f} "
+        f"in wall time, under the load above); between {sizes[-2]} and {sizes[-1]} "
+        f"participants, where the fixed costs weigh least, {cpu.get(last, nan):.2f} and "
+        f"{plain_cpu.get(last, nan):.2f}. What grows faster than the records is the "
         "inter-participant distance matrix (its CSV keeps every pair); its figure beyond "
         "30 participants is the clustered matrix without numbers and the distribution of "
         "the distances.")]
@@ -365,6 +369,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--work", type=Path, default=None,
                         help="folder for the record sets (kept, reused) and the progress")
     parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--append", action="store_true",
+                        help="add the runs to those of the results file (the medians take "
+                             "them all) instead of replacing it")
     parser.add_argument("--write-docs", action="store_true",
                         help="rewrite docs/analysis.md's limits from the results")
     parser.add_argument("--render-only", action="store_true",
@@ -386,6 +393,8 @@ def main(argv: list[str] | None = None) -> int:
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}; work folder {work}", flush=True)
     progress = work / f"progress-{time.strftime('%Y%m%d-%H%M%S')}.tsv"
     rows = measure(args.sizes, args.repeat, codes, set(args.baseline_sizes), work, progress)
+    if args.append and args.results.exists():
+        rows = [*read_rows(args.results), *rows]
     write_rows(args.results, FIELDS, rows)
     for name in codes:
         cells = medians(rows, name)

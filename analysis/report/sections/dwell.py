@@ -185,9 +185,11 @@ def _inter_participant(ctx: Context, inter: pd.DataFrame, name: str,
         yield Table(
             f"{name}_sites", f"Jensen–Shannon distance within and between sites ({who})",
             "Mean over pairs of participants (in brackets: how many pairs) of their mean "
-            "distance over shared design trials: on the diagonal, two participants of the "
-            "same site; off it, one of each site. A site whose participants spread their "
-            "touches unlike the others shows as a row larger off the diagonal than on it.",
+            "distance over the layouts they share (a design trial, unless the sites ran it "
+            "with different fabrics: then each site's is its own): on the diagonal, two "
+            "participants of the same site; off it, one of each site. A site whose "
+            "participants spread their touches unlike the others shows as a row larger off "
+            "the diagonal than on it.",
             between, shown, index=True)
 
 
