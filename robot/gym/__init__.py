@@ -1,21 +1,35 @@
-"""The task as a Gymnasium environment (``tart/FabricMatch-v0``) and the suite's strategies
-as policies on it (see ``docs/robot-gym.md``).
+"""The task as Gymnasium environments (``tart/FabricMatch-v0``, and the ap_gym face
+``tart/ActiveFabricMatch-v0``) and the suite's strategies as policies on them (see
+``docs/robot-gym.md``).
 
-Importing this package registers the environment with Gymnasium. Gymnasium 1.x loads
-no plugins by itself (``gymnasium.envs`` entry points were dropped in 1.0), so either
-import it first or name the module in the id::
+``import tart`` or ``import robot.gym`` registers both ids (:mod:`robot.gym.registration`)
+without importing torch or ap_gym; the classes load when first used::
 
-    import gymnasium
-    env = gymnasium.make("robot.gym:tart/FabricMatch-v0", budget=9)
+    import gymnasium, tart
+    env = gymnasium.make("tart/FabricMatch-v0", budget=9)
 
 Needs the ``rl`` extra (``pip install -e ".[rl]"``).
 """
 
-from gymnasium.envs.registration import register, registry
+from __future__ import annotations
 
-from robot.gym.env import ENV_ID, OBSERVATIONS, FabricMatchEnv
+import importlib
+from typing import Any
 
-__all__ = ["ENV_ID", "OBSERVATIONS", "FabricMatchEnv"]
+from robot.gym.registration import ACTIVE_ENV_ID, ENV_ID, register_environments
 
-if ENV_ID not in registry:
-    register(id=ENV_ID, entry_point="robot.gym.env:FabricMatchEnv", disable_env_checker=False)
+__all__ = ["ACTIVE_ENV_ID", "ENV_ID", "OBSERVATIONS", "FabricMatchActiveEnv",
+           "FabricMatchActiveVectorEnv", "FabricMatchEnv", "FabricMatchTask"]
+
+_LAZY = {"FabricMatchEnv": "robot.gym.env", "FabricMatchTask": "robot.gym.task",
+         "OBSERVATIONS": "robot.gym.task", "FabricMatchActiveEnv": "robot.gym.active",
+         "FabricMatchActiveVectorEnv": "robot.gym.active"}
+
+register_environments()
+
+
+def __getattr__(name: str) -> Any:
+    """The environments load on first use (torch with them; ap_gym with the active face)."""
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'robot.gym' has no attribute {name!r}")

@@ -8,6 +8,12 @@ played through :func:`play_run` writes the records ``tart robot run`` writes for
 same layouts and seeds (``tests/robot/test_gym.py`` compares the files). YOTO, which
 never touches, answers the model's prediction at once.
 
+On the ap_gym face (``tart/ActiveFabricMatch-v0``, :mod:`robot.gym.active`) an action
+also predicts: :class:`PosteriorPrediction` makes any touch policy an ap_gym agent that
+predicts the learner's posterior (its logarithm, as logits), whose last prediction is
+the answer ``tart robot run`` records, so the strategies meet a learned agent there on
+ap_gym's own metrics.
+
 Examples
 --------
 >>> policy = StrategyPolicy("variance")
@@ -22,12 +28,13 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from robot.gym.env import ANSWER_OFFSET, FabricMatchEnv
 from robot.runs.trial import RunRecords, TrialOutcome
 from robot.strategies import Strategy, StrategySpec, make_strategy
 
-__all__ = ["ModelPolicy", "StrategyPolicy", "play_episode", "play_run"]
+__all__ = ["ModelPolicy", "PosteriorPrediction", "StrategyPolicy", "play_episode", "play_run"]
 
 
 class StrategyPolicy:
@@ -52,6 +59,11 @@ class StrategyPolicy:
     def label(self) -> str:
         """The strategy's label (run labels, trajectory ids)."""
         return self.strategy.label
+
+    @property
+    def touches(self) -> bool:
+        """Whether the strategy touches after the initial phase (YOTO does not)."""
+        return self.strategy.touches
 
     def reset(self, info: Mapping[str, Any]) -> None:
         """A new episode: reseed the strategy as the trial loop does."""
@@ -102,6 +114,42 @@ class ModelPolicy:
         return int(action)
 
 
+class PosteriorPrediction:
+    """A touch policy as an ap_gym agent: it touches what ``policy`` chooses and predicts
+    the learner's match posterior (``log posterior`` as logits; ``info["posterior"]``).
+
+    Its prediction after the budget's last touch is the model's answer, so played on the
+    ap_gym face it writes the records ``tart robot run`` writes for ``policy``. YOTO,
+    which never touches, plays only at budget 5 (one step, whose touch is not made).
+
+    Parameters
+    ----------
+    policy : StrategyPolicy or ModelPolicy
+        Chooses the touches (``name`` and ``label`` name the records).
+    """
+
+    def __init__(self, policy: StrategyPolicy | ModelPolicy) -> None:
+        self.policy = policy
+        self.name = policy.name
+        self.label = policy.label
+
+    def reset(self, info: Mapping[str, Any]) -> None:
+        """A new episode (the policy's reset)."""
+        self.policy.reset(info)
+
+    def act(self, observation: Any, info: Mapping[str, Any]) -> dict[str, Any]:
+        """``{"action": the policy's touch, "prediction": log posterior}``."""
+        if getattr(self.policy, "touches", True):
+            touch = self.policy.act(observation, info)
+        elif info["touches"] < info["budget"]:  # YOTO: only budget 5 has no touch to make
+            raise ValueError(f"{self.label} never touches: play it at budget 5, not "
+                             f"{info['budget']}")
+        else:
+            touch = 0  # the answer's step, which touches nothing
+        posterior = np.clip(np.asarray(info["posterior"], dtype=np.float64), 1e-12, None)
+        return {"action": int(touch), "prediction": np.log(posterior)}
+
+
 def play_episode(env: gym.Env, policy: Any, *, seed: int | None = None,
                  options: dict[str, Any] | None = None) -> tuple[float, dict[str, Any]]:
     """Play one episode of ``policy`` in ``env``.
@@ -109,7 +157,7 @@ def play_episode(env: gym.Env, policy: Any, *, seed: int | None = None,
     Parameters
     ----------
     env : gymnasium.Env
-        A ``tart/FabricMatch-v0`` environment (wrapped or not).
+        Either face, ``tart/FabricMatch-v0`` or ``tart/ActiveFabricMatch-v0`` (wrapped or not).
     policy : object
         Has ``reset(info)`` and ``act(observation, info)``.
     seed : int, optional
@@ -132,8 +180,8 @@ def play_episode(env: gym.Env, policy: Any, *, seed: int | None = None,
     return total, info
 
 
-def play_run(env: gym.Env, policy: StrategyPolicy | ModelPolicy, *, label: str, out: str | Path,
-             trials: Iterable[int] | None = None, repetition: int = 0,
+def play_run(env: gym.Env, policy: StrategyPolicy | ModelPolicy | PosteriorPrediction, *,
+             label: str, out: str | Path, trials: Iterable[int] | None = None, repetition: int = 0,
              provenance: dict[str, Any] | None = None) -> list[TrialOutcome]:
     """Play ``policy`` on the environment's layouts and write a run's records.
 
@@ -144,9 +192,10 @@ def play_run(env: gym.Env, policy: StrategyPolicy | ModelPolicy, *, label: str, 
     Parameters
     ----------
     env : gymnasium.Env
-        The environment (its budget must be fixed).
-    policy : StrategyPolicy or ModelPolicy
-        What plays (its ``name`` and ``label`` name the records).
+        The environment, either face (its budget must be fixed).
+    policy : StrategyPolicy or ModelPolicy or PosteriorPrediction
+        What plays (its ``name`` and ``label`` name the records); on the ap_gym face, a
+        :class:`PosteriorPrediction` (or any agent whose actions predict).
     label : str
         The run label (agent and session of the records).
     out : str or Path
@@ -162,7 +211,7 @@ def play_run(env: gym.Env, policy: StrategyPolicy | ModelPolicy, *, label: str, 
     -------
     list of TrialOutcome
     """
-    base: FabricMatchEnv = env.unwrapped  # type: ignore[assignment]
+    base: FabricMatchEnv = env.unwrapped  # type: ignore[assignment]  # or the ap_gym face
     records = RunRecords(out, label, provenance)
     outcomes = []
     chosen = list(trials) if trials is not None else [layout.trial for layout in base.layouts]

@@ -33,13 +33,11 @@ model: {weights: null}
 """
 
 
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory) -> Path:
+def checkerboard_set(root: Path) -> Path:
     """Four fabrics, eight images each (a trial draws without replacement, and budget 9 may
     touch the reference's fabric 2 + 4 times): checkerboards of a fabric's own period."""
     from PIL import Image
 
-    root = tmp_path_factory.mktemp("gym") / "ds"
     rows, cols = np.mgrid[0:240, 0:320]
     for f, fabric in enumerate(("G1", "H2", "J3", "K4")):
         (root / fabric).mkdir(parents=True)
@@ -50,6 +48,11 @@ def dataset(tmp_path_factory) -> Path:
             Image.fromarray(np.stack([grey, grey, grey], axis=-1)).save(
                 root / fabric / f"{k:04d}.png")
     return root
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    return checkerboard_set(tmp_path_factory.mktemp("gym") / "ds")
 
 
 def make(dataset: Path, **kwargs) -> FabricMatchEnv:
