@@ -90,15 +90,19 @@ class FabricMatchActiveEnv(ap_gym.ActiveClassificationEnv):
         :class:`robot.gym.task.FabricMatchTask` (the same as ``tart/FabricMatch-v0``'s).
     touch_cost : float
         Base reward subtracted per touch (>= 0; default 0: the loss alone).
+    probs_info : bool
+        Whether the info carries ``probs`` (``False`` for Gymnasium's own vector envs; the
+        vector version here stacks them itself).
 
     Examples
     --------
     >>> env = FabricMatchActiveEnv(budget=9, observation="posterior")  # doctest: +SKIP
     >>> obs, info = env.reset(options={"trial": 1})  # doctest: +SKIP
-    >>> logits = np.log(info["posterior"])  # predict the learner's posterior
-    >>> obs, reward, terminated, _, info = env.step({"action": 2, "prediction": logits})
-    >>> info["prediction"]["loss"], info["touches"]  # doctest: +SKIP
-    (array(0.83...), 6)
+    >>> logits = np.log(info["posterior"])  # predict the learner's posterior  # doctest: +SKIP
+    >>> obs, reward, terminated, _, info = env.step(  # doctest: +SKIP
+    ...     {"action": 2, "prediction": logits})
+    >>> info["touches"], info["base_reward"] - info["prediction"]["loss"]  # doctest: +SKIP
+    (6, -0.83...)
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -110,13 +114,14 @@ class FabricMatchActiveEnv(ap_gym.ActiveClassificationEnv):
                  layouts: Sequence[Layout] | Mapping[str, Any] | None = None,
                  seed: int | None = None, budget: int | tuple[int, int] = 15,
                  touch_cost: float = 0.0, observation: str | Sequence[str] = "image",
-                 base_dir: str | Path | None = None, threads: int | None = 1) -> None:
+                 base_dir: str | Path | None = None, threads: int | None = 1,
+                 probs_info: bool = True) -> None:
         if not touch_cost >= 0:
             raise TartError(f"touch_cost must be >= 0, got {touch_cost!r}")
         self.task = FabricMatchTask(protocol=protocol, overrides=overrides, sensor=sensor,
                                     model=model, layouts=layouts, seed=seed, budget=budget,
                                     observation=observation, base_dir=base_dir,
-                                    threads=threads)
+                                    threads=threads, probs_info=probs_info)
         super().__init__(CLASSES, spaces.Discrete(5))
         self.observation_space = _observation_space(self.task.observation_space)
         self.touch_cost = float(touch_cost)
@@ -245,9 +250,12 @@ class _Copy(gym.Env):
         self.action_space = self.env.action_space
 
     def _boxed(self, info: dict[str, Any]) -> dict[str, Any]:
-        probs = np.empty((), dtype=object)
-        probs[()] = info["probs"]
-        return {**info, "probs": probs, "target": self.env.task.match_index}
+        info = {**info, "target": self.env.task.match_index}
+        if "probs" in info:
+            probs = np.empty((), dtype=object)
+            probs[()] = info["probs"]
+            info["probs"] = probs
+        return info
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -324,11 +332,12 @@ class FabricMatchActiveVectorEnv(ap_gym.ActiveClassificationVectorEnv):
     @staticmethod
     def _targets(info: dict[str, Any]) -> np.ndarray:
         """Pop the copies' targets; unbox ``probs`` into an object array of arrays."""
-        probs = np.empty(len(info["probs"]), dtype=object)
-        for i, boxed in enumerate(info["probs"]):
-            probs[i] = boxed[()] if isinstance(boxed, np.ndarray) and boxed.shape == () \
-                else boxed
-        info["probs"] = probs
+        if "probs" in info:
+            probs = np.empty(len(info["probs"]), dtype=object)
+            for i, boxed in enumerate(info["probs"]):
+                probs[i] = boxed[()] if isinstance(boxed, np.ndarray) and boxed.shape == () \
+                    else boxed
+            info["probs"] = probs
         info.pop("_target")
         return np.asarray(info.pop("target"), dtype=np.int64)
 

@@ -64,6 +64,9 @@ class FabricMatchEnv(gym.Env):
     protocol, overrides, sensor, model, layouts, seed, budget, observation, base_dir, threads
         The task's backends, layouts, run seed, budget and observation: see
         :class:`robot.gym.task.FabricMatchTask`.
+    probs_info : bool
+        Whether the info carries ``probs``: ``False`` in Gymnasium's vector envs, which
+        cannot stack it once copies differ in reference touches (the task's docstring).
     touch_cost : float
         Reward subtracted per touch after the reset (>= 0).
     shaped : bool
@@ -88,14 +91,14 @@ class FabricMatchEnv(gym.Env):
                  touch_cost: float = 0.0, shaped: bool = False,
                  observation: str | Sequence[str] = "image", answers: bool = True,
                  base_dir: str | Path | None = None,
-                 threads: int | None = 1) -> None:
+                 threads: int | None = 1, probs_info: bool = True) -> None:
         super().__init__()
         if not touch_cost >= 0:
             raise TartError(f"touch_cost must be >= 0, got {touch_cost!r}")
         self.task = FabricMatchTask(protocol=protocol, overrides=overrides, sensor=sensor,
                                     model=model, layouts=layouts, seed=seed, budget=budget,
                                     observation=observation, base_dir=base_dir,
-                                    threads=threads)
+                                    threads=threads, probs_info=probs_info)
         self.touch_cost = float(touch_cost)
         self.shaped = bool(shaped)
         self.answers = bool(answers)

@@ -34,7 +34,8 @@ from robot.gym.env import ANSWER_OFFSET, FabricMatchEnv
 from robot.runs.trial import RunRecords, TrialOutcome
 from robot.strategies import Strategy, StrategySpec, make_strategy
 
-__all__ = ["ModelPolicy", "PosteriorPrediction", "StrategyPolicy", "play_episode", "play_run"]
+__all__ = ["AgentPolicy", "ModelPolicy", "PosteriorPrediction", "StrategyPolicy", "play_episode",
+           "play_run"]
 
 
 class StrategyPolicy:
@@ -148,6 +149,31 @@ class PosteriorPrediction:
             touch = 0  # the answer's step, which touches nothing
         posterior = np.clip(np.asarray(info["posterior"], dtype=np.float64), 1e-12, None)
         return {"action": int(touch), "prediction": np.log(posterior)}
+
+
+class AgentPolicy:
+    """A trained ap_gym agent (:class:`robot.gym.predictive_ppo.PredictivePPO`, or anything
+    with ``act(observation) -> {"action", "prediction"}``) as a policy of :func:`play_episode`
+    and :func:`play_run`, its last prediction the records' answer.
+
+    Parameters
+    ----------
+    agent : object
+        Has ``act(observation)``.
+    name : str
+        The records' ``strategy`` column and the run label's stem.
+    """
+
+    def __init__(self, agent: Any, name: str = "predictive-ppo") -> None:
+        self.agent = agent
+        self.name = self.label = name
+
+    def reset(self, info: Mapping[str, Any]) -> None:
+        """A new episode (the agent keeps no state)."""
+
+    def act(self, observation: Any, info: Mapping[str, Any]) -> dict[str, Any]:
+        """The agent's action and prediction for ``observation``."""
+        return self.agent.act(observation)
 
 
 def play_episode(env: gym.Env, policy: Any, *, seed: int | None = None,

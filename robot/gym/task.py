@@ -124,6 +124,11 @@ class FabricMatchTask:
     threads : int or None
         ``torch.set_num_threads`` at construction (default 1: one core per environment,
         so vectorised copies do not oversubscribe; ``None`` leaves it).
+    probs_info : bool
+        Whether the info carries ``probs`` (what a strategy scores). Its shape grows with
+        the reference touches, so Gymnasium's ``SyncVectorEnv``/``AsyncVectorEnv``, which
+        stack every info key into one array, fail once copies differ: pass ``False``
+        there (the ap_gym vector version stacks them itself).
 
     Examples
     --------
@@ -141,7 +146,8 @@ class FabricMatchTask:
                  seed: int | None = None, budget: int | tuple[int, int] = 15,
                  observation: str | Sequence[str] = "image",
                  base_dir: str | Path | None = None,
-                 threads: int | None = 1) -> None:
+                 threads: int | None = 1, probs_info: bool = True) -> None:
+        self.probs_info = bool(probs_info)
         if threads is not None:
             torch.set_num_threads(int(threads))
         spec: RobotRunProtocol | None = None
@@ -304,13 +310,17 @@ class FabricMatchTask:
         return obs
 
     def info(self, prediction_key: str = "prediction") -> dict[str, Any]:
-        """``posterior`` [4], ``probs`` [n_mc, n_ref, 4], the model's answer now (under
-        ``prediction_key``), ``touches``, ``budget``, ``trial``, ``strategy_seed``."""
+        """``posterior`` [4], ``probs`` [n_mc, n_ref, 4] (unless ``probs_info=False``), the
+        model's answer now (under ``prediction_key``), ``touches``, ``budget``, ``trial``,
+        ``strategy_seed``."""
         loop = self.trial
-        return {"posterior": loop.posterior.copy(), "probs": loop.probs.copy(),
-                prediction_key: loop.prediction, "touches": loop.n_touches,
-                "budget": self.budget, "trial": loop.layout.trial,
-                "strategy_seed": loop.seeds.strategy}
+        info: dict[str, Any] = {"posterior": loop.posterior.copy()}
+        if self.probs_info:
+            info["probs"] = loop.probs.copy()
+        info.update({prediction_key: loop.prediction, "touches": loop.n_touches,
+                     "budget": self.budget, "trial": loop.layout.trial,
+                     "strategy_seed": loop.seeds.strategy})
+        return info
 
     def outcome(self, *, agent: str, strategy: str, strategy_label: str | None = None,
                 matched_to: str | None = None, answer: int | None = None) -> TrialOutcome:

@@ -129,14 +129,17 @@ def test_vector_environments_step(dataset, vector):
     from gymnasium.vector import AsyncVectorEnv, SyncVectorEnv
 
     def factory():
-        return make(dataset, budget=6)
+        # probs grows with the reference touches: Gymnasium cannot stack it once copy 0
+        # has touched the reference and copy 1 has not, so it is left out here
+        return make(dataset, budget=6, probs_info=False)
 
     cls = SyncVectorEnv if vector == "sync" else AsyncVectorEnv
     envs = cls([factory, factory])
     obs, _ = envs.reset(seed=[3, 3])
     np.testing.assert_array_equal(obs["posterior"][0], obs["posterior"][1])  # same seed
-    obs, reward, terminated, _, _ = envs.step(np.array([1, 2]))
-    assert obs["posterior"].shape == (2, 13)
+    obs, reward, terminated, _, info = envs.step(np.array([0, 2]))
+    assert obs["posterior"].shape == (2, 13) and "probs" not in info
+    assert info["touches"].tolist() == [6, 6]
     assert terminated.tolist() == [True, True]  # budget 6: one touch, then the model answers
     assert set(reward.tolist()) <= {0.0, 1.0}
     envs.close()
