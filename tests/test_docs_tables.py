@@ -224,3 +224,86 @@ def test_the_trunk_recipe_prose_quotes_its_results():
         in text
     significant = sorted(p for p in tests["p_mcnemar"] if p < 0.05)
     assert "McNemar p = " + ", ".join(f"{p:.3f}" for p in significant) in text
+
+
+def test_the_gym_active_tables_are_rendered_from_their_trials():
+    """docs/robot-gym.md's baseline tables are what bench_gym_active.py renders."""
+    from benchmarks.bench_gym_active import MARKERS, render
+
+    text = (ROOT / "docs" / "robot-gym.md").read_text(encoding="utf-8")
+    start, end = MARKERS
+    block = text.split(start, 1)[1].split(end, 1)[0]
+    assert block.strip() == render(RESULTS / "gym-active-trials.tsv").strip()
+
+
+def test_the_active_faces_strategies_score_what_tart_robot_run_scored():
+    """bench_gym_active.py plays the strategies through the ap_gym face on the layouts and
+    trial seeds bench_gym_policy.py ran through ``tart robot run``: their answers at 9
+    and 15 touches, read from the prefix of one budget-15 episode, give its accuracies.
+
+    Within one layout of 100: pile's Variance at 15 is 86 here and 85 in the older
+    gym-policy file (2026-12-22); ``tart robot run`` rerun on those layouts on this
+    branch scores 86, equal trial by trial to this file (both budgets), so the faces
+    agree and a near-tie of the learner's floats broke the other way in that run."""
+    import pandas as pd
+
+    active = pd.read_csv(RESULTS / "gym-active-trials.tsv", sep="\t")
+    run = pd.read_csv(RESULTS / "gym-policy-accuracy.tsv", sep="\t")
+    differences = []
+    for row in run[run["strategy"].isin(["variance", "random"])].itertuples():
+        cell = active[(active["family"] == row.family) & (active["strategy"] == row.strategy)
+                      & (active["budget"] == row.budget)]
+        assert len(cell) == row.n == 100
+        differences.append(int(cell["correct"].sum()) - round(row.accuracy * row.n))
+    assert len(differences) == 8  # two families x two strategies x budgets 9 and 15
+    assert sorted(differences) == [0] * 7 + [1]
+
+
+def test_the_gym_active_table_refuses_a_missing_trials_file(tmp_path):
+    from benchmarks.bench_gym_active import render
+
+    with pytest.raises(SystemExit, match=r"none\.tsv: no such file \(run `evaluate` first\)"):
+        render(tmp_path / "none.tsv")
+
+
+def test_the_gym_active_text_quotes_its_trials():
+    """The figures of docs/robot-gym.md's paragraph on the baseline, recomputed."""
+    from benchmarks._tsv import read_rows
+    from benchmarks.bench_gym_active import (
+        EXPLORED,
+        TABLE_BUDGETS,
+        TRAINING,
+        _shown,
+        read_trials,
+    )
+    from benchmarks.lofo_table import cells
+
+    trials = read_trials(RESULTS / "gym-active-trials.tsv")
+    shown = _shown(trials[trials["budget"].isin(TABLE_BUDGETS)])
+    tests = paired_tests(shown[shown["budget"] > 5], cells(shown), "random").set_index(
+        ["budget", "strategy"])
+    summary = cells(shown).groupby(["strategy", "budget"])["accuracy"].mean()
+    at15, at9 = tests.loc[(15, "predictive-ppo")], tests.loc[(9, "predictive-ppo")]
+    rows = read_rows(TRAINING)
+    entropy = np.mean([float(r["entropy"]) for r in rows[-10:]])
+    trained = np.mean([float(r["final_accuracy"]) for r in rows[-10:]])
+    loss = trials.groupby("strategy")["loss"].mean()
+    text = " ".join((ROOT / "docs" / "robot-gym.md").read_text(encoding="utf-8").split())
+    assert (f"at 15 touches its answers are right **{at15.accuracy:.3f}** of the time against "
+            f"Random's **{at15.accuracy_against:.3f}** on the same {at15.layouts} layouts "
+            f"({at15.wins} wins, {at15.losses} losses; McNemar p = {at15.p_mcnemar:.1g}; with "
+            f"the fabrics as units p = {at15.p_fabrics:.2g}, {at15.p_fabrics_holm:.2f} after "
+            f"Holm's adjustment), at 9 touches {at9.accuracy:.3f} against "
+            f"{at9.accuracy_against:.3f}") in text
+    assert (f"the learner's own answer after the agent's touches scores "
+            f"{tests.loc[(9, EXPLORED)].accuracy:.3f} at 9 and "
+            f"{tests.loc[(15, EXPLORED)].accuracy:.3f} at 15") in text
+    assert (f"the policy's entropy fell from {float(rows[0]['entropy']):.2f}, a uniform choice "
+            f"of five objects, to {entropy:.2f} over its last 10 updates") in text
+    assert np.log(5) == pytest.approx(float(rows[0]["entropy"]), abs=0.005)
+    assert f"its answer at 15 touches was right {trained:.2f} of the time there" in text
+    assert (f"it is right {summary['predictive-ppo', 5]:.2f} of the time (mean of families) "
+            f"against YOTO's {summary['yoto', 5]:.2f}, and its mean loss per step is "
+            f"{loss['predictive-ppo']:.3f} against Random's {loss['random']:.3f}") in text
+    steps = int(rows[-1]["timesteps"])
+    assert f"One seed, {steps:,} training steps" in text
