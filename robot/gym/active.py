@@ -35,10 +35,11 @@ vectors). :class:`FabricMatchActiveVectorEnv` is the vector version
 (``gymnasium.make_vec`` / ``ap_gym.make_vec`` with the default
 ``vectorization_mode``): ``num_envs`` copies stepped in this process, reset on the step
 after their end (Gymnasium's ``NEXT_STEP`` autoreset, which ap_gym's vector log wrapper
-expects), inside :class:`~ap_gym.ActiveClassificationVectorLogWrapper`. For copies in
-parallel processes, ``vectorization_mode="async"``: ap_gym's
-``ensure_active_perception_vector_env`` restores its vector API on Gymnasium's
-``AsyncVectorEnv``.
+expects), inside :class:`~ap_gym.ActiveClassificationVectorLogWrapper`; with
+``asynchronous=True`` each copy runs in its own process. (Gymnasium's own
+``vectorization_mode="sync"``/``"async"`` work too, ap_gym's
+``ensure_active_perception_vector_env`` restoring its vector API on them, with
+``probs_info=False``: they cannot stack ``probs``.)
 
 Needs ap_gym (the ``rl`` extra), imported with this module.
 """
@@ -291,6 +292,11 @@ class FabricMatchActiveVectorEnv(ap_gym.ActiveClassificationVectorEnv):
         Copies.
     asynchronous : bool
         Run each copy in its own process.
+    context : str
+        The processes' start method (``asynchronous``). ``forkserver`` by default, not
+        Linux's ``fork``: the synthetic sensor's renderer (JAX) runs threads, which a
+        forked child may deadlock on. Like ``spawn`` it needs a script's
+        ``if __name__ == "__main__":`` guard.
     **kwargs
         :class:`FabricMatchActiveEnv`'s arguments (every copy gets the same).
     """
@@ -298,12 +304,14 @@ class FabricMatchActiveVectorEnv(ap_gym.ActiveClassificationVectorEnv):
     metadata: ClassVar[dict[str, Any]] = {
         "render_modes": [], "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, *, asynchronous: bool = False, **kwargs: Any) -> None:
+    def __init__(self, num_envs: int = 1, *, asynchronous: bool = False,
+                 context: str = "forkserver", **kwargs: Any) -> None:
         if int(num_envs) < 1:
             raise TartError(f"num_envs must be >= 1, got {num_envs!r}")
-        vector = gym.vector.AsyncVectorEnv if asynchronous else gym.vector.SyncVectorEnv
-        self.copies = vector([lambda: _Copy(**kwargs)] * int(num_envs),
-                             autoreset_mode=gym.vector.AutoresetMode.NEXT_STEP)
+        copies = [lambda: _Copy(**kwargs)] * int(num_envs)
+        mode = gym.vector.AutoresetMode.NEXT_STEP
+        self.copies = (gym.vector.AsyncVectorEnv(copies, autoreset_mode=mode, context=context)
+                       if asynchronous else gym.vector.SyncVectorEnv(copies, autoreset_mode=mode))
         super().__init__(int(num_envs), CLASSES, spaces.Discrete(5))
         self.single_observation_space = self.copies.single_observation_space
         self.observation_space = self.copies.observation_space

@@ -200,6 +200,16 @@ def test_gymnasium_and_ap_gym_make_the_registered_active_id(dataset):
     assert isinstance(vector.unwrapped, FabricMatchActiveVectorEnv)
     assert vector.num_envs == 2 and vector.spec.max_episode_steps == 2
     vector.close()
+    # Gymnasium's own sync vectorisation of the logged single envs, without probs
+    synced = ap_gym.make_vec(ACTIVE_ENV_ID, num_envs=2, vectorization_mode="sync",
+                             probs_info=False, **kwargs)
+    assert isinstance(synced, ap_gym.BaseActivePerceptionVectorEnv)
+    synced.reset(seed=0)
+    synced.step({"action": np.array([0, 3]), "prediction": np.zeros((2, 4))})
+    _, _, terminated, _, info = synced.step(synced.action_space.sample())
+    assert terminated.tolist() == [True, True]
+    assert info["stats"]["_scalar"].tolist() == [True, True]  # each copy's log wrapper
+    synced.close()
 
 
 def test_ap_gyms_time_limit_cuts_an_episode_short(dataset):
