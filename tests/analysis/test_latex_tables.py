@@ -133,7 +133,7 @@ def test_every_table_of_a_full_report_compiles(full_records, tmp_path, record_pr
     tables = sorted((tmp_path / "report" / "tables").glob("*.tex"))
     expected = {"table2_accuracy", "table1_configurations", "accuracy_participants",
                 "touch_sources", "touches_per_trial_simulated", "js_inter_simulated",
-                "entropy_area", "entropy_differences", "stats_mcnemar", "stats_cochran",
+                "entropy_area", "entropy_differences", "stats_mcnemar", "stats_friedman",
                 "classify_final", "press_forces"}
     assert expected <= {t.stem for t in tables}
     compiled = {}
