@@ -11,6 +11,7 @@ over trials, and the confusion matrix says which fabric was chosen instead.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 import pandas as pd
@@ -88,9 +89,17 @@ def binomial_test(k: int, n: int, p: float = 0.25, confidence: float = 0.95) -> 
     >>> round(binomial_test(20, 100)["p_val"], 10)
     0.298372097
     """
-    result = binomtest(int(k), int(n), p, alternative="two-sided")
+    return dict(_binomial_test(int(k), int(n), float(p), float(confidence)))
+
+
+@lru_cache(maxsize=4096)
+def _binomial_test(k: int, n: int, p: float, confidence: float) -> tuple[tuple[str, float], ...]:
+    # a study's participants ran the same trials, so their (k, n) repeat: at 200
+    # participants of 32 trials at most 33 distinct tests (each a root search, ~5 ms)
+    result = binomtest(k, n, p, alternative="two-sided")
     ci = result.proportion_ci(confidence_level=confidence, method="exact")
-    return {"p_val": float(result.pvalue), "cp_low": float(ci.low), "cp_high": float(ci.high)}
+    return (("p_val", float(result.pvalue)), ("cp_low", float(ci.low)),
+            ("cp_high", float(ci.high)))
 
 
 def accuracy(

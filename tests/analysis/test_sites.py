@@ -226,8 +226,8 @@ def test_one_folder_keeps_its_labels_and_shows_no_sites(two_sites):
 def test_many_participants_give_a_summary_table_and_the_whole_matrix_in_the_csv(tmp_path):
     root = tmp_path / "data"
     n = 33  # beyond LEGIBLE_AGENTS (30)
-    write_synthetic_records(root, participants=n, strategies=("variance",), seeds=0,
-                            n_fabrics=4, seed=9)
+    write_synthetic_records(root, participants=n, strategies=(), seeds=0, n_fabrics=4,
+                            seed=9)  # participants only: the matrix is theirs
     report = build_report(root)
     inter = tables(report)["js_inter_participant"]
     assert len(inter.data) == n * (n - 1)  # every ordered pair, as before
