@@ -13,9 +13,12 @@ p < 0.05 is each one's type I error (± its Monte-Carlo SE).
 
 The robot runs matched to the participants are drawn from the participants' own
 distribution of abilities (``tart power --robot-sd`` alike), so the null holds exactly at
-every site whatever the shift. Rows go to ``benchmarks/results/site-alpha.tsv``::
+every site whatever the shift. Rows go to ``benchmarks/results/site-alpha.tsv``, and
+``--write-docs`` renders them into ``docs/analysis.md`` (between the
+``bench_site_alpha`` markers; ``tests/analysis/test_site_alpha.py`` keeps the two equal)::
 
-    PYTHONPATH=. python benchmarks/bench_site_alpha.py [--sims 400] [--workers 2]
+    PYTHONPATH=. python benchmarks/bench_site_alpha.py [--sims 400] [--workers 2] [--write-docs]
+    PYTHONPATH=. python benchmarks/bench_site_alpha.py --render-only --write-docs
 """
 
 from __future__ import annotations
@@ -34,9 +37,11 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from benchmarks._tsv import write_rows  # noqa: E402
+from benchmarks._tsv import read_rows, write_rows  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "site-alpha.tsv"
+DOC = ROOT / "docs" / "analysis.md"
+DOC_MARKERS = ("<!-- bench_site_alpha:start -->", "<!-- bench_site_alpha:end -->")
 FIELDS = ["sites", "per_site", "site_sd", "model", "rejected", "mc_se", "n_sim", "seed",
           "cpu_s", "load_before", "load_after"]
 CONDITIONS = [(2, 5, 0.0), (2, 5, 0.8), (4, 5, 0.0), (4, 5, 0.8), (3, 10, 0.8)]
@@ -89,12 +94,82 @@ def simulate(sites: int, per_site: int, site_sd: float, sims: int, seed: int
     return studies
 
 
+def render_doc(rows: list[dict]) -> str:
+    """docs/analysis.md's block: the type I error of each condition, with and without site."""
+    cells = {(int(r["sites"]), int(r["per_site"]), float(r["site_sd"]), r["model"]): r
+             for r in rows}
+    conditions = list(dict.fromkeys(k[:3] for k in cells))
+    sims = sorted({int(r["n_sim"]) for r in rows})
+    loads = [float(r[k]) for r in rows for k in ("load_before", "load_after")]
+
+    def cell(key) -> str:
+        r = cells.get(key)
+        return "—" if r is None else (f"{100 * float(r['rejected']):.1f} % "
+                                      f"± {100 * float(r['mc_se']):.1f}")
+
+    lines = [
+        f"Type I error of the mixed model's test with several sites, measured by "
+        f"`benchmarks/bench_site_alpha.py` ({' / '.join(map(str, sims))} simulated studies "
+        f"a condition, load average {min(loads):.1f}–{max(loads):.1f}): no difference "
+        "between participants and robot, 66.9 % at a typical site, participants and the "
+        "robot runs matched to them drawn from one spread of abilities (log-odds SD 0.8), "
+        "32 trials each, and each site shifting the log-odds of everyone there, "
+        "participants and robot alike, by a draw of Normal(0, site SD). The share of "
+        "studies with p < 0.05 (± its Monte-Carlo SE), the model fitted with "
+        "`(1 | site)` (what `tart analyze` fits with several folders) and without it:", "",
+        "| sites × participants | site SD (log-odds) | with the site intercept | without |",
+        "| --- | --- | --- | --- |"]
+    for sites, per_site, sd in conditions:
+        lines.append(f"| {sites} × {per_site} | {sd:.1f} | "
+                     f"{cell((sites, per_site, sd, 'with site'))} | "
+                     f"{cell((sites, per_site, sd, 'without site'))} |")
+    mine = [float(r["rejected"]) for r in rows if r["model"] == "with site"]
+    if mine:
+        fewest = min(int(r["n_sim"]) for r in rows)
+        lines += ["", (
+            f"With the site intercept the rates lie between {100 * min(mine):.1f} and "
+            f"{100 * max(mine):.1f} %; {fewest} studies resolve a rate of 5 % to about "
+            f"± {300 * math.sqrt(0.05 * 0.95 / fewest):.1f} points (three Monte-Carlo "
+            "SEs), so they rule out a test that rejects much more often than it should, "
+            "not a departure of a point or two.")]
+    return "\n".join(lines)
+
+
+def doc_block(text: str | None = None) -> str:
+    """What docs/analysis.md holds between the markers."""
+    text = DOC.read_text(encoding="utf-8") if text is None else text
+    start, end = DOC_MARKERS
+    return text[text.index(start) + len(start):text.index(end)].strip("\n")
+
+
+def write_doc(block: str) -> bool:
+    from protocols import atomic_write_text
+
+    text = DOC.read_text(encoding="utf-8")
+    start, end = DOC_MARKERS
+    a, b = text.index(start) + len(start), text.index(end)
+    new = text[:a] + "\n" + block.strip("\n") + "\n" + text[b:]
+    if new != text:
+        atomic_write_text(DOC, new)
+    return new != text
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sims", type=int, default=400)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--write-docs", action="store_true",
+                        help="render the results into docs/analysis.md")
+    parser.add_argument("--render-only", action="store_true",
+                        help="measure nothing: render the results file")
     args = parser.parse_args(argv)
+    if args.render_only:
+        rows = read_rows(RESULTS)
+        print(render_doc(rows))
+        if args.write_docs:
+            print(f"docs/analysis.md {'rewritten' if write_doc(render_doc(rows)) else 'unchanged'}")
+        return 0
     rows = []
     for sites, per_site, site_sd in CONDITIONS:
         before, cpu = f"{os.getloadavg()[0]:.1f}", time.process_time()
@@ -120,6 +195,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{100 * rejected:5.1f} % ± {100 * se:.1f} of {len(ps)} null studies",
                   flush=True)
         write_rows(RESULTS, FIELDS, rows)
+    if args.write_docs:
+        print(f"docs/analysis.md {'rewritten' if write_doc(render_doc(rows)) else 'unchanged'}")
     return 0
 
 
