@@ -8,7 +8,7 @@ computed again, and a figure's files are the same bytes whichever process draws 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from analysis.report.items import Plot
@@ -82,7 +82,8 @@ def _answer(work, conn) -> None:  # in a figure worker: send back the widths or 
         conn.close()
 
 
-def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None) -> list[int]:
+def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None,
+                 meanwhile: Callable[[], None] | None = None) -> list[int]:
     """Draw and write every figure into ``folder``; return their page widths, in order.
 
     Figures take most of a report's time (each is laid out once and rendered twice, PNG
@@ -100,6 +101,9 @@ def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None
         Where ``<name>.png`` and ``<name>.pdf`` are written.
     workers : int, optional
         Processes drawing figures (this one included).
+    meanwhile : callable, optional
+        Other work of this process (e.g. writing the tables), done while the workers
+        draw, before this process takes its own share of the figures.
 
     Returns
     -------
@@ -107,6 +111,8 @@ def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None
     """
     workers = _workers(len(plots)) if workers is None else max(1, min(workers, len(plots)))
     if workers <= 1:
+        if meanwhile is not None:
+            meanwhile()
         return [_save_plot(plot, folder) for plot in plots]
     import multiprocessing
 
@@ -133,6 +139,8 @@ def draw_figures(plots: Sequence[Plot], folder: Path, workers: int | None = None
             child.start()
             send.close()
             children.append((child, receive))
+        if meanwhile is not None:
+            meanwhile()
         widths = work()
         for child, receive in children:
             try:

@@ -246,14 +246,22 @@ def write_report(report: Report, out: str | Path, figures: bool = True,
             (tmp / "figures").mkdir()
         plots = [item for section in report.sections for item in section.items
                  if isinstance(item, Plot)] if figures else []
-        widths = dict(zip(map(id, plots), draw_figures(plots, tmp / "figures", workers),
-                          strict=True))
+        tables: dict[int, dict] = {}
+
+        def write_tables() -> None:  # while the figure workers draw
+            for section in report.sections:
+                for item in section.items:
+                    if isinstance(item, Table):
+                        tables[id(item)] = _write_table(tmp / "tables", item)
+
+        widths = dict(zip(map(id, plots), draw_figures(plots, tmp / "figures", workers,
+                                                       meanwhile=write_tables), strict=True))
         sections = []
         for section in report.sections:
             items = []
             for item in section.items:
                 if isinstance(item, Table):
-                    items.append(_write_table(tmp / "tables", item))
+                    items.append(tables[id(item)])
                 elif figures:
                     items.append({"kind": "figure", "name": item.name, "title": item.title,
                                   "how": item.how, "width": widths[id(item)]})

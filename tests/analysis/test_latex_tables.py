@@ -128,7 +128,8 @@ def test_the_special_table_compiles_and_reads_back_as_written(encoding, tmp_path
 @pytest.mark.slow
 def test_every_table_of_a_full_report_compiles(full_records, tmp_path, record_property):
     report = build_report(full_records)
-    assert {s.title for s in report.sections} == {s.title for s in load_sections()}
+    # every section but Sites, shown for several data folders only (compiled in test_sites.py)
+    assert {s.title for s in report.sections} == {s.title for s in load_sections()} - {"Sites"}
     write_report(report, tmp_path / "report", figures=False)
     tables = sorted((tmp_path / "report" / "tables").glob("*.tex"))
     expected = {"table2_accuracy", "table1_configurations", "accuracy_participants",

@@ -135,7 +135,8 @@ def test_a_new_model_is_drawn_in_the_records_order(tmp_path):
 
 def test_sections_register_themselves_in_order():
     titles = [s.title for s in load_sections()]
-    assert titles == ["Accuracy", "Touches", "Dwell distributions and Jensen–Shannon distances",
+    assert titles == ["Accuracy", "Sites", "Touches",
+                      "Dwell distributions and Jensen–Shannon distances",
                       "Most-touched object", "Confusion over fabrics", "Press forces",
                       "Learning curves", "Entropy over rounds (the paper's Fig. 4)",
                       "Supervised classification (the paper's Fig. 2)",

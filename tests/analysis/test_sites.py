@@ -18,11 +18,13 @@ import pytest
 
 from analysis.load import data_sites, load_records
 from analysis.report import Table, build_report
+from analysis.report.page import _write_table
 from analysis.synthetic import write_synthetic_records
 from protocols import TartError
 from tart.cli import main
 
 from .conftest import DATA
+from .latex_tools import NO_PDFLATEX, PDFLATEX, compile_tables
 
 
 @pytest.fixture(scope="module")
@@ -193,6 +195,19 @@ def test_tart_analyze_of_two_folders_shows_every_participants_site(two_sites, tm
     for participant in people["participant"]:
         assert f"<td>{participant}</td>" in html
     assert "Sites (2, pooled" in html
+
+
+@pytest.mark.skipif(PDFLATEX is None, reason=NO_PDFLATEX)
+def test_the_sites_latex_tables_compile(reports, tmp_path):
+    # as every other table of a report does (tests/analysis/test_latex_tables.py)
+    _, pooled = reports
+    (tmp_path / "t").mkdir()
+    mine = ["sites", "accuracy_sites", "js_inter_participant_sites"]
+    for name in mine:
+        _write_table(tmp_path / "t", pooled[name])
+    errors, pages, _ = compile_tables([tmp_path / "t" / f"{n}.tex" for n in mine],
+                                      tmp_path / "latex")
+    assert errors == {} and pages == 3
 
 
 @pytest.mark.parametrize("args, message", [
