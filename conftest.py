@@ -13,7 +13,7 @@ import pytest
 _WORKERS = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
 WALL_BOUND = "franka"
 """The marker of tests that wait on a real-time simulator (franky-sim runs at 1 kHz of
-wall clock): the twenty presses took 62 s of wall and used 40 % of one core."""
+wall clock): twenty presses took 62 s of wall and used 40 % of one core."""
 if _WORKERS > 1:
     _share = str(max(1, (os.cpu_count() or 1) // _WORKERS))
     for _name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):

@@ -50,6 +50,10 @@ def test_the_gel_scene_gives_newtons_per_millimetre():
         down = [1.0, 0.0, 0.0, 0.0]
         contact = PLATFORM_TOP + TCP_ABOVE_CONTACT
         forces = []
+        # the way down to just above the pad at the arm's usual dynamics (at the presses'
+        # 0.05 it took 17.8 s of simulated time), then each depth slowly
+        robot.move(franky.CartesianMotion(
+            franky.Affine([PLATFORM_X, PLATFORM_YS[1], contact + 0.001], down)))
         for depth_mm in (-1.0, 1.0, 2.0):
             robot.move(franky.CartesianMotion(
                 franky.Affine([PLATFORM_X, PLATFORM_YS[1], contact - depth_mm / 1000], down),
@@ -64,24 +68,31 @@ def test_the_gel_scene_gives_newtons_per_millimetre():
     assert 2.0 < one < 6.0 and 2.0 < two - one < 6.0, forces
 
 
+PRESSES = 6
+"""Presses across the force range: thresholds 3, 4, ... 8 N, every platform at least once
+(twenty took 62 s of wall clock on a quiet machine and 406 s on a loaded one: the
+simulator keeps real time only where it gets a core)."""
+
+
 @pytest.mark.slow
-def test_twenty_presses_across_the_force_range_stay_near_their_thresholds():
+def test_presses_across_the_force_range_stay_near_their_thresholds():
     settings = TouchSettings(dwell_s=0.05, dynamics_factor=0.3)  # default press: 2 mm/s
     low, high = settings.force_range_n
+    last = PRESSES - 1
     with simulated_franka() as sim:
         cal = surface_calibration(sim.hostname)
         arm = FrankaArm(cal, settings=settings)
         presses = []
-        for k in range(20):
+        for k in range(PRESSES):
             start = sim.sample_count()
-            depth = 0.2 + 0.6 * k / 19  # thresholds 3.0 ... 8.0 N
+            depth = 0.2 + 0.6 * k / last  # thresholds 3.0 ... 8.0 N
             reading, _ = arm.touch(k % 5, TouchPose(depth_mm=depth), capture)
             after = arm.position()
             presses.append((reading.metadata, after, sim.forces()[start:]))
     thresholds = [m["force_threshold_n"] for m, _, _ in presses]
     assert thresholds[0] == pytest.approx(low) and thresholds[-1] == pytest.approx(high)
     for k, (meta, after, sampled) in enumerate(presses):
-        threshold = low + (high - low) * k / 19
+        threshold = low + (high - low) * k / last
         assert meta["force_threshold_n"] == pytest.approx(threshold)
         descent = [e for e in arm.log if e["motion"] == "descend"][k]
         assert descent["contact"], k  # stopped by the force reaction, not the target
