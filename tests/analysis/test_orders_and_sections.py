@@ -160,18 +160,6 @@ def test_a_new_section_is_one_registered_function(small_records):
     assert table.data.set_index("unit").loc["01", "trials"] == 16
 
 
-@pytest.mark.slow
-def test_figures_are_the_same_files_whichever_process_draws_them(small_records, tmp_path):
-    report = build_report(small_records)
-    one, two = tmp_path / "one", tmp_path / "two"
-    write_report(report, one, workers=1)
-    write_report(report, two, workers=2)
-    files = sorted(p.relative_to(one) for p in (one / "figures").iterdir())
-    assert len(files) >= 10
-    assert [f for f in files if (one / f).read_bytes() != (two / f).read_bytes()] == []
-    assert (one / "report.html").read_bytes() == (two / "report.html").read_bytes()
-
-
 def test_a_failing_figure_worker_stops_the_report(small_records, tmp_path):
     report = build_report(small_records)
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from analysis.report import build_report
+from analysis.report import build_report, drawing, write_report
 from analysis.synthetic import write_synthetic_records
 from protocols import read_table
 from tart.cli import main
@@ -21,13 +21,16 @@ def files_of(root: Path) -> dict[str, bytes]:
 
 @pytest.mark.slow
 def test_analyze_writes_every_table_and_figure_deterministically(small_records, tmp_path,
-                                                                  capsys):
+                                                                  capsys, monkeypatch):
     out1, out2 = tmp_path / "r1", tmp_path / "r2"
+    # the figures drawn in this process, then (a second analysis) in two worker processes
+    monkeypatch.setattr(drawing, "_workers", lambda n_plots: 1)
     assert main(["analyze", small_records, "--out", str(out1)]) == 0
     assert "report.html" in capsys.readouterr().out
-    assert main(["analyze", small_records, "--out", str(out2)]) == 0
+    write_report(build_report(small_records), out2, workers=2)
     first, second = files_of(out1), files_of(out2)
     assert first.keys() == second.keys()
+    assert len([name for name in first if name.startswith("figures/")]) >= 20
     differing = [name for name in first if first[name] != second[name]]
     assert differing == []  # same input, same bytes (PNG, PDF, CSV, HTML alike)
 

@@ -119,9 +119,12 @@ def test_tart_robot_classify_then_tart_analyze_draws_the_panels(tmp_path, capsys
     assert "3 fabrics, 2 training and 3 validation touches each" in out and "inception-s" in out
     record = pd.read_csv(classify_record(data), sep="\t")
     assert len(record) == 2 * 3 * 2  # runs x evaluations (steps 0, 2, 4) x splits
-    assert main(["analyze", str(data), "--out", str(tmp_path / "report")]) == 0
+    # beside the other records, the report has the experiment's section (its figure is
+    # drawn in test_a_folder_with_only_the_supervised_experiment_gets_its_report)
+    assert main(["analyze", str(data), "--out", str(tmp_path / "report"), "--no-figures"]) == 0
     report = (tmp_path / "report" / "report.html").read_text()
-    assert "Supervised classification" in report and "classify_curves" in report
+    assert "Supervised classification" in report and "classify_final" in report
+    assert "Table II" in report
     # more touches asked for than the data set has: one line naming the fabric
     assert main([*args, "--train", "4", "--val", "4"]) == 2
     assert "at least 8 needed" in capsys.readouterr().err
