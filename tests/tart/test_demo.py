@@ -7,6 +7,7 @@ import pytest
 pytest.importorskip("taxim")
 
 from protocols import TRIALS, read_table
+from tart import pipeline
 from tart.cli import main
 
 pytestmark = [pytest.mark.slow, pytest.mark.sim]
@@ -14,9 +15,19 @@ pytestmark = [pytest.mark.slow, pytest.mark.sim]
 
 def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monkeypatch,
                                                                    capsys):
+    from robot.survey import difficulty
+
     monkeypatch.setenv("TART_CACHE_DIR", str(tmp_path / "cache"))
+    # step 2's similarity from 3 touches of each fabric, not 12 (its 96 renders were most of
+    # this test's time; the measure is tests/robot/test_catalogue_difficulty.py's)
+    measure = difficulty.measure_difficulty
+    monkeypatch.setattr(difficulty, "measure_difficulty",
+                        lambda sensor, fabrics, **kw: measure(sensor, fabrics,
+                                                              **{**kw, "touches": 3}))
     out = tmp_path / "demo"
-    args = ["demo", "--out", str(out), "--participants", "2", "--trials", "2", "--no-progress"]
+    # the robot trials in this process: their worker processes are tests/robot/test_same_seed.py's
+    args = ["demo", "--out", str(out), "--participants", "2", "--trials", "2", "--no-progress",
+            "--workers", "1"]
     assert main(args) == 0
     runs = sorted(p.name for p in (out / "data" / "derivatives" / "tart-robot").glob("sub-*"))
     assert runs == sorted(f"sub-{s}msim{p}s7" for s in ("variance", "random", "yoto")
@@ -34,6 +45,7 @@ def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monk
     assert (out / "report" / "tables" / "stats_mcnemar.csv").exists()
     assert (out / "report" / "tables" / "js_simulated_strategy.csv").exists()
     assert "demo done" in capsys.readouterr().out
-    # a rerun skips the finished robot trials
+    # a rerun skips the finished robot trials (its report is the first one's: not drawn again)
+    monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)
     assert main(args) == 0
     assert "0 trial(s) run, 12 already done" in capsys.readouterr().out
