@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -463,13 +463,16 @@ def _read_all(paths: list[Path], schema) -> list[pd.DataFrame]:
 
     The files that share a header are read and checked together, in one
     :func:`pandas.read_csv` and one :func:`protocols.tsv.parse_table` call:
-    hundreds of small robot files read in one pass instead of hundreds. Should any
+    hundreds of small robot files read in one pass instead of hundreds. A key is
+    unique within its file, as :func:`protocols.read_table` checks it (two sites' runs
+    of one strategy share their keys, and so may two runs of one folder). Should any
     file hold a fault, every file is read alone with :func:`protocols.read_table`,
     so the error names its file, row and column exactly as it would have.
     """
     texts = [_text_body(path) for path in paths]
     typed: list[pd.DataFrame | None] = [None] * len(paths)
     headers: dict[tuple[str, ...], list[int]] = {}
+    unkeyed = replace(schema, key=())
     try:
         if any(t is None for t in texts):
             raise RecordError(["a file is not plain TSV"])
@@ -478,7 +481,12 @@ def _read_all(paths: list[Path], schema) -> list[pd.DataFrame]:
         for header, members in headers.items():
             sizes = [texts[i][2] for i in members]
             cells = _text_cells(header, [texts[i][1] for i in members], sum(sizes))
-            frame = parse_table(cells, schema)
+            frame = parse_table(cells, unkeyed)
+            if schema.key:
+                own = frame[list(schema.key)].assign(_file=np.repeat(np.arange(len(sizes)),
+                                                                     sizes))
+                if own.duplicated().any():
+                    raise RecordError(["a key twice in one file"])
             start = 0
             for i, n in zip(members, sizes, strict=True):
                 typed[i] = frame.iloc[start:start + n].reset_index(drop=True)

@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 
 from analysis.load import _read_all, load_records
-from protocols import TOUCHES, RecordError, find_records, read_table
+from protocols import TOUCHES, TRIALS, RecordError, find_records, read_table
 
 
 @pytest.fixture()
@@ -70,3 +70,27 @@ def test_a_fault_is_named_as_read_table_names_it(folder, edit):
         _read_all(find_records(folder)["touches"], TOUCHES)
     assert str(batched.value) == str(alone.value)
     assert path.name in str(batched.value)
+
+
+def test_a_key_twice_in_one_file_is_named_as_read_table_names_it(folder):
+    path = next(p for p in find_records(folder)["trials"] if "sub-01" in p.name)
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    path.write_text("".join([*lines, lines[2]]), encoding="utf-8", newline="")
+    with pytest.raises(RecordError) as alone:
+        read_table(path, TRIALS)
+    with pytest.raises(RecordError) as batched:
+        _read_all(find_records(folder)["trials"], TRIALS)
+    assert str(batched.value) == str(alone.value) and "duplicate row" in str(alone.value)
+
+
+def test_files_that_share_keys_read_in_one_pass_as_each_alone(small_records, tmp_path,
+                                                              monkeypatch):
+    # two sites' runs of one strategy (one protocol, one run name) share every key: the key
+    # is unique within a file, as read_table checks it, so they still read in one pass
+    for site in ("a", "b"):
+        shutil.copytree(small_records, tmp_path / site)
+    paths = [*find_records(tmp_path / "a")["trials"], *find_records(tmp_path / "b")["trials"]]
+    alone = [read_table(p, TRIALS) for p in paths]
+    monkeypatch.setattr("analysis.load.read_table", lambda *a: pytest.fail("read alone"))
+    for frame, own in zip(_read_all(paths, TRIALS), alone, strict=True):
+        pd.testing.assert_frame_equal(frame.drop(columns=["file", "row"]), own)
