@@ -30,6 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     register_hardware(robot_sub)
     register_sweep(robot_sub)
     register_pretrain(robot_sub)
+    register_prior(robot_sub)
     register_classify(robot_sub)
 
 
@@ -500,6 +501,91 @@ def pretrain_command(options: Any, *, command: list[str]) -> int:
     print(f"pretrain: {settings.objective}, {len(touches)} touches of {card['fabrics']} fabrics, "
           f"{settings.steps} steps, final loss {card['final_loss']:.3f} -> {out} "
           f"({card['bytes'] / 1e6:.1f} MB, sha256 {card['sha256'][:12]})")
+    return 0
+
+
+# --------------------------------------------------------------------------- fabric prior
+
+_PRIOR_OPTIONS = {
+    "trunk": "--trunk", "out": "--out", "force": "--force", "exclude_family": "--exclude-family",
+    "fabrics_per_structure": "--fabrics-per-structure", "touches": "--touches",
+    "seed": "--seed", "rotations": "--rotations", "input_size": "--input-size",
+    "threads": "--threads", "cache_dir": "--cache-dir"}
+
+
+def register_prior(robot_sub: argparse._SubParsersAction) -> None:
+    """``tart robot prior [--trunk NAME|FILE] [--exclude-family F] [--out FILE] ...``.
+
+    The options are :class:`robot.training.settings.PriorOptions` (defaults and checks there).
+    """
+    from robot.training.settings import PriorOptions
+
+    o = PriorOptions.model_fields
+    pri = robot_sub.add_parser(
+        "prior", help="learn a trunk's fabric prior (for model: plda) from synthetic touches",
+        description="Render touches of random fabrics of every family (minus any "
+                    "--exclude-family), embed them with the trunk as the plda learner does, "
+                    "choose the prior's hyper-parameters by leaving one family out at a "
+                    "time, and write the prior (default: TRUNK.prior.npz beside the trunk, "
+                    "where model: {name: plda} looks for it).")
+    pri.add_argument("--trunk", default=o["trunk"].default, metavar="NAME|FILE",
+                     help="a packaged trunk or a tart robot pretrain file (default: "
+                          "%(default)s)")
+    pri.add_argument("--out", metavar="FILE", help="the prior file (default: beside the trunk)")
+    pri.add_argument("--exclude-family", action="append", default=[], metavar="FAMILY",
+                     help="leave a family out (repeatable)")
+    pri.add_argument("--fabrics-per-structure", default=o["fabrics_per_structure"].default,
+                     metavar="N", help="random fabrics per structure (default: %(default)s)")
+    pri.add_argument("--touches", default=o["touches"].default, metavar="N",
+                     help="touches per fabric (default: %(default)s)")
+    pri.add_argument("--seed", default=o["seed"].default,
+                     help="the fabrics' seed (default: %(default)s; the pretraining's is 0)")
+    pri.add_argument("--rotations", default=o["rotations"].default, metavar="N",
+                     help="rotated copies per touch, as model.rotations (default: %(default)s)")
+    pri.add_argument("--input-size", metavar="ROWSxCOLS",
+                     help="as model.input_size (default: 72x96)")
+    pri.add_argument("--threads", default=o["threads"].default,
+                     help="torch threads (default: %(default)s)")
+    pri.add_argument("--cache-dir", metavar="DIR",
+                     help="touch cache (default: $TART_CACHE_DIR or ~/.cache/tart/touches)")
+    pri.add_argument("--force", action="store_true", help="overwrite an existing FILE")
+    pri.set_defaults(func=run_prior)
+
+
+def run_prior(args: argparse.Namespace) -> int:
+    import shlex
+    import time
+
+    import torch
+
+    from robot.fabrics.catalogue import FAMILIES
+    from robot.training.fabric_prior import make_prior, prior_touchset
+    from robot.training.settings import PriorOptions
+
+    options = _validated(PriorOptions, {
+        "trunk": args.trunk, "out": args.out, "force": args.force,
+        "exclude_family": args.exclude_family,
+        "fabrics_per_structure": args.fabrics_per_structure, "touches": args.touches,
+        "seed": args.seed, "rotations": args.rotations, "input_size": args.input_size,
+        "threads": args.threads, "cache_dir": args.cache_dir}, _PRIOR_OPTIONS)
+    torch.set_num_threads(options.threads)
+    structures = [s for family, members in FAMILIES.items()
+                  if family not in options.exclude_family for s in members]
+    started = time.perf_counter()
+    print(f"prior: rendering {options.fabrics_per_structure} fabrics x {options.touches} "
+          f"touches of each of {len(structures)} structures", flush=True)
+    pool = prior_touchset(structures, options.fabrics_per_structure, options.touches,
+                          options.seed, cache_dir=options.cache_dir)
+    prior, _ = make_prior(options.trunk, pool, exclude=options.exclude_family,
+                          rotations=options.rotations, input_size=options.input_size,
+                          out=options.out, seed_of_fabrics=options.seed,
+                          command=shlex.join(["tart", *getattr(args, "argv", [])]))
+    selection = prior.card["selection"]
+    print(f"prior: {len(pool)} touches of {prior.card['fabrics']} fabrics; chosen by leaving "
+          f"each of {len(prior.card['families'])} families out: {prior.dims} coordinates, "
+          f"shrinkage {prior.card['shrinkage']}, nu {prior.nu} (log score "
+          f"{selection['log_score']:.3f}, accuracy {selection['accuracy']:.3f}) -> "
+          f"{options.out} [{time.perf_counter() - started:.0f} s]")
     return 0
 
 

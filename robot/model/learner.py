@@ -38,7 +38,7 @@ Two training regimes (``train_layers``):
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -61,8 +61,8 @@ from robot.model.registry import (
     model_spec,
 )
 
-__all__ = ["DEFAULT_TRUNK", "Learner", "LearnerSettings", "resolve_device", "rotated_crops",
-           "to_tensor"]
+__all__ = ["DEFAULT_TRUNK", "Learner", "LearnerSettings", "make_learner", "resolve_device",
+           "rotated_crops", "to_tensor"]
 
 
 class LearnerSettings(ProtocolModel):
@@ -159,6 +159,14 @@ class LearnerSettings(ProtocolModel):
         except ModelError as exc:
             raise ValueError(f"input_size {self.input_size[0]}x{self.input_size[1]}: "
                              f"{exc}") from None
+        return self
+
+    @model_validator(mode="after")
+    def _regime_of_the_model(self) -> LearnerSettings:
+        spec = model_spec(self.name)
+        if spec.learner is not None and self.train_layers != "head":
+            raise ValueError(f"model {self.name} trains no layer (its learner is its own): "
+                             "train_layers must be head")
         return self
 
     @field_validator("name")
@@ -461,3 +469,11 @@ def epochs_for(settings: LearnerSettings, round_index: int) -> int:
     """Epochs to train after a round (round 0: the initial phase)."""
     return settings.epochs_initial if round_index == 0 else settings.epochs_per_round
 
+
+def make_learner(settings: LearnerSettings, seed: int, *,
+                 background: Callable[[], np.ndarray | None] | None = None) -> Any:
+    """The trial's learner for ``settings.name``: the model's own (the registry's
+    ``learner``, e.g. :class:`~robot.model.plda.PldaLearner`) or the MC-dropout
+    :class:`Learner`. Both observe touches, update and predict ``[M, K, 4]``."""
+    own = model_spec(settings.name).learner_class()
+    return (own or Learner)(settings, seed, background=background)

@@ -129,6 +129,11 @@ class ModelSpec:
         ``classify`` models, in registration order.
     head_weights : str or None
         The learner's default weights when it trains the head only (``None``: none).
+    learner : str or callable or None
+        The trial's learner class, ``"module:Class"`` (imported when first built) or the
+        class: ``None`` is the MC-dropout :class:`~robot.model.learner.Learner`; a learner
+        of its own (``plda``: :class:`~robot.model.plda.PldaLearner`) trains no layer, so
+        the model is offered in ``head`` mode only.
     """
 
     name: str
@@ -141,6 +146,7 @@ class ModelSpec:
     default_input: tuple[int, int] | None = None
     uses: frozenset[str] = frozenset({"learner", "classify"})
     head_weights: str | None = None
+    learner: str | Callable[..., Any] | None = None
 
     @property
     def label(self) -> str:
@@ -176,6 +182,14 @@ class ModelSpec:
             builder = getattr(import_module(module), function)
         return builder(self, num_classes=num_classes, dropout=dropout,
                        dropout_after=tuple(dropout_after), weights=weights or None)
+
+    def learner_class(self) -> Callable[..., Any] | None:
+        """The class of :attr:`learner`, imported (``None``: the MC-dropout learner)."""
+        learner = self.learner
+        if isinstance(learner, str):
+            module, _, name = learner.partition(":")
+            learner = getattr(import_module(module), name)
+        return learner
 
 
 _REGISTRY: dict[str, ModelSpec] = {}
@@ -248,3 +262,9 @@ register_model(ModelSpec(
     "inception-tactile", summary="Inception-S from a pretrained tactile trunk",
     family="Inception-S", weights="trunk", weights_required=True,
     uses=frozenset({"classify"}), builder="robot.model.trunk_file:build_with_trunk"))
+register_model(ModelSpec(
+    "plda", summary="the packaged trunk's features and a Bayesian few-shot model (PLDA with a "
+    "Student-t scale) whose fabric prior was learned from the catalogue", family="Inception-S",
+    weights="trunk", weights_required=True, head_weights=DEFAULT_TRUNK,
+    uses=frozenset({"learner"}), builder="robot.model.trunk_file:build_with_trunk",
+    learner="robot.model.plda:PldaLearner"))

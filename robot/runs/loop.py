@@ -37,7 +37,7 @@ from protocols.records import OBJECTS
 from robot.arm.interface import Arm, NoArm
 from robot.core.budget import INITIAL_TOUCHES
 from robot.core.seeds import TrialSeeds
-from robot.model.learner import Learner, LearnerSettings
+from robot.model.learner import Learner, LearnerSettings, make_learner
 from robot.sensors.interface import PoseLimits, Sensor, TactileReading, sample_pose
 from robot.strategies import mean_entropy
 
@@ -219,8 +219,8 @@ class TrialLoop:
             raise RuntimeError("the trial has already started")
         self._pose_rng = self.seeds.pose_rng()
         self.sensor.reset(seed=self.seeds.sensor)
-        self.learner = Learner(self.settings, self.seeds.learner,
-                               background=self.sensor.no_contact_frame)
+        self.learner = make_learner(self.settings, self.seeds.learner,
+                                    background=self.sensor.no_contact_frame)
         for platform in OBJECTS:
             self._touch(platform)
         started = time.perf_counter()

@@ -36,7 +36,14 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from robot.fabrics.catalogue import FAMILIES, PACKAGED_CATALOGUES
 from robot.model.registry import (
@@ -50,7 +57,7 @@ from robot.model.registry import (
 )
 
 __all__ = ["DEFAULT_THREADS", "ClassifyOptions", "ClassifySettings", "PretrainOptions",
-           "PretrainSettings", "parse_input_size"]
+           "PretrainSettings", "PriorOptions", "parse_input_size"]
 
 DEFAULT_THREADS = 2
 """Torch threads of the training commands (the suite's two-core machines)."""
@@ -239,6 +246,94 @@ class PretrainOptions(_Model):
         if info.data.get("fabrics_per_structure") and set(FAMILIES) <= set(families):
             raise ValueError("leaves no family to pretrain on")
         return families
+
+
+# --------------------------------------------------------------------------- fabric prior
+
+
+class PriorOptions(_Model):
+    """``tart robot prior``: the fabric prior of a trunk, for ``model: plda``.
+
+    Parameters
+    ----------
+    trunk : str
+        A packaged trunk's name (``tactile-v1``) or a trunk file written by
+        ``tart robot pretrain`` (which must exist).
+    out : Path or None
+        The prior file (default: ``<trunk>.prior.npz`` beside the trunk, where the
+        ``plda`` learner looks); it must not exist unless ``force``, nor be a folder.
+    force : bool
+        Overwrite an existing ``out``.
+    exclude_family : tuple of str
+        Families left out (not all): a leave-one-family-out trunk's prior leaves out its
+        held-out family.
+    fabrics_per_structure : int
+        Random synthetic fabrics per structure (at least 2).
+    touches : int
+        Touches per fabric (at least 2: a fabric's spread).
+    seed : int
+        The fabrics' seed (at least 0; default 3: not the pretraining's fabrics).
+    rotations : int
+        Rotated copies per touch (at least 1; the learner's ``model.rotations``).
+    input_size : tuple of int
+        The learner's ``model.input_size``.
+    threads : int
+        Torch threads (at least 1).
+    cache_dir : Path or None
+        Touch cache (not a file).
+    """
+
+    trunk: str = DEFAULT_TRUNK
+    out: Path | None = None
+    force: bool = False
+    exclude_family: tuple[str, ...] = ()
+    fabrics_per_structure: int = Field(12, ge=2)
+    touches: int = Field(8, ge=2)
+    seed: int = Field(3, ge=0)
+    rotations: int = Field(10, ge=1)
+    input_size: tuple[int, int] = DEFAULT_INPUT_SIZE
+    threads: int = Field(DEFAULT_THREADS, ge=1)
+    cache_dir: Path | None = None
+
+    _input_size = field_validator("input_size", mode="before")(classmethod(
+        lambda cls, v: parse_input_size(v)))
+    _input_big_enough = field_validator("input_size")(classmethod(
+        lambda cls, v: _check_input_size(v)))
+    _cache = field_validator("cache_dir")(classmethod(lambda cls, v: _not_a_file(v)))
+
+    @field_validator("trunk")
+    @classmethod
+    def _a_trunk(cls, trunk: str) -> str:
+        path = weights_file(model_spec("plda"), trunk)
+        if not path.is_file():
+            raise ValueError(f"{trunk}: no such trunk file (a packaged trunk's name or a file "
+                             "written by tart robot pretrain)")
+        return trunk
+
+    @field_validator("exclude_family", mode="before")
+    @classmethod
+    def _families(cls, value: Any) -> Any:
+        families = tuple(value) if isinstance(value, (list, tuple)) else (value,)
+        unknown = [f for f in families if f not in FAMILIES]
+        if unknown:
+            raise ValueError(f"unknown family {', '.join(map(str, unknown))} "
+                             f"(known: {', '.join(FAMILIES)})")
+        if len(set(FAMILIES) - set(families)) < 2:
+            raise ValueError("leaves fewer than two families (the hyper-parameters are "
+                             "chosen by leaving one out)")
+        return families
+
+    @model_validator(mode="after")
+    def _writable(self) -> PriorOptions:
+        from robot.model.trunks import prior_path
+
+        out = self.out if self.out is not None else prior_path(self.trunk)
+        if out.is_dir():
+            raise ValueError(f"out: {out}: is a folder; give the prior file to write (.npz)")
+        if out.exists() and not self.force:
+            raise ValueError(f"out: {out}: exists; pass --force to overwrite it")
+        object.__setattr__(self, "out", out)
+        return self
 
 
 # --------------------------------------------------------------------------- supervised experiment

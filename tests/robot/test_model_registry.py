@@ -137,7 +137,7 @@ def test_the_built_in_kinds_and_what_they_need():
     # the learner's models and the experiment's, in registration order (the experiment's
     # seeds use a model's place in its list, so the built-ins keep theirs)
     assert model_names("learner") == ("inception-s", "inception-ri", "inception-pt",
-                                      "filterbank")
+                                      "filterbank", "plda")
     assert model_names("classify") == ("inception-s", "inception-ri", "inception-pt",
                                        "inception-tactile")
     pt, tactile, ri = (model_spec(n) for n in ("inception-pt", "inception-tactile",
@@ -145,6 +145,11 @@ def test_the_built_in_kinds_and_what_they_need():
     assert (pt.weights, pt.weights_required, pt.min_input) == ("imagenet", True, (75, 75))
     assert (tactile.weights, tactile.weights_required) == ("trunk", True)
     assert model_spec("inception-s").head_weights == "tactile-v1"
+    plda = model_spec("plda")  # its own learner, on the packaged trunk, never in classify
+    assert (plda.weights, plda.weights_required, plda.head_weights) == ("trunk", True,
+                                                                        "tactile-v1")
+    assert plda.learner_class().__name__ == "PldaLearner" and "classify" not in plda.uses
+    assert model_spec("inception-s").learner_class() is None  # the MC-dropout learner
     with pytest.raises(ModelError, match="inception-pt needs a local ImageNet weights file"):
         pt.check_weights(None)
     with pytest.raises(ModelError, match="the inception-ri model takes no weights file"):

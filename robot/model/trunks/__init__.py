@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["TRUNK_DIR", "is_packaged_trunk", "packaged_trunks", "trunk_path"]
+__all__ = ["TRUNK_DIR", "is_packaged_trunk", "packaged_trunks", "prior_path", "trunk_path"]
 
 TRUNK_DIR = Path(__file__).resolve().parent
 """The folder of the packaged trunk files."""
@@ -41,3 +41,13 @@ def is_packaged_trunk(weights: str | Path) -> bool:
 def trunk_path(weights: str | Path) -> Path:
     """The file of ``weights``: a packaged trunk's if it is one's name, else the path itself."""
     return TRUNK_DIR / f"{weights}.pt" if is_packaged_trunk(weights) else Path(weights)
+
+
+def prior_path(weights: str | Path) -> Path:
+    """The fabric prior of a trunk (``model: plda``, :mod:`robot.model.plda`):
+    ``<trunk>.prior.npz`` beside the trunk's file.
+
+    >>> prior_path("tactile-v1").name, str(prior_path("lab/trunk.pt"))
+    ('tactile-v1.prior.npz', 'lab/trunk.prior.npz')
+    """
+    return trunk_path(weights).with_suffix(".prior.npz")
