@@ -27,11 +27,17 @@ then averages over every reference copy, as the paper's equations do).
 Examples
 --------
 >>> import numpy as np
->>> probs = np.array([[[0.7, 0.1, 0.1, 0.1]], [[0.1, 0.1, 0.7, 0.1]]])  # 2 masks, 1 copy
+>>> probs = np.array([[[0.7, 0.1, 0.1, 0.1], [0.7, 0.1, 0.1, 0.1]],
+...                   [[0.1, 0.1, 0.7, 0.1], [0.1, 0.1, 0.7, 0.1]]])  # 2 masks, 2 copies
 >>> ExpectedInformation().score(probs).round(3).tolist()  # the reference first
 [0.0, 0.063, 0.0, 0.063, 0.0]
 >>> ExpectedInformation(reference="choose").select(probs)
 1
+>>> one_view = probs[:, :1]  # a learner that combines its reference touches: H(p_m) = 0.94
+>>> ExpectedInformation().score(one_view).round(3).tolist()
+[0.47, 0.063, 0.0, 0.063, 0.0]
+>>> ExpectedInformation(reference="choose").select(one_view)
+0
 """
 
 from __future__ import annotations
@@ -94,6 +100,15 @@ def expected_information(probs: np.ndarray, touches: Sequence[int]) -> np.ndarra
 
     ``H(P) = I(M; m) + I(M; k | m) + mean_{m,k} H(p[m, k])``: the last term, what no
     touch is modelled to remove, gets no credit.
+
+    With **one view** (``K = 1``) the views cannot disagree, and ``V = 0`` says nothing of
+    the reference. That is the shape of a learner that combines every reference touch as
+    evidence itself and whose draws are models (``plda``, :mod:`robot.model.plda`: each
+    ``p[m, 0]`` is the match posterior were the model ``m`` true). Then
+    ``H(P) = I(M; m) + mean_m H(p[m, 0])`` exactly, and the last term is what would remain
+    were the model known: the reference's own noise, which only reference touches reduce.
+    So with ``K = 1`` the reference's part is ``U = mean_m H(p[m, 0])``, valued as a part
+    that falls as ``1 / n_0``: ``gain_0 = U / (n_0 + 1)``.
     """
     p = check_probs(probs)
     counts = np.asarray(touches, dtype=np.float64)
@@ -108,6 +123,8 @@ def expected_information(probs: np.ndarray, touches: Sequence[int]) -> np.ndarra
     views = float((entropy_mask - entropy_copy).mean())         # V
     # float round-off may leave -1e-17 where the parts are zero
     shares, views = np.maximum(shares, 0.0), max(views, 0.0)
+    if p.shape[1] == 1:  # one view: the reference's part is what remains given the model
+        views = float(entropy_copy.mean())
     left = np.concatenate([[views / p.shape[1]], shares])  # the parts left now: V / K, c_i
     return left / (counts + 1.0)
 

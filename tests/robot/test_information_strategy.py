@@ -89,3 +89,16 @@ def test_bad_counts_are_refused():
         expected_information(PROBS, [1, 1, 1, 1])
     with pytest.raises(ValueError, match="each >= 1"):
         expected_information(PROBS, [0, 1, 1, 1, 1])
+
+
+def test_with_one_view_the_reference_is_valued_by_what_remains_given_the_model():
+    # a learner whose draws are models and whose one view combines every reference touch
+    # (plda): the draws agree on the fabrics but each is unsure of the reference,
+    # H(p_m) = H(0.6, 0.4) for both; nothing for a comparison touch to learn
+    unsure = np.array([[[0.6, 0.4, 0.0, 0.0]], [[0.6, 0.4, 0.0, 0.0]]])
+    h = -(0.6 * L(0.6) + 0.4 * L(0.4))
+    np.testing.assert_allclose(expected_information(unsure, [1] * 5), [h / 2, 0, 0, 0, 0],
+                               atol=1e-12)
+    np.testing.assert_allclose(expected_information(unsure, [3, 1, 1, 1, 1])[0], h / 4)
+    assert ExpectedInformation(reference="choose").select(unsure, [1] * 5) == 0
+    assert ExpectedInformation().select(unsure, [1] * 5) == 1  # once: never the reference
