@@ -55,14 +55,15 @@ __all__ = ["DIMS", "NU", "PRIOR_SEED", "SHOTS", "SHRINKAGE", "SPREAD", "embed_to
 PRIOR_SEED = 3
 """Seed of the prior's fabrics: not the pretraining's (0), the probe's (1) or the
 leave-one-family-out benchmark's held-out fabrics (2)."""
-DIMS = (16, 32, 64)
+DIMS = (8, 16, 32)
 """Prior coordinates tried."""
-SHRINKAGE = (0.1, 0.3, 0.6)
+SHRINKAGE = (0.3, 0.6)
 """Within-fabric covariance shrinkage tried."""
-NU = (2.0, 4.0, 16.0, math.inf)
+NU = (4.0, 16.0, math.inf)
 """Degrees of freedom of the scale tried (``inf``: Gaussian)."""
-SPREAD = (1.0, 2.0, 4.0, 8.0)
-"""The scale's prior centre (``kappa``) tried."""
+SPREAD = (1.0, 4.0, 8.0, 16.0, 32.0, 64.0)
+"""The scale's prior centre (``kappa``) tried: on a family its directions were not fitted on,
+touches of one fabric spread several times more along them than the catalogue's did."""
 SHOTS = (1, 2, 4)
 """Touches per comparison of the selection's trials (one reference touch each)."""
 
@@ -113,10 +114,14 @@ def score_prior(prior: FabricPrior, features: np.ndarray, fabrics: Sequence, *,
 
 
 def select_hyperparameters(features: np.ndarray, fabrics: Sequence, families: Sequence, *,
-                           dims: Sequence[int] = DIMS, shrinkage: Sequence[float] = SHRINKAGE,
-                           nu: Sequence[float] = NU, spread: Sequence[float] = SPREAD,
+                           dims: Sequence[int] | None = None,
+                           shrinkage: Sequence[float] | None = None,
+                           nu: Sequence[float] | None = None,
+                           spread: Sequence[float] | None = None,
                            trials: int = 300, seed: int = 0) -> pd.DataFrame:
     """Score every combination by leave-one-family-out within ``families``.
+
+    The grids default to :data:`DIMS`, :data:`SHRINKAGE`, :data:`NU` and :data:`SPREAD`.
 
     Returns
     -------
@@ -125,6 +130,8 @@ def select_hyperparameters(features: np.ndarray, fabrics: Sequence, families: Se
         ``spread``, ``family``, ``log_score`` and ``accuracy`` (:func:`score_prior` on that family,
         the prior fitted on the others).
     """
+    dims, shrinkage = dims or DIMS, shrinkage or SHRINKAGE
+    nu, spread = nu or NU, spread or SPREAD
     features = np.asarray(features, dtype=np.float64)
     fabrics, families = np.asarray(fabrics), np.asarray(families)
     rows = []

@@ -42,7 +42,6 @@ from pydantic import (
     Field,
     ValidationInfo,
     field_validator,
-    model_validator,
 )
 
 from robot.fabrics.catalogue import FAMILIES, PACKAGED_CATALOGUES
@@ -268,9 +267,11 @@ class PriorOptions(_Model):
         Families left out (not all): a leave-one-family-out trunk's prior leaves out its
         held-out family.
     fabrics_per_structure : int
-        Random synthetic fabrics per structure (at least 2).
+        Random synthetic fabrics per structure (at least 4: a family of one structure must
+        fill a 4-way layout when it is left out).
     touches : int
-        Touches per fabric (at least 2: a fabric's spread).
+        Touches per fabric (at least 5: the selection's trials touch a comparison up to 4
+        times and its match once more).
     seed : int
         The fabrics' seed (at least 0; default 3: not the pretraining's fabrics).
     rotations : int
@@ -284,11 +285,11 @@ class PriorOptions(_Model):
     """
 
     trunk: str = DEFAULT_TRUNK
-    out: Path | None = None
     force: bool = False
+    out: Path | None = Field(None, validate_default=True)
     exclude_family: tuple[str, ...] = ()
-    fabrics_per_structure: int = Field(12, ge=2)
-    touches: int = Field(8, ge=2)
+    fabrics_per_structure: int = Field(12, ge=4)
+    touches: int = Field(8, ge=5)
     seed: int = Field(3, ge=0)
     rotations: int = Field(10, ge=1)
     input_size: tuple[int, int] = DEFAULT_INPUT_SIZE
@@ -323,17 +324,20 @@ class PriorOptions(_Model):
                              "chosen by leaving one out)")
         return families
 
-    @model_validator(mode="after")
-    def _writable(self) -> PriorOptions:
+    @field_validator("out")
+    @classmethod
+    def _writable(cls, out: Path | None, info: ValidationInfo) -> Path | None:
         from robot.model.trunks import prior_path
 
-        out = self.out if self.out is not None else prior_path(self.trunk)
+        if out is None:
+            if "trunk" not in info.data:  # refused already
+                return None
+            out = prior_path(info.data["trunk"])
         if out.is_dir():
-            raise ValueError(f"out: {out}: is a folder; give the prior file to write (.npz)")
-        if out.exists() and not self.force:
-            raise ValueError(f"out: {out}: exists; pass --force to overwrite it")
-        object.__setattr__(self, "out", out)
-        return self
+            raise ValueError(f"{out}: is a folder; give the prior file to write (.npz)")
+        if out.exists() and not info.data.get("force"):
+            raise ValueError(f"{out}: exists; pass --force to overwrite it")
+        return out
 
 
 # --------------------------------------------------------------------------- supervised experiment
