@@ -151,7 +151,7 @@ def plda_trial(trunk, match, seed, touches=(1, 2, 3, 4), rng=None):
 
 @pytest.mark.slow
 def test_same_seed_same_draws_and_the_draws_average_to_the_exact_posterior(grating_trunk):
-    a, images = plda_trial(grating_trunk, 2, seed=4)
+    a, _ = plda_trial(grating_trunk, 2, seed=4)
     b, _ = plda_trial(grating_trunk, 2, seed=4, rng=np.random.default_rng(4))
     np.testing.assert_array_equal(a.predict(), b.predict())
     # every touch's features are its image's alone (fixed angles), read back from the cache
