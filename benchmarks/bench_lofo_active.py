@@ -3,7 +3,7 @@
 Run:  PYTHONPATH=. python benchmarks/bench_lofo_active.py --trunks DIR
           [--families woven,knit,pile,nonwoven,mesh] [--trials 100]
           [--representations random,tactile,filterbank] [--workers 2]
-          [--work benchmarks/results/lofo-active]
+          [--work benchmarks/results/lofo-active] [--table TRIALS.tsv] [--posteriors]
 
 For each held-out family X:
 
@@ -24,6 +24,10 @@ For each held-out family X:
    - ``tactile-<name>`` (``tactile-aug``, ``tactile-16x8``...): another recipe's trunk
      without X, the one ``--trunks``/``simclr-bg-<name>-without-X-<steps>-s0.pt``
      (``bench_representations.py --augment [KINDS]`` or ``--tag=-<name>``);
+   - ``plda``: the ``tactile`` trunk with the ``plda`` learner (``model.name: plda``: exact
+     Bayesian few-shot inference under the trunk's fabric prior,
+     ``--trunks``/``simclr-bg-without-X-300-s0.prior.npz``, which
+     ``bench_plda_priors.py`` learns without X);
    - ``filterbank``: the fixed Gabor-energy statistics (``model.name: filterbank``);
    - ``paper``: the paper's algorithm (every layer trained), about 30x the compute.
 
@@ -61,6 +65,8 @@ FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", 
           "comparisons", "round0_s", "round_s", "seconds"]
 REFERENCE_FIELDS = [*FIELDS, "reference_touches"]
 """The fields with ``--reference-touches``: the touches of object 0 within each budget."""
+POSTERIOR_FIELDS = ["p_1", "p_2", "p_3", "p_4"]
+"""Added with ``--posteriors``: the recorded match posterior at each budget (calibration)."""
 
 
 def settings_for(representation: str, family: str, trunks: Path) -> LearnerSettings:
@@ -77,12 +83,15 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
         if len(found) != 1:
             raise SystemExit(f"--trunks {trunks}: {len(found)} files {pattern}, not one")
         return base.model_copy(update={"weights": str(found[0])})
+    if representation == "plda":
+        return LearnerSettings(name="plda", weights=str(
+            trunks / f"simclr-bg-without-{family}-300-s0.pt"))
     if representation == "filterbank":
         return base.model_copy(update={"name": "filterbank"})
     if representation == "paper":
         return base.model_copy(update={"train_layers": "all"})
     raise SystemExit(f"--representations: unknown {representation!r} "
-                     "(random, tactile, tactile-<name>, filterbank, paper)")
+                     "(random, tactile, tactile-<name>, plda, filterbank, paper)")
 
 
 _SENSORS: dict[str, ReplaySensor] = {}
@@ -142,6 +151,8 @@ def main() -> None:
                         help="names, or name:key=value;... (e.g. eig:reference=choose)")
     parser.add_argument("--reference-touches", action="store_true",
                         help="add a reference_touches column (a new table: its header differs)")
+    parser.add_argument("--posteriors", action="store_true",
+                        help="add p_1..p_4, the recorded match posterior (a new table)")
     parser.add_argument("--budgets", default="9,15", help="budgets of the active strategies")
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--block", type=int, default=10, help="trials per cell per round")
@@ -151,12 +162,15 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--trunks", type=Path, default=Path("benchmarks/results/representations"))
     parser.add_argument("--work", type=Path, default=Path("benchmarks/results/lofo-active"))
+    parser.add_argument("--table", type=Path,
+                        help="the trials file (default: --work/trials.tsv; another one keeps "
+                             "another header beside the held-out data sets)")
     args = parser.parse_args()
     budgets = [int(b) for b in args.budgets.split(",")]
     families = args.families.split(",")
     representations = args.representations.split(",")
     strategies = args.strategies.split(",")
-    table = args.work / "trials.tsv"
+    table = args.table or args.work / "trials.tsv"
     done = {(r["family"], r["representation"], r["strategy"], int(r["trial"]))
             for r in read_rows(table)}
     folders = {f: str(held_out_set(args.work, f, args.fabrics, args.touches, args.seed + 2))
@@ -178,14 +192,18 @@ def main() -> None:
         family, rep, strategy, layout, _ = job
         trial_budgets = [5] if strategy == "yoto" else budgets
         fields = REFERENCE_FIELDS if args.reference_touches else FIELDS
+        if args.posteriors:
+            fields = [*fields, *POSTERIOR_FIELDS]
         append_rows(table, fields, [{k: row[k] for k in fields} for row in [
             {"family": family, "representation": rep, "strategy": strategy,
              "trial": layout.trial, "budget": b, "correct": c, "reference": layout.reference,
              "comparisons": ",".join(layout.comparisons),
              "round0_s": round(result["round0_s"], 3), "round_s": round(result["round_s"], 3),
-             "seconds": round(result["seconds"], 2), "reference_touches": n_ref}
-            for b, c, n_ref in zip(trial_budgets, result["correct"],
-                                   result["reference_touches"], strict=True)]])
+             "seconds": round(result["seconds"], 2), "reference_touches": n_ref,
+             **{f"p_{i + 1}": round(float(p), 6) for i, p in enumerate(posterior)}}
+            for b, c, n_ref, posterior in zip(trial_budgets, result["correct"],
+                                              result["reference_touches"],
+                                              result["posteriors"], strict=True)]])
 
     def submit_args(job: tuple) -> tuple:
         family, _, strategy, layout, settings = job
@@ -208,7 +226,8 @@ def main() -> None:
                     print(f"{n}/{len(jobs)} trials, {time.perf_counter() - started:.0f} s",
                           flush=True)
     summary = report(read_rows(table))
-    append_summary = args.work / "summary.tsv"
+    append_summary = (args.work / "summary.tsv" if args.table is None
+                      else table.with_name(table.stem + "-summary.tsv"))
     append_summary.unlink(missing_ok=True)
     append_rows(append_summary, list(summary[0]), summary)
     print("| family | representation | strategy | budget | trials | accuracy (SE) |")

@@ -4,7 +4,8 @@ Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3] [--strategy var
           [--paper-steps 3]
 
 Head-mode configurations (the protocol default, whose trunk is the packaged
-``tactile-v1``; the random trunk it replaced; the filter bank): full trials to
+``tactile-v1``; the ``plda`` learner on the same trunk, whose round is one touch's trunk
+features and the posterior draws; the random trunk it replaced; the filter bank): full trials to
 budget 25 (20 rounds) on the synthetic hard fabrics (touches cached after the
 first run), timing every round's decision (``compute_s``: acquisition, update,
 MC prediction), all in one run so their ratios are comparable. Paper configuration (Inception-S,
@@ -19,6 +20,7 @@ touches add 10 reference copies each to every later prediction).
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import time
 
@@ -43,6 +45,7 @@ def peak_mib() -> float:
 
 CONFIGURATIONS = {
     "default": LearnerSettings(),
+    "plda": LearnerSettings(name="plda"),
     "random trunk": LearnerSettings(weights=None),
     "filterbank": LearnerSettings(name="filterbank", weights=None),
 }
@@ -134,9 +137,11 @@ def main() -> None:
                         help="the strategy timed: name or name:key=value (eig:reference=choose)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"torch threads: {torch.get_num_threads()}")
+    print(f"torch threads: {torch.get_num_threads()}; load average "
+          + " / ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1 / 5 / 15 min)")
     names = args.configurations.split(",")
     fast = {name: default_rounds(args.trials, name, args.strategy) for name in names}[names[0]]
+    print("load average at the end " + " / ".join(f"{v:.2f}" for v in os.getloadavg()))
     if args.paper_steps < 1:
         return
     slow = paper_rounds(args.paper_steps)
