@@ -1,0 +1,172 @@
+"""Calibration of the match posterior: expected calibration error and reliability, per family.
+
+Run:  PYTHONPATH=. python benchmarks/calibration.py TRIALS.tsv [TRIALS.tsv ...]
+          [--representations tactile,plda] [--strategies random] [--bins 10]
+          [--figure docs/img/plda-reliability.png] [--out CELLS.tsv]
+
+The trials files are ``bench_lofo_active.py --posteriors`` tables: each row the recorded
+match posterior ``p_1..p_4`` of one trial at one budget. The answer is the posterior's
+argmax and its *confidence* the posterior's maximum; a learner is calibrated when, of the
+answers given with confidence ``c``, a fraction ``c`` is right. Per family, representation,
+strategy and budget: the accuracy, the mean confidence, the expected calibration error
+(:func:`expected_calibration_error`: ``bins`` equal-width bins of confidence, Naeini et al.
+2015; Guo et al. 2017) and the mean log posterior of the match (a proper score). The
+figure is a reliability diagram per family, the representations side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+P = ["p_1", "p_2", "p_3", "p_4"]
+LABELS = {"tactile": "MC dropout", "plda": "plda"}
+
+
+def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
+                               bins: int = 10) -> float:
+    """``sum_b (n_b / N) |accuracy_b - confidence_b|`` over equal-width bins of confidence.
+
+    Examples
+    --------
+    >>> # 4 answers at 0.9 confidence, 3 right: |0.75 - 0.9| = 0.15; 2 at 0.3, 1 right: 0.2
+    >>> round(expected_calibration_error(np.array([.9, .9, .9, .9, .3, .3]),
+    ...                                  np.array([1, 1, 1, 0, 1, 0])), 4)
+    0.1667
+    """
+    confidence = np.asarray(confidence, dtype=np.float64)
+    correct = np.asarray(correct, dtype=np.float64)
+    index = np.minimum((confidence * bins).astype(int), bins - 1)
+    total = 0.0
+    for b in np.unique(index):
+        inside = index == b
+        total += inside.mean() * abs(correct[inside].mean() - confidence[inside].mean())
+    return float(total)
+
+
+def with_confidence(trials: pd.DataFrame) -> pd.DataFrame:
+    """The trials with ``confidence`` (max posterior), ``answer_right`` (its argmax is the
+    match) and ``p_match`` (the posterior of the match)."""
+    missing = [c for c in P if c not in trials]
+    if missing:
+        raise SystemExit("the trials have no posterior columns (bench_lofo_active.py "
+                         "--posteriors)")
+    p = trials[P].to_numpy(dtype=np.float64)
+    p = p / p.sum(axis=1, keepdims=True)
+    match = np.array([c.split(",").index(r) for c, r in zip(trials["comparisons"],
+                                                            trials["reference"], strict=True)])
+    out = trials.copy()
+    out["confidence"] = p.max(axis=1)
+    out["answer_right"] = (p.argmax(axis=1) == match).astype(float)
+    out["p_match"] = p[np.arange(len(p)), match]
+    return out
+
+
+def calibration_cells(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
+    """Per family (and all families pooled), representation, strategy and budget."""
+    trials = with_confidence(trials)
+    rows = []
+    pooled = trials.assign(family="all")
+    for (family, rep, strategy, budget), g in pd.concat([trials, pooled]).groupby(
+            ["family", "representation", "strategy", "budget"], sort=False):
+        rows.append({"family": family, "representation": rep, "strategy": strategy,
+                     "budget": int(budget), "trials": len(g),
+                     "accuracy": float(g["answer_right"].mean()),
+                     "confidence": float(g["confidence"].mean()),
+                     "ece": expected_calibration_error(g["confidence"], g["answer_right"], bins),
+                     "log_score": float(np.log(np.maximum(g["p_match"], 1e-12)).mean())})
+    return pd.DataFrame(rows)
+
+
+FAMILY_ORDER = ("woven", "knit", "pile", "nonwoven", "mesh", "all")
+
+
+def calibration_table(cells: pd.DataFrame, representations: list[str], strategy: str,
+                      budgets: list[int]) -> str:
+    """Markdown: a row per family, per budget and representation its ECE (accuracy / mean
+    confidence)."""
+    index = cells.set_index(["family", "representation", "strategy", "budget"])
+    header = ["held-out family"] + [f"{LABELS.get(r, r)} @{b}" for b in budgets
+                                    for r in representations]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for family in [f for f in FAMILY_ORDER if f in set(cells["family"])]:
+        row = []
+        for b in budgets:
+            for r in representations:
+                if (family, r, strategy, b) not in index.index:
+                    row.append("–")
+                    continue
+                c = index.loc[(family, r, strategy, b)]
+                row.append(f"{c['ece']:.3f} ({c['accuracy']:.2f} / {c['confidence']:.2f})")
+        label = "all families pooled" if family == "all" else family
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def reliability_figure(trials: pd.DataFrame, representations: list[str], strategy: str,
+                       path: Path, bins: int = 10) -> None:
+    """A reliability diagram per family (all budgets of ``strategy``): accuracy against
+    confidence per bin, each representation a line, the diagonal perfect calibration."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    trials = with_confidence(trials[trials["strategy"] == strategy])
+    families = [f for f in FAMILY_ORDER if f in set(trials["family"])] + ["all"]
+    fig, axes = plt.subplots(1, len(families), figsize=(2.3 * len(families), 2.6),
+                             sharey=True)
+    for ax, family in zip(axes, families, strict=True):
+        part = trials if family == "all" else trials[trials["family"] == family]
+        ax.plot([0.25, 1], [0.25, 1], color="0.7", lw=0.8)
+        for rep, marker in zip(representations, "os^", strict=False):
+            g = part[part["representation"] == rep]
+            index = np.minimum((g["confidence"] * bins).astype(int), bins - 1)
+            table = g.groupby(index).agg(c=("confidence", "mean"), a=("answer_right", "mean"),
+                                         n=("confidence", "size"))
+            table = table[table["n"] >= 5]
+            ece = expected_calibration_error(g["confidence"], g["answer_right"], bins)
+            ax.plot(table["c"], table["a"], marker=marker, ms=3, lw=1,
+                    label=f"{LABELS.get(rep, rep)} (ECE {ece:.3f})")
+        ax.set_title("all families" if family == "all" else family, fontsize=9)
+        ax.set_xlim(0.2, 1.02)
+        ax.set_ylim(0.0, 1.02)
+        ax.set_xlabel("confidence", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6, loc="upper left")
+    axes[0].set_ylabel("accuracy", fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=150, metadata={"Software": None})
+    plt.close(fig)
+
+
+def main() -> None:
+    from benchmarks.lofo_table import read_trials
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("trials_files", nargs="+", type=Path)
+    parser.add_argument("--representations", default="tactile,plda")
+    parser.add_argument("--strategy", default="random")
+    parser.add_argument("--bins", type=int, default=10)
+    parser.add_argument("--figure", type=Path)
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args()
+    trials = read_trials(args.trials_files)
+    reps = args.representations.split(",")
+    trials = trials[trials["representation"].isin(reps)]
+    cells = calibration_cells(trials, args.bins)
+    budgets = sorted(set(cells["budget"]))
+    print(calibration_table(cells, reps, args.strategy, budgets))
+    if args.figure:
+        reliability_figure(trials, reps, args.strategy, args.figure, args.bins)
+        print(f"-> {args.figure}")
+    if args.out:
+        cells.to_csv(args.out, sep="\t", index=False, float_format="%.4f")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,231 @@
+"""The tables of docs/robot-plda.md, rendered from the committed results files.
+
+Run:  PYTHONPATH=. python benchmarks/plda_tables.py [--write]
+
+Each table of the page sits between ``<!-- plda_tables:<name>:start -->`` and
+``<!-- plda_tables:<name>:end -->``; :data:`SECTIONS` renders each from its results file
+under ``benchmarks/results/`` alone (nothing is measured here). ``--write`` rewrites the
+page's blocks; without it the script prints them. ``tests/test_plda_tables.py`` keeps the
+page equal to what this renders.
+
+- ``priors``: ``plda-prior-selection.tsv`` (``bench_plda_priors.py``);
+- ``ceiling``: ``ceiling.tsv`` (``bench_ceiling.py``) beside the ``plda`` trials of
+  ``lofo-active-plda-trials.tsv`` (``bench_lofo_active.py --representations plda``);
+- ``gaps``: ``ceiling-gaps.tsv`` (``bench_ceiling.py --strategies``);
+- ``strategies``, ``paired``: the ``plda`` trials, as ``lofo_table.py`` renders them;
+- ``learners``: ``plda`` against MC dropout on the same layouts
+  (``lofo-active-calibration-trials.tsv``: MC dropout's Random with its posteriors);
+- ``calibration``: both, through ``calibration.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.calibration import calibration_cells, calibration_table
+from benchmarks.lofo_table import (
+    FAMILY_ORDER,
+    cells,
+    paired_representations,
+    paired_tests,
+    read_trials,
+    trunk_test_table,
+    wide_table,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+PAGE = ROOT / "docs" / "robot-plda.md"
+PLDA_TRIALS = RESULTS / "lofo-active-plda-trials.tsv"
+MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
+GRID = ["dims", "shrinkage", "nu", "spread"]
+
+
+def _families(values: pd.Series) -> list[str]:
+    present = set(values)
+    return [f for f in FAMILY_ORDER if f in present] + sorted(present - set(FAMILY_ORDER))
+
+
+def _fmt_nu(value: float) -> str:
+    return "∞" if math.isinf(float(value)) else f"{float(value):g}"
+
+
+def priors() -> str:
+    """Per leave-one-family-out trunk: the chosen hyper-parameters and their scores on the
+    training families left out in turn, beside the best Gaussian (``nu = inf``, ``kappa = 1``)."""
+    table = pd.read_csv(RESULTS / "plda-prior-selection.tsv", sep="\t")
+    table["nu"] = table["nu"].astype(float)
+    lines = ["| held-out family (the trunk's) | coordinates | shrinkage | nu | kappa | "
+             "log score | accuracy | Gaussian, kappa 1: log score | accuracy |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for held in _families(table["held_out"][table["held_out"] != "none"]):
+        mine = table[table["held_out"] == held]
+        means = mine.groupby(GRID)[["log_score", "accuracy"]].mean()
+        chosen = mine[mine["chosen"] == 1].iloc[0]
+        best = means.loc[tuple(chosen[k] for k in GRID)]
+        gauss = means.xs((math.inf, 1.0), level=("nu", "spread"))
+        g = gauss.loc[gauss["log_score"].idxmax()]
+        lines.append(f"| {held} | {int(chosen['dims'])} | {chosen['shrinkage']:g} | "
+                     f"{_fmt_nu(chosen['nu'])} | {chosen['spread']:g} | "
+                     f"{best['log_score']:.3f} | {best['accuracy']:.3f} | "
+                     f"{g['log_score']:.3f} | {g['accuracy']:.3f} |")
+    return "\n".join(lines)
+
+
+def _plda_cells() -> pd.DataFrame:
+    return cells(read_trials([PLDA_TRIALS]))
+
+
+def ceiling() -> str:
+    """Per family: the oracle at k reference touches, nearest centroid and ``plda`` at n
+    touches a comparison, and ``plda``'s Random and best strategy at 9 and 15 touches."""
+    table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
+    table = table.drop_duplicates(["family", "rule", "comparison_touches",
+                                   "reference_touches"], keep="last")
+    active = _plda_cells()
+    active = active[active["representation"] == "plda"]
+    means = active.groupby(["strategy", "budget"])["accuracy"].mean()
+    best = {b: means.xs(b, level="budget").drop("random", errors="ignore").idxmax()
+            for b in (9, 15)}
+    lines = ["| held-out family | oracle, k = 1 / 2 / 3 / 5 | nearest centroid, n = 1 / 2 / 4 / 8 "
+             "| plda, n = 1 / 2 / 4 / 8 | plda: yoto @5 | plda: random @9 / @15 | "
+             f"plda: {best[9]} @9 / {best[15]} @15 |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    rows = {}
+    for family in _families(table["family"]):
+        t = table[table["family"] == family]
+
+        def rule(name: str, column: str, t: pd.DataFrame = t) -> list[float]:
+            part = t[t["rule"] == name].copy()
+            part["key"] = pd.to_numeric(part[column], errors="coerce")
+            return part.sort_values("key")["accuracy"].tolist()
+
+        a = active[active["family"] == family].set_index(["strategy", "budget"])["accuracy"]
+        rows[family] = [rule("oracle", "reference_touches"),
+                        rule("nearest-centroid", "comparison_touches"),
+                        rule("plda", "comparison_touches"),
+                        [a.get(("yoto", 5), np.nan)],
+                        [a.get(("random", 9), np.nan), a.get(("random", 15), np.nan)],
+                        [a.get((best[9], 9), np.nan), a.get((best[15], 15), np.nan)]]
+    mean = [list(np.mean([rows[f][i] for f in rows], axis=0)) for i in range(6)]
+    for label, values in [*rows.items(), ("mean of the families", mean)]:
+        lines.append(f"| {label} | " + " | ".join(
+            " / ".join(f"{v:.2f}" for v in part) for part in values) + " |")
+    return "\n".join(lines)
+
+
+def gaps() -> str:
+    """Per strategy and budget (mean of the families): accuracy, reference touches, the
+    k-matched ceiling of its own trials and the gap."""
+    table = pd.read_csv(RESULTS / "ceiling-gaps.tsv", sep="\t")
+    per_family = table.groupby(["strategy", "budget", "family"]).agg(
+        accuracy=("correct", "mean"), ceiling=("ceiling", "mean"),
+        reference=("reference_touches", "mean"))
+    mean = per_family.groupby(["strategy", "budget"]).mean()
+    lines = ["| strategy | budget | accuracy | reference touches | k-matched ceiling | gap |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    from benchmarks.lofo_table import STRATEGIES
+
+    order = sorted(mean.index, key=lambda sb: (sb[1], STRATEGIES.index(sb[0])
+                                                if sb[0] in STRATEGIES else 99, sb[0]))
+    for strategy, budget in order:
+        r = mean.loc[(strategy, budget)]
+        lines.append(f"| {strategy} | {budget} | {r['accuracy']:.3f} | {r['reference']:.2f} | "
+                     f"{r['ceiling']:.3f} | {r['accuracy'] - r['ceiling']:+.3f} |")
+    return "\n".join(lines)
+
+
+def strategies() -> str:
+    """The ``plda`` trials as ``lofo_table.py`` renders them (families by strategy @ budget)."""
+    return wide_table(_plda_cells(), ["plda"])
+
+
+def paired() -> str:
+    """Every strategy on ``plda`` against Random, as ``lofo_table.py --paired-with random``."""
+    trials = read_trials([PLDA_TRIALS])
+    tests = paired_tests(trials, cells(trials), "random")
+    lines = ["| budget | strategy | layouts | accuracy | random | difference (SE) | df | "
+             "p (fabrics) | p Holm | wins / losses | p McNemar |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for t in tests.itertuples():
+        lines.append(f"| {t.budget} | {t.strategy}{' *' if t.best else ''} | {t.layouts} | "
+                     f"{t.accuracy:.3f} | {t.accuracy_against:.3f} | "
+                     f"{t.difference:+.3f} ({t.se:.3f}) | {t.df:.1f} | {t.p_fabrics:.3g} | "
+                     f"{t.p_fabrics_holm:.3g} | {t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+    return "\n".join(lines)
+
+
+def _both() -> pd.DataFrame:
+    return read_trials([PLDA_TRIALS, MC_TRIALS])
+
+
+def learners() -> str:
+    """``plda`` against MC dropout (``tactile``) on the same layouts and seeds, Random."""
+    trials = _both()
+    trials = trials[trials["strategy"] == "random"]
+    summary = wide_table(cells(trials), ["tactile", "plda"])
+    tests = paired_representations(trials, "tactile")
+    return summary + "\n\n" + trunk_test_table(tests[tests["representation"] == "plda"])
+
+
+def calibration() -> str:
+    """ECE (accuracy / mean confidence) of Random's answers, both learners, per family."""
+    trials = _both()
+    trials = trials[trials["strategy"] == "random"]
+    return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
+
+
+SECTIONS: dict[str, Callable[[], str]] = {
+    "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
+    "paired": paired, "learners": learners, "calibration": calibration}
+
+
+def markers(name: str) -> tuple[str, str]:
+    return f"<!-- plda_tables:{name}:start -->", f"<!-- plda_tables:{name}:end -->"
+
+
+def page_block(name: str, page: Path = PAGE) -> str:
+    """The text between a section's markers on the page (a missing marker: ``SystemExit``)."""
+    text = page.read_text(encoding="utf-8")
+    start, end = markers(name)
+    if start not in text or end not in text:
+        raise SystemExit(f"{page}: the {name} table needs its two markers ({start} ... {end})")
+    return text.split(start, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def rewrite(name: str, block: str, page: Path = PAGE) -> bool:
+    """Replace a section's block on the page; whether the page changed."""
+    text = page.read_text(encoding="utf-8")
+    start, end = markers(name)
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    new = f"{head}{start}\n{block.strip(chr(10))}\n{end}{tail}"
+    if new == text:
+        return False
+    page.write_text(new, encoding="utf-8")
+    return True
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true", help="rewrite the page's blocks")
+    parser.add_argument("--only", help="one section")
+    args = parser.parse_args()
+    for name, render in SECTIONS.items():
+        if args.only and name != args.only:
+            continue
+        block = render()
+        if args.write:
+            print(f"{name}: {'rewritten' if rewrite(name, block) else 'unchanged'}")
+        else:
+            print(f"## {name}\n{block}\n")
+
+
+if __name__ == "__main__":
+    main()

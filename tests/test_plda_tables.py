@@ -1,0 +1,58 @@
+"""docs/robot-plda.md's tables are what benchmarks/plda_tables.py renders from the results files,
+and the figures its text quotes are the results files' own."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmarks import plda_tables as tables
+from benchmarks.calibration import expected_calibration_error
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+
+
+@pytest.mark.parametrize("name", sorted(tables.SECTIONS))
+def test_each_table_of_the_page_is_what_the_script_renders(name):
+    assert tables.page_block(name) == tables.SECTIONS[name]().strip("\n"), (
+        f"docs/robot-plda.md's {name} table differs from its results: run "
+        f"PYTHONPATH=. python benchmarks/plda_tables.py --write --only {name}")
+
+
+def test_rewriting_replaces_only_the_block_between_the_markers(tmp_path):
+    page = tmp_path / "page.md"
+    start, end = tables.markers("ceiling")
+    page.write_text(f"# t\n{start}\nold\n{end}\nafter\n", encoding="utf-8")
+    assert tables.rewrite("ceiling", "| a |\n", page) is True
+    assert page.read_text() == f"# t\n{start}\n| a |\n{end}\nafter\n"
+    assert tables.rewrite("ceiling", "| a |", page) is False
+    page.write_text("no markers\n", encoding="utf-8")
+    with pytest.raises(SystemExit, match="needs its two markers"):
+        tables.page_block("ceiling", page)
+
+
+def test_the_calibration_error_by_hand():
+    # bins of width 0.1: {0.35 x2} right 1 of 2 -> |0.5 - 0.35|; {0.95 x3} right 3 -> 0.05
+    confidence = np.array([0.35, 0.35, 0.95, 0.95, 0.95])
+    correct = np.array([1, 0, 1, 1, 1])
+    assert expected_calibration_error(confidence, correct) == pytest.approx(
+        2 / 5 * 0.15 + 3 / 5 * 0.05)
+    # one bin holding everything is |accuracy - mean confidence|
+    assert expected_calibration_error(confidence, correct, bins=1) == pytest.approx(
+        abs(0.8 - confidence.mean()))
+
+
+def test_the_ceiling_file_holds_every_family_rule_and_count():
+    ceiling = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
+    assert set(ceiling["family"]) == {"woven", "knit", "pile", "nonwoven", "mesh"}
+    for family, g in ceiling.groupby("family"):
+        oracle = g[g["rule"] == "oracle"]
+        assert sorted(oracle["reference_touches"]) == [1, 2, 3, 5], family
+        for rule in ("nearest-centroid", "plda"):
+            part = g[g["rule"] == rule]
+            assert sorted(part["comparison_touches"].astype(int)) == [1, 2, 4, 8], family
+        assert (g["layouts"] >= 2000).all() and (g["fabrics"] == 8).all()
