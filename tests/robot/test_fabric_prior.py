@@ -58,6 +58,8 @@ def test_every_bad_prior_option_is_one_line_before_any_work(tmp_path, capsys, mo
     file = tmp_path / "old.prior.npz"
     file.write_bytes(b"old")
     argv = [a.format(tmp=tmp_path, file=file) for a in argv]
+    if "--out" not in argv:  # not the packaged trunk's prior, which exists
+        argv += ["--out", str(tmp_path / "new.prior.npz")]
     assert main(["robot", "prior", *argv]) == 2
     captured = capsys.readouterr()
     err = captured.err.strip().splitlines()
