@@ -3,6 +3,7 @@
 Run:  PYTHONPATH=. python benchmarks/bench_ceiling.py --trunks DIR
           [--work /tmp/lofo-active] [--families woven,knit,pile,nonwoven,mesh]
           [--layouts 2000] [--strategies TRIALS.tsv] [--out benchmarks/results/ceiling.tsv]
+          [--gaps-out benchmarks/results/ceiling-gaps.tsv] [--no-table]
 
 For each held-out family X, on the leave-one-family-out benchmark's held-out data set
 (``bench_lofo_active.py``: 8 random fabrics of X, seed 2, 24 touches each) and with the trunk
@@ -61,16 +62,30 @@ def trunk_file(trunks: Path, family: str) -> Path:
 
 
 def embedded(folder: Path, trunk: Path) -> tuple[np.ndarray, np.ndarray, PldaLearner]:
-    """Every touch of the data set embedded by a ``plda`` learner: features ``[n, D]``, fabrics."""
+    """Every touch of the data set embedded by a ``plda`` learner: features ``[n, D]``, fabrics.
+
+    The features are kept beside the data set (``<folder>.<trunk>.features.npz``) and read
+    back by a later run with the same trunk (its SHA-256 is in the file).
+    """
+    from robot.model.plda import trunk_sha256
+
     sensor = ReplaySensor(folder)
     learner = PldaLearner(LearnerSettings(name="plda", weights=str(trunk)), 0,
                           background=sensor.no_contact_frame)
+    cache = folder.with_name(f"{folder.name}.{trunk.stem}.features.npz")
+    sha = trunk_sha256(trunk)
+    if cache.exists():
+        kept = np.load(cache)
+        if str(kept["trunk_sha256"]) == sha:
+            return kept["x"], kept["fabrics"], learner
     rows, fabrics = [], []
     for fabric in sensor.fabrics:
         for path in sensor.samples(fabric):
             rows.append(learner._embed(sensor.load(path)).double().mean(dim=0).numpy())
             fabrics.append(fabric)
-    return np.stack(rows), np.asarray(fabrics), learner
+    x, names = np.stack(rows), np.asarray(fabrics)
+    np.savez(cache, x=x, fabrics=names, trunk_sha256=np.asarray(sha))
+    return x, names, learner
 
 
 class Oracle:
@@ -197,6 +212,8 @@ def main() -> None:
     parser.add_argument("--representation", default="plda",
                         help="the trials' representation whose gaps are computed")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/ceiling.tsv"))
+    parser.add_argument("--no-table", action="store_true",
+                        help="only the k-matched ceilings of --strategies (no --out rows)")
     parser.add_argument("--gaps-out", type=Path,
                         default=Path("benchmarks/results/ceiling-gaps.tsv"))
     args = parser.parse_args()
@@ -211,13 +228,14 @@ def main() -> None:
         folder = held_out_set(args.work, family, 8, 24, args.seed + 2)
         x, fabrics, learner = embedded(folder, trunk_file(args.trunks, family))
         embed_s = time.perf_counter() - started
-        rows = evaluate(family, x, fabrics, learner, args.layouts, args.seed)
-        append_rows(args.out, FIELDS, rows)
-        print(f"{family}: " + ", ".join(
-            f"{r['rule']} n={r['comparison_touches']} k={r['reference_touches']} "
-            f"{r['accuracy']:.3f}" for r in rows)
-            + f" [embedding {embed_s:.0f} s, all {time.perf_counter() - started:.0f} s]",
-            flush=True)
+        if not args.no_table:
+            rows = evaluate(family, x, fabrics, learner, args.layouts, args.seed)
+            append_rows(args.out, FIELDS, rows)
+            print(f"{family}: " + ", ".join(
+                f"{r['rule']} n={r['comparison_touches']} k={r['reference_touches']} "
+                f"{r['accuracy']:.3f}" for r in rows)
+                + f" [embedding {embed_s:.0f} s, all {time.perf_counter() - started:.0f} s]",
+                flush=True)
         if trials is not None:
             mine = trials[trials["family"] == family]
             if len(mine):

@@ -1,7 +1,7 @@
 """Robot round latency, trial wall time and peak memory: default vs the paper's configuration.
 
 Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3] [--strategy variance]
-          [--paper-steps 3]
+          [--paper-steps 3] [--configurations default,plda] [--out LATENCY.tsv]
 
 Head-mode configurations (the protocol default, whose trunk is the packaged
 ``tactile-v1``; the ``plda`` learner on the same trunk, whose round is one touch's trunk
@@ -23,11 +23,13 @@ import argparse
 import os
 import resource
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
 
 from benchmarks._trials import strategy_spec
+from benchmarks._tsv import append_rows
 from robot.core.seeds import trial_seeds
 from robot.model.learner import Learner, LearnerSettings
 from robot.runs.plan import random_layouts
@@ -52,9 +54,14 @@ CONFIGURATIONS = {
 """The head-mode configurations timed round by round (the protocol default first)."""
 
 
+LATENCY_FIELDS = ["configuration", "model", "strategy", "round", "trials", "median_s", "max_s",
+                  "threads", "load_1min"]
+
+
 def default_rounds(trials: int, name: str = "default",
-                   strategy: str = "variance") -> dict[int, float]:
-    """Median decision latency (``compute_s``) at rounds 0, 10, 15 and 20 of full trials."""
+                   strategy: str = "variance", out: Path | None = None) -> dict[int, float]:
+    """Median decision latency (``compute_s``) at rounds 0, 10, 15 and 20 of full trials
+    (appended to ``out``, with the torch threads and the load average, when given)."""
     sensor = make_sensor("synthetic")
     settings = CONFIGURATIONS[name]
     rows: dict[int, list[float]] = {0: [], 10: [], 15: [], 20: []}
@@ -79,6 +86,13 @@ def default_rounds(trials: int, name: str = "default",
         print(f"| {r} | {np.median(values):.3f} | {max(values):.3f} |")
     print(f"trial wall time (25 touches, cached renders): median {np.median(walls):.1f} s; "
           f"peak RSS so far {peak_mib():.0f} MiB", flush=True)
+    if out is not None:
+        load = round(os.getloadavg()[0], 2)
+        append_rows(out, LATENCY_FIELDS, [
+            {"configuration": name, "model": settings.name, "strategy": strategy, "round": r,
+             "trials": trials, "median_s": round(float(np.median(v)), 4),
+             "max_s": round(float(max(v)), 4), "threads": torch.get_num_threads(),
+             "load_1min": load} for r, v in rows.items()])
     return {r: float(np.median(v)) for r, v in rows.items()}
 
 
@@ -135,12 +149,16 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2, help="torch threads (2: the target)")
     parser.add_argument("--strategy", default="variance",
                         help="the strategy timed: name or name:key=value (eig:reference=choose)")
+    parser.add_argument("--out", type=Path,
+                        help="append the round latencies (e.g. benchmarks/results/"
+                             "robot-round-latency.tsv)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch threads: {torch.get_num_threads()}; load average "
           + " / ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1 / 5 / 15 min)")
     names = args.configurations.split(",")
-    fast = {name: default_rounds(args.trials, name, args.strategy) for name in names}[names[0]]
+    fast = {name: default_rounds(args.trials, name, args.strategy, args.out)
+            for name in names}[names[0]]
     print("load average at the end " + " / ".join(f"{v:.2f}" for v in os.getloadavg()))
     if args.paper_steps < 1:
         return

@@ -15,7 +15,9 @@ page equal to what this renders.
 - ``strategies``, ``paired``: the ``plda`` trials, as ``lofo_table.py`` renders them;
 - ``learners``: ``plda`` against MC dropout on the same layouts
   (``lofo-active-calibration-trials.tsv``: MC dropout's Random with its posteriors);
-- ``calibration``: both, through ``calibration.py``.
+- ``calibration``: both, through ``calibration.py``;
+- ``verdict``: the answers the page gives, from the same files and
+  ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
 
 from __future__ import annotations
@@ -78,8 +80,29 @@ def priors() -> str:
     return "\n".join(lines)
 
 
+def common_layouts(trials: pd.DataFrame, by: str) -> pd.DataFrame:
+    """The trials of the layouts that every value of ``by`` (strategy or representation)
+    played in that family, so a family's cells meet the same layouts.
+
+    >>> t = pd.DataFrame({"family": ["a"] * 3, "strategy": ["x", "x", "y"],
+    ...                   "trial": [1, 2, 1]})
+    >>> common_layouts(t, "strategy")["trial"].tolist()
+    [1, 1]
+    """
+    kept = []
+    for _, g in trials.groupby("family", sort=False):
+        played = g.groupby(by)["trial"].agg(lambda t: set(t.tolist()))
+        common = set.intersection(*played.tolist())
+        kept.append(g[g["trial"].isin(common)])
+    return pd.concat(kept) if kept else trials
+
+
+def _plda_trials() -> pd.DataFrame:
+    return common_layouts(read_trials([PLDA_TRIALS]), "strategy")
+
+
 def _plda_cells() -> pd.DataFrame:
-    return cells(read_trials([PLDA_TRIALS]))
+    return cells(_plda_trials())
 
 
 def ceiling() -> str:
@@ -148,7 +171,7 @@ def strategies() -> str:
 
 def paired() -> str:
     """Every strategy on ``plda`` against Random, as ``lofo_table.py --paired-with random``."""
-    trials = read_trials([PLDA_TRIALS])
+    trials = _plda_trials()
     tests = paired_tests(trials, cells(trials), "random")
     lines = ["| budget | strategy | layouts | accuracy | random | difference (SE) | df | "
              "p (fabrics) | p Holm | wins / losses | p McNemar |",
@@ -162,7 +185,9 @@ def paired() -> str:
 
 
 def _both() -> pd.DataFrame:
-    return read_trials([PLDA_TRIALS, MC_TRIALS])
+    """Random's trials with both learners, on the layouts both played."""
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS])
+    return common_layouts(trials[trials["strategy"] == "random"], "representation")
 
 
 def learners() -> str:
@@ -181,9 +206,85 @@ def calibration() -> str:
     return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
 
 
+TARGETS = {9: 0.90, 15: 0.93}
+"""Issue 35's targets for the best strategy (mean of the families) at 9 and 15 touches."""
+
+
+def verdict() -> str:
+    """The page's answers, each from the tables above: the best strategy against the
+    targets and the ceiling, the best gain over Random with its paired tests, and the ECE."""
+    trials = _plda_trials()
+    summary = cells(trials)
+    plda = summary[summary["representation"] == "plda"]
+    families = _families(plda["family"])
+    means = plda.groupby(["strategy", "budget"])["accuracy"].mean()
+    counts = plda.groupby(["strategy", "budget"])["trials"]
+    ceiling_table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
+    oracle = ceiling_table[ceiling_table["rule"] == "oracle"].groupby(
+        "reference_touches")["accuracy"].mean()
+    lines = [f"- Families: {', '.join(families)} ({len(families)}); layouts per "
+             f"family and cell: {int(plda['trials'].min())} to {int(plda['trials'].max())}."]
+    for budget, target in TARGETS.items():
+        at = means.xs(budget, level="budget")
+        best = at.idxmax()
+        n = counts.sum().xs(budget, level="budget")[best]
+        lines.append(f"- At {budget} touches the best strategy on `plda` is {best}, "
+                     f"{at[best]:.3f} (mean of the families, {n} layouts in all; the target "
+                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); "
+                     f"Random {at.get('random', np.nan):.3f}; the oracle's ceiling with one "
+                     f"reference touch {oracle.get(1, np.nan):.3f}.")
+    few = ceiling_table[ceiling_table["rule"] != "oracle"].copy()
+    few["n"] = pd.to_numeric(few["comparison_touches"])
+    few = few.groupby(["rule", "n"])["accuracy"].mean()
+    lines.append("- What holds it back, measured (the ceiling table, means of the families): "
+                 "with every comparison fabric's touch distribution known, one reference "
+                 f"touch gives {oracle.get(1, np.nan):.3f}; seeing only n touches of each "
+                 "comparison and one reference touch, `plda` gives " + " / ".join(
+                     f"{few.get(('plda', n), np.nan):.3f}" for n in (1, 2, 4, 8))
+                 + " and nearest centroid " + " / ".join(
+                     f"{few.get(('nearest-centroid', n), np.nan):.3f}" for n in (1, 2, 4, 8))
+                 + " at n = 1 / 2 / 4 / 8. Nine touches are about two of each comparison: "
+                 "the loss is in learning four unseen fabrics from about two touches each "
+                 "(a strategy only moves those touches between the comparisons).")
+    tests = paired_tests(trials, summary, "random")
+    nine = tests[tests["budget"] == 9].sort_values("difference", ascending=False)
+    if len(nine):
+        top = nine.iloc[0]
+        shown = top["difference"] >= 0.03 and top["p_fabrics"] < 0.05
+        lines.append(f"- Against Random at 9 touches the largest gain is {top['strategy']}'s, "
+                     f"{top['difference']:+.3f} (SE {top['se']:.3f}; p {top['p_fabrics']:.3g} "
+                     f"with the fabric as the unit, Holm {top['p_fabrics_holm']:.3g}; exact "
+                     f"McNemar over the {int(top['layouts'])} paired layouts "
+                     f"p {top['p_mcnemar']:.3g}): a gain of 3 points at p < 0.05 is "
+                     f"{'shown' if shown else 'not shown'}.")
+    both = _both()
+    both = both[both["strategy"] == "random"]
+    ece = calibration_cells(both)
+    ece = ece[ece["family"] != "all"]
+    for rep, label in (("plda", "plda"), ("tactile", "MC dropout")):
+        mine = ece[ece["representation"] == rep]
+        if len(mine):
+            worst = mine.loc[mine["ece"].idxmax()]
+            lines.append(f"- ECE of {label} (Random's answers, per family and budget): "
+                         f"{mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the largest "
+                         f"{worst['family']} @{int(worst['budget'])}); "
+                         f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most "
+                         "0.05.")
+    latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
+    last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
+                                                          keep="last")
+    lines.append("- Round latency at 20 touches (`bench_robot.py`, median over "
+                 f"{int(last['trials'].min())} trials of 25 touches, "
+                 f"{int(last['threads'].iloc[0])} torch threads, load average "
+                 f"{last['load_1min'].max():.1f} on a shared machine): " + "; ".join(
+                     f"{r.configuration} with {r.strategy} {r.median_s:.3f} s"
+                     for r in last.itertuples()) + ".")
+    return "\n".join(lines)
+
+
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
-    "paired": paired, "learners": learners, "calibration": calibration}
+    "paired": paired, "learners": learners, "calibration": calibration, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -4,9 +4,9 @@ The MC-dropout head (:mod:`robot.model.learner`) learns each trial's four fabric
 training a layer with Adam on 4-10 touches, and its uncertainty comes from dropout masks.
 The trunk's features hold more than that head recovers: measured on fabrics of families
 no trunk saw, a nearest-centroid rule on the same features beats it at YOTO's touches,
-and an oracle that knows each fabric's spread reaches ~0.98 (docs/robot-pretraining.md,
-"The task's ceiling"). What the head lacks is what the catalogue already teaches: how
-touches of *one* fabric vary (pose, depth, which patch) and how fabrics differ. This
+and an oracle that knows each fabric's spread does far better (docs/robot-plda.md,
+"the task's ceiling on unseen families"). What the head lacks is what the catalogue
+already teaches: how touches of *one* fabric vary (pose, depth, which patch) and how fabrics differ. This
 learner learns both before any trial and does exact Bayesian inference in the trial.
 
 **The model**: probabilistic linear discriminant analysis, the two-covariance model of
