@@ -96,6 +96,35 @@ def default_rounds(trials: int, name: str = "default",
     return {r: float(np.median(v)) for r, v in rows.items()}
 
 
+def round_cpu(name: str, touches: int = 25, threads: int = 1) -> list[float]:
+    """CPU seconds (``time.process_time``, ``threads`` torch threads) of each round's learner
+    work after the five initial touches: observe one new touch, update, predict — the part
+    of a round's latency that the machine's load does not change (a wall time on an idle core
+    is about this; on a shared machine the wall time is this over the process's share).
+    Random 240 x 320 images stand in for touches (the cost does not depend on them)."""
+    from robot.model.learner import make_learner
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    rng = np.random.default_rng(0)
+    image = lambda: rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)  # noqa: E731
+    settings = CONFIGURATIONS[name]
+    learner = make_learner(settings, 0, background=lambda: image())
+    for platform in range(5):
+        learner.observe(platform, image())
+    learner.update(settings.epochs_initial)
+    learner.predict()
+    out = []
+    for touch in range(touches - 5):
+        start = time.process_time()
+        learner.observe(1 + touch % 4, image())
+        learner.update(settings.epochs_per_round)
+        learner.predict()
+        out.append(time.process_time() - start)
+    torch.set_num_threads(previous)
+    return out
+
+
 def training_cost(settings: LearnerSettings, steps: int) -> tuple[float, float]:
     """Seconds per training image-pass and per MC-dropout prediction of a learner with
     ``settings`` after the five initial touches, measured over ``steps`` training steps
@@ -152,11 +181,27 @@ def main() -> None:
     parser.add_argument("--out", type=Path,
                         help="append the round latencies (e.g. benchmarks/results/"
                              "robot-round-latency.tsv)")
+    parser.add_argument("--cpu", action="store_true",
+                        help="only the CPU time of each round's learner work (round_cpu)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     print(f"torch threads: {torch.get_num_threads()}; load average "
           + " / ".join(f"{v:.2f}" for v in os.getloadavg()) + " (1 / 5 / 15 min)")
     names = args.configurations.split(",")
+    if args.cpu:
+        for name in names:
+            cpu = round_cpu(name)
+            print(f"{name}: CPU seconds of a round's learner work (1 torch thread, touches "
+                  f"6-25): median {np.median(cpu):.4f}, round 20 {cpu[-1]:.4f}, max "
+                  f"{max(cpu):.4f}", flush=True)
+            if args.out is not None:
+                append_rows(args.out, LATENCY_FIELDS, [
+                    {"configuration": name, "model": CONFIGURATIONS[name].name,
+                     "strategy": "cpu", "round": 20, "trials": 1,
+                     "median_s": round(float(np.median(cpu)), 4),
+                     "max_s": round(float(max(cpu)), 4), "threads": 1,
+                     "load_1min": round(os.getloadavg()[0], 2)}])
+        return
     fast = {name: default_rounds(args.trials, name, args.strategy, args.out)
             for name in names}[names[0]]
     print("load average at the end " + " / ".join(f"{v:.2f}" for v in os.getloadavg()))

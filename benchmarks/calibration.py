@@ -47,6 +47,21 @@ def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
     return float(total)
 
 
+def calibrated_ece(confidence: np.ndarray, bins: int = 10, draws: int = 2000,
+                   seed: int = 0) -> float:
+    """The mean ECE of a *perfectly calibrated* learner giving these confidences: each
+    answer right with probability its confidence, ``draws`` simulations. A finite set of
+    answers shows this much ECE by chance alone (about 0.02 for 100 answers at 0.9).
+
+    >>> round(calibrated_ece(np.full(100, 0.9)), 2)  # E|mean of 100 Bernoulli(0.9) - 0.9|
+    0.02
+    """
+    confidence = np.asarray(confidence, dtype=np.float64)
+    rng = np.random.default_rng([seed, 0xECE])
+    right = rng.random((draws, len(confidence))) < confidence
+    return float(np.mean([expected_calibration_error(confidence, r, bins) for r in right]))
+
+
 def with_confidence(trials: pd.DataFrame) -> pd.DataFrame:
     """The trials with ``confidence`` (max posterior), ``answer_right`` (its argmax is the
     match) and ``p_match`` (the posterior of the match)."""
@@ -77,6 +92,7 @@ def calibration_cells(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
                      "accuracy": float(g["answer_right"].mean()),
                      "confidence": float(g["confidence"].mean()),
                      "ece": expected_calibration_error(g["confidence"], g["answer_right"], bins),
+                     "ece_calibrated": calibrated_ece(g["confidence"], bins, draws=500),
                      "log_score": float(np.log(np.maximum(g["p_match"], 1e-12)).mean())})
     return pd.DataFrame(rows)
 
@@ -87,7 +103,7 @@ FAMILY_ORDER = ("woven", "knit", "pile", "nonwoven", "mesh", "all")
 def calibration_table(cells: pd.DataFrame, representations: list[str], strategy: str,
                       budgets: list[int]) -> str:
     """Markdown: a row per family, per budget and representation its ECE (accuracy / mean
-    confidence)."""
+    confidence, trials)."""
     index = cells.set_index(["family", "representation", "strategy", "budget"])
     header = ["held-out family"] + [f"{LABELS.get(r, r)} @{b}" for b in budgets
                                     for r in representations]
@@ -100,7 +116,8 @@ def calibration_table(cells: pd.DataFrame, representations: list[str], strategy:
                     row.append("–")
                     continue
                 c = index.loc[(family, r, strategy, b)]
-                row.append(f"{c['ece']:.3f} ({c['accuracy']:.2f} / {c['confidence']:.2f})")
+                row.append(f"{c['ece']:.3f} ({c['accuracy']:.2f} / {c['confidence']:.2f}, "
+                           f"n={int(c['trials'])})")
         label = "all families pooled" if family == "all" else family
         lines.append(f"| {label} | " + " | ".join(row) + " |")
     return "\n".join(lines)

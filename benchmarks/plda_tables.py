@@ -199,10 +199,17 @@ def learners() -> str:
     return summary + "\n\n" + trunk_test_table(tests[tests["representation"] == "plda"])
 
 
+def _random_trials() -> pd.DataFrame:
+    """Every Random trial of both learners (calibration is each learner's own: all its
+    layouts count, the cells say how many)."""
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS])
+    return trials[trials["strategy"] == "random"]
+
+
 def calibration() -> str:
-    """ECE (accuracy / mean confidence) of Random's answers, both learners, per family."""
-    trials = _both()
-    trials = trials[trials["strategy"] == "random"]
+    """ECE (accuracy / mean confidence, layouts) of Random's answers, both learners, per
+    family."""
+    trials = _random_trials()
     return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
 
 
@@ -257,9 +264,16 @@ def verdict() -> str:
                      f"McNemar over the {int(top['layouts'])} paired layouts "
                      f"p {top['p_mcnemar']:.3g}): a gain of 3 points at p < 0.05 is "
                      f"{'shown' if shown else 'not shown'}.")
-    both = _both()
-    both = both[both["strategy"] == "random"]
-    ece = calibration_cells(both)
+    paired_learners = paired_representations(_both(), "tactile")
+    paired_learners = paired_learners[paired_learners["representation"] == "plda"]
+    if len(paired_learners):
+        lines.append("- `plda` against MC dropout (Random's trials, the layouts both played): "
+                     + "; ".join(f"@{int(r.budget)} {r.accuracy:.3f} vs {r.accuracy_against:.3f}"
+                                 f" ({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} "
+                                 f"with the fabric as the unit, {int(r.layouts)} layouts)"
+                                 for r in paired_learners.itertuples())
+                     + ". The default learner stays MC dropout; `plda` is opt-in.")
+    ece = calibration_cells(_random_trials())
     ece = ece[ece["family"] != "all"]
     for rep, label in (("plda", "plda"), ("tactile", "MC dropout")):
         mine = ece[ece["representation"] == rep]
@@ -269,16 +283,28 @@ def verdict() -> str:
                          f"{mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the largest "
                          f"{worst['family']} @{int(worst['budget'])}); "
                          f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most "
-                         "0.05.")
+                         "0.05; a perfectly calibrated learner with the same confidences and "
+                         "counts would show "
+                         f"{mine['ece_calibrated'].min():.3f} to "
+                         f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
     latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
     last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
                                                           keep="last")
-    lines.append("- Round latency at 20 touches (`bench_robot.py`, median over "
-                 f"{int(last['trials'].min())} trials of 25 touches, "
-                 f"{int(last['threads'].iloc[0])} torch threads, load average "
-                 f"{last['load_1min'].max():.1f} on a shared machine): " + "; ".join(
-                     f"{r.configuration} with {r.strategy} {r.median_s:.3f} s"
-                     for r in last.itertuples()) + ".")
+    cpu, wall = last[last["strategy"] == "cpu"], last[last["strategy"] != "cpu"]
+    if len(cpu):
+        lines.append("- A round's learner work at round 20 (`bench_robot.py --cpu`: one new "
+                     "touch observed, update, predict; CPU seconds on one torch thread, "
+                     "which the machine's load does not change): " + "; ".join(
+                         f"{r.configuration} {r.max_s:.3f} s" for r in cpu.itertuples())
+                     + ".")
+    if len(wall):
+        lines.append("- Round latency at round 20, wall clock (`bench_robot.py`, median over "
+                     f"{int(wall['trials'].min())} synthetic trials of 25 touches, "
+                     f"{int(wall['threads'].iloc[0])} torch threads, on a shared machine at "
+                     f"load average {wall['load_1min'].max():.1f}, so the ratio is what "
+                     "carries): " + "; ".join(
+                         f"{r.configuration} with {r.strategy} {r.median_s:.3f} s"
+                         for r in wall.itertuples()) + ".")
     return "\n".join(lines)
 
 
