@@ -241,7 +241,8 @@ def main() -> None:
             if len(mine):
                 gaps.append(mine.join(k_matched(family, x, fabrics, mine, seed=args.seed)))
     if gaps:
-        table = pd.concat(gaps)
+        table = pd.concat(gaps)[["family", "representation", "strategy", "trial", "budget",
+                                 "correct", "reference_touches", "ceiling"]]
         table.to_csv(args.gaps_out, sep="\t", index=False, float_format="%.4f")
         print(f"{len(table)} trials' k-matched ceilings -> {args.gaps_out}")
 

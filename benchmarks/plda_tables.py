@@ -229,8 +229,10 @@ def verdict() -> str:
     ceiling_table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
     oracle = ceiling_table[ceiling_table["rule"] == "oracle"].groupby(
         "reference_touches")["accuracy"].mean()
-    lines = [f"- Families: {', '.join(families)} ({len(families)}); layouts per "
-             f"family and cell: {int(plda['trials'].min())} to {int(plda['trials'].max())}."]
+    low, high = int(plda["trials"].min()), int(plda["trials"].max())
+    lines = [f"- Families: {', '.join(families)} ({len(families)}); layouts per family and "
+             f"cell: {low if low == high else f'{low} to {high}'}, every strategy on the same "
+             "layouts with the same seeds."]
     for budget, target in TARGETS.items():
         at = means.xs(budget, level="budget")
         best = at.idxmax()
@@ -257,13 +259,24 @@ def verdict() -> str:
     nine = tests[tests["budget"] == 9].sort_values("difference", ascending=False)
     if len(nine):
         top = nine.iloc[0]
-        shown = top["difference"] >= 0.03 and top["p_fabrics"] < 0.05
+        big = top["difference"] >= 0.03
+        fabrics = len({(f, c) for f, cs in zip(trials["family"], trials["comparisons"],
+                                               strict=True) for c in cs.split(",")})
+
+        def verdict_for(p: float) -> str:
+            return "shown" if big and p < 0.05 else "not shown"
+
         lines.append(f"- Against Random at 9 touches the largest gain is {top['strategy']}'s, "
-                     f"{top['difference']:+.3f} (SE {top['se']:.3f}; p {top['p_fabrics']:.3g} "
-                     f"with the fabric as the unit, Holm {top['p_fabrics_holm']:.3g}; exact "
-                     f"McNemar over the {int(top['layouts'])} paired layouts "
-                     f"p {top['p_mcnemar']:.3g}): a gain of 3 points at p < 0.05 is "
-                     f"{'shown' if shown else 'not shown'}.")
+                     f"{top['difference']:+.3f} (mean of the families' paired differences, "
+                     f"SE {top['se']:.3f}). A gain of 3 points at p < 0.05 is "
+                     f"{verdict_for(top['p_mcnemar'])} with the layout as the unit (exact "
+                     f"McNemar over the {int(top['layouts'])} paired layouts, "
+                     f"{int(top['wins'])} wins / {int(top['losses'])} losses, "
+                     f"p {top['p_mcnemar']:.3g}: a claim about these {fabrics} fabrics) and "
+                     f"{verdict_for(top['p_fabrics'])} with the fabric as the unit "
+                     f"(p {top['p_fabrics']:.3g} on {top['df']:.1f} df, Holm over the "
+                     f"strategies {top['p_fabrics_holm']:.3g}: a claim about other fabrics of "
+                     "these families).")
     paired_learners = paired_representations(_both(), "tactile")
     paired_learners = paired_learners[paired_learners["representation"] == "plda"]
     if len(paired_learners):

@@ -6,8 +6,9 @@ The trunk's features hold more than that head recovers: measured on fabrics of f
 no trunk saw, a nearest-centroid rule on the same features beats it at YOTO's touches,
 and an oracle that knows each fabric's spread does far better (docs/robot-plda.md,
 "the task's ceiling on unseen families"). What the head lacks is what the catalogue
-already teaches: how touches of *one* fabric vary (pose, depth, which patch) and how fabrics differ. This
-learner learns both before any trial and does exact Bayesian inference in the trial.
+already teaches: how touches of *one* fabric vary (pose, depth, which patch) and how
+fabrics differ. This learner learns both before any trial and does exact Bayesian
+inference in the trial.
 
 **The model**: probabilistic linear discriminant analysis, the two-covariance model of
 few-shot verification (Ioffe 2006, "Probabilistic linear discriminant analysis"; Prince
