@@ -1,0 +1,371 @@
+"""The tables of docs/robot-plda.md, rendered from the committed results files.
+
+Run:  PYTHONPATH=. python benchmarks/plda_tables.py [--write]
+
+Each table of the page sits between ``<!-- plda_tables:<name>:start -->`` and
+``<!-- plda_tables:<name>:end -->``; :data:`SECTIONS` renders each from its results file
+under ``benchmarks/results/`` alone (nothing is measured here). ``--write`` rewrites the
+page's blocks; without it the script prints them. ``tests/test_plda_tables.py`` keeps the
+page equal to what this renders.
+
+- ``priors``: ``plda-prior-selection.tsv`` (``bench_plda_priors.py``);
+- ``ceiling``: ``ceiling.tsv`` (``bench_ceiling.py``) beside the ``plda`` trials of
+  ``lofo-active-plda-trials.tsv`` (``bench_lofo_active.py --representations plda``);
+- ``gaps``: ``ceiling-gaps.tsv`` (``bench_ceiling.py --strategies``);
+- ``strategies``, ``paired``: the ``plda`` trials, as ``lofo_table.py`` renders them;
+- ``learners``: ``plda`` against MC dropout on the same layouts
+  (``lofo-active-calibration-trials.tsv``: MC dropout's Random with its posteriors);
+- ``calibration``: both, through ``calibration.py``;
+- ``verdict``: the answers the page gives, from the same files and
+  ``robot-round-latency.tsv`` (``bench_robot.py --out``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from benchmarks.calibration import calibration_cells, calibration_table
+from benchmarks.lofo_table import (
+    FAMILY_ORDER,
+    cells,
+    paired_representations,
+    paired_tests,
+    read_trials,
+    trunk_test_table,
+    wide_table,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+PAGE = ROOT / "docs" / "robot-plda.md"
+PLDA_TRIALS = RESULTS / "lofo-active-plda-trials.tsv"
+MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
+GRID = ["dims", "shrinkage", "nu", "spread"]
+
+
+def _families(values: pd.Series) -> list[str]:
+    present = set(values)
+    return [f for f in FAMILY_ORDER if f in present] + sorted(present - set(FAMILY_ORDER))
+
+
+def _fmt_nu(value: float) -> str:
+    return "∞" if math.isinf(float(value)) else f"{float(value):g}"
+
+
+def priors() -> str:
+    """Per leave-one-family-out trunk: the chosen hyper-parameters and their scores on the
+    training families left out in turn, beside the best Gaussian (``nu = inf``, ``kappa = 1``)."""
+    table = pd.read_csv(RESULTS / "plda-prior-selection.tsv", sep="\t")
+    table["nu"] = table["nu"].astype(float)
+    lines = ["| held-out family (the trunk's) | coordinates | shrinkage | nu | kappa | "
+             "log score | accuracy | Gaussian, kappa 1: log score | accuracy |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for held in _families(table["held_out"][table["held_out"] != "none"]):
+        mine = table[table["held_out"] == held]
+        means = mine.groupby(GRID)[["log_score", "accuracy"]].mean()
+        chosen = mine[mine["chosen"] == 1].iloc[0]
+        best = means.loc[tuple(chosen[k] for k in GRID)]
+        gauss = means.xs((math.inf, 1.0), level=("nu", "spread"))
+        g = gauss.loc[gauss["log_score"].idxmax()]
+        lines.append(f"| {held} | {int(chosen['dims'])} | {chosen['shrinkage']:g} | "
+                     f"{_fmt_nu(chosen['nu'])} | {chosen['spread']:g} | "
+                     f"{best['log_score']:.3f} | {best['accuracy']:.3f} | "
+                     f"{g['log_score']:.3f} | {g['accuracy']:.3f} |")
+    return "\n".join(lines)
+
+
+def common_layouts(trials: pd.DataFrame, by: str) -> pd.DataFrame:
+    """The trials of the layouts that every value of ``by`` (strategy or representation)
+    played in that family, so a family's cells meet the same layouts.
+
+    >>> t = pd.DataFrame({"family": ["a"] * 3, "strategy": ["x", "x", "y"],
+    ...                   "trial": [1, 2, 1]})
+    >>> common_layouts(t, "strategy")["trial"].tolist()
+    [1, 1]
+    """
+    kept = []
+    for _, g in trials.groupby("family", sort=False):
+        played = g.groupby(by)["trial"].agg(lambda t: set(t.tolist()))
+        common = set.intersection(*played.tolist())
+        kept.append(g[g["trial"].isin(common)])
+    return pd.concat(kept) if kept else trials
+
+
+def _plda_trials() -> pd.DataFrame:
+    return common_layouts(read_trials([PLDA_TRIALS]), "strategy")
+
+
+def _plda_cells() -> pd.DataFrame:
+    return cells(_plda_trials())
+
+
+def ceiling() -> str:
+    """Per family: the oracle at k reference touches, nearest centroid and ``plda`` at n
+    touches a comparison, and ``plda``'s Random and best strategy at 9 and 15 touches."""
+    table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
+    table = table.drop_duplicates(["family", "rule", "comparison_touches",
+                                   "reference_touches"], keep="last")
+    active = _plda_cells()
+    active = active[active["representation"] == "plda"]
+    means = active.groupby(["strategy", "budget"])["accuracy"].mean()
+    best = {b: means.xs(b, level="budget").drop("random", errors="ignore").idxmax()
+            for b in (9, 15)}
+    lines = ["| held-out family | oracle, k = 1 / 2 / 3 / 5 | nearest centroid, n = 1 / 2 / 4 / 8 "
+             "| plda, n = 1 / 2 / 4 / 8 | plda: yoto @5 | plda: random @9 / @15 | "
+             f"plda: {best[9]} @9 / {best[15]} @15 |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    rows = {}
+    for family in _families(table["family"]):
+        t = table[table["family"] == family]
+
+        def rule(name: str, column: str, t: pd.DataFrame = t) -> list[float]:
+            part = t[t["rule"] == name].copy()
+            part["key"] = pd.to_numeric(part[column], errors="coerce")
+            return part.sort_values("key")["accuracy"].tolist()
+
+        a = active[active["family"] == family].set_index(["strategy", "budget"])["accuracy"]
+        rows[family] = [rule("oracle", "reference_touches"),
+                        rule("nearest-centroid", "comparison_touches"),
+                        rule("plda", "comparison_touches"),
+                        [a.get(("yoto", 5), np.nan)],
+                        [a.get(("random", 9), np.nan), a.get(("random", 15), np.nan)],
+                        [a.get((best[9], 9), np.nan), a.get((best[15], 15), np.nan)]]
+    mean = [list(np.mean([rows[f][i] for f in rows], axis=0)) for i in range(6)]
+    for label, values in [*rows.items(), ("mean of the families", mean)]:
+        lines.append(f"| {label} | " + " | ".join(
+            " / ".join(f"{v:.2f}" for v in part) for part in values) + " |")
+    return "\n".join(lines)
+
+
+def gaps() -> str:
+    """Per strategy and budget (mean of the families): accuracy, reference touches, the
+    k-matched ceiling of its own trials and the gap."""
+    table = pd.read_csv(RESULTS / "ceiling-gaps.tsv", sep="\t")
+    per_family = table.groupby(["strategy", "budget", "family"]).agg(
+        accuracy=("correct", "mean"), ceiling=("ceiling", "mean"),
+        reference=("reference_touches", "mean"))
+    mean = per_family.groupby(["strategy", "budget"]).mean()
+    lines = ["| strategy | budget | accuracy | reference touches | k-matched ceiling | gap |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    from benchmarks.lofo_table import STRATEGIES
+
+    order = sorted(mean.index, key=lambda sb: (sb[1], STRATEGIES.index(sb[0])
+                                                if sb[0] in STRATEGIES else 99, sb[0]))
+    for strategy, budget in order:
+        r = mean.loc[(strategy, budget)]
+        lines.append(f"| {strategy} | {budget} | {r['accuracy']:.3f} | {r['reference']:.2f} | "
+                     f"{r['ceiling']:.3f} | {r['accuracy'] - r['ceiling']:+.3f} |")
+    return "\n".join(lines)
+
+
+def strategies() -> str:
+    """The ``plda`` trials as ``lofo_table.py`` renders them (families by strategy @ budget)."""
+    return wide_table(_plda_cells(), ["plda"])
+
+
+def paired() -> str:
+    """Every strategy on ``plda`` against Random, as ``lofo_table.py --paired-with random``."""
+    trials = _plda_trials()
+    tests = paired_tests(trials, cells(trials), "random")
+    lines = ["| budget | strategy | layouts | accuracy | random | difference (SE) | df | "
+             "p (fabrics) | p Holm | wins / losses | p McNemar |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for t in tests.itertuples():
+        lines.append(f"| {t.budget} | {t.strategy}{' *' if t.best else ''} | {t.layouts} | "
+                     f"{t.accuracy:.3f} | {t.accuracy_against:.3f} | "
+                     f"{t.difference:+.3f} ({t.se:.3f}) | {t.df:.1f} | {t.p_fabrics:.3g} | "
+                     f"{t.p_fabrics_holm:.3g} | {t.wins} / {t.losses} | {t.p_mcnemar:.3g} |")
+    return "\n".join(lines)
+
+
+def _both() -> pd.DataFrame:
+    """Random's trials with both learners, on the layouts both played."""
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS])
+    return common_layouts(trials[trials["strategy"] == "random"], "representation")
+
+
+def learners() -> str:
+    """``plda`` against MC dropout (``tactile``) on the same layouts and seeds, Random."""
+    trials = _both()
+    trials = trials[trials["strategy"] == "random"]
+    summary = wide_table(cells(trials), ["tactile", "plda"])
+    tests = paired_representations(trials, "tactile")
+    return summary + "\n\n" + trunk_test_table(tests[tests["representation"] == "plda"])
+
+
+def _random_trials() -> pd.DataFrame:
+    """Every Random trial of both learners (calibration is each learner's own: all its
+    layouts count, the cells say how many)."""
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS])
+    return trials[trials["strategy"] == "random"]
+
+
+def calibration() -> str:
+    """ECE (accuracy / mean confidence, layouts) of Random's answers, both learners, per
+    family."""
+    trials = _random_trials()
+    return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
+
+
+TARGETS = {9: 0.90, 15: 0.93}
+"""Issue 35's targets for the best strategy (mean of the families) at 9 and 15 touches."""
+
+
+def verdict() -> str:
+    """The page's answers, each from the tables above: the best strategy against the
+    targets and the ceiling, the best gain over Random with its paired tests, and the ECE."""
+    trials = _plda_trials()
+    summary = cells(trials)
+    plda = summary[summary["representation"] == "plda"]
+    families = _families(plda["family"])
+    means = plda.groupby(["strategy", "budget"])["accuracy"].mean()
+    counts = plda.groupby(["strategy", "budget"])["trials"]
+    ceiling_table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
+    oracle = ceiling_table[ceiling_table["rule"] == "oracle"].groupby(
+        "reference_touches")["accuracy"].mean()
+    low, high = int(plda["trials"].min()), int(plda["trials"].max())
+    lines = [f"- Families: {', '.join(families)} ({len(families)}); layouts per family and "
+             f"cell: {low if low == high else f'{low} to {high}'}, every strategy on the same "
+             "layouts with the same seeds."]
+    for budget, target in TARGETS.items():
+        at = means.xs(budget, level="budget")
+        best = at.idxmax()
+        n = counts.sum().xs(budget, level="budget")[best]
+        lines.append(f"- At {budget} touches the best strategy on `plda` is {best}, "
+                     f"{at[best]:.3f} (mean of the families, {n} layouts in all; the target "
+                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); "
+                     f"Random {at.get('random', np.nan):.3f}; the oracle's ceiling with one "
+                     f"reference touch {oracle.get(1, np.nan):.3f}.")
+    few = ceiling_table[ceiling_table["rule"] != "oracle"].copy()
+    few["n"] = pd.to_numeric(few["comparison_touches"])
+    few = few.groupby(["rule", "n"])["accuracy"].mean()
+    lines.append("- What holds it back, measured (the ceiling table, means of the families): "
+                 "with every comparison fabric's touch distribution known, one reference "
+                 f"touch gives {oracle.get(1, np.nan):.3f}; seeing only n touches of each "
+                 "comparison and one reference touch, `plda` gives " + " / ".join(
+                     f"{few.get(('plda', n), np.nan):.3f}" for n in (1, 2, 4, 8))
+                 + " and nearest centroid " + " / ".join(
+                     f"{few.get(('nearest-centroid', n), np.nan):.3f}" for n in (1, 2, 4, 8))
+                 + " at n = 1 / 2 / 4 / 8. Nine touches are about two of each comparison: "
+                 "the loss is in learning four unseen fabrics from about two touches each "
+                 "(a strategy only moves those touches between the comparisons).")
+    tests = paired_tests(trials, summary, "random")
+    nine = tests[tests["budget"] == 9].sort_values("difference", ascending=False)
+    if len(nine):
+        top = nine.iloc[0]
+        big = top["difference"] >= 0.03
+        fabrics = len({(f, c) for f, cs in zip(trials["family"], trials["comparisons"],
+                                               strict=True) for c in cs.split(",")})
+
+        def verdict_for(p: float) -> str:
+            return "shown" if big and p < 0.05 else "not shown"
+
+        lines.append(f"- Against Random at 9 touches the largest gain is {top['strategy']}'s, "
+                     f"{top['difference']:+.3f} (mean of the families' paired differences, "
+                     f"SE {top['se']:.3f}). A gain of 3 points at p < 0.05 is "
+                     f"{verdict_for(top['p_mcnemar'])} with the layout as the unit (exact "
+                     f"McNemar over the {int(top['layouts'])} paired layouts, "
+                     f"{int(top['wins'])} wins / {int(top['losses'])} losses, "
+                     f"p {top['p_mcnemar']:.3g}: a claim about these {fabrics} fabrics) and "
+                     f"{verdict_for(top['p_fabrics'])} with the fabric as the unit "
+                     f"(p {top['p_fabrics']:.3g} on {top['df']:.1f} df, Holm over the "
+                     f"strategies {top['p_fabrics_holm']:.3g}: a claim about other fabrics of "
+                     "these families).")
+    paired_learners = paired_representations(_both(), "tactile")
+    paired_learners = paired_learners[paired_learners["representation"] == "plda"]
+    if len(paired_learners):
+        lines.append("- `plda` against MC dropout (Random's trials, the layouts both played): "
+                     + "; ".join(f"@{int(r.budget)} {r.accuracy:.3f} vs {r.accuracy_against:.3f}"
+                                 f" ({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} "
+                                 f"with the fabric as the unit, {int(r.layouts)} layouts)"
+                                 for r in paired_learners.itertuples())
+                     + ". The default learner stays MC dropout; `plda` is opt-in.")
+    ece = calibration_cells(_random_trials())
+    ece = ece[ece["family"] != "all"]
+    for rep, label in (("plda", "plda"), ("tactile", "MC dropout")):
+        mine = ece[ece["representation"] == rep]
+        if len(mine):
+            worst = mine.loc[mine["ece"].idxmax()]
+            lines.append(f"- ECE of {label} (Random's answers, per family and budget): "
+                         f"{mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the largest "
+                         f"{worst['family']} @{int(worst['budget'])}); "
+                         f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most "
+                         "0.05; a perfectly calibrated learner with the same confidences and "
+                         "counts would show "
+                         f"{mine['ece_calibrated'].min():.3f} to "
+                         f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
+    latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
+    last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
+                                                          keep="last")
+    cpu, wall = last[last["strategy"] == "cpu"], last[last["strategy"] != "cpu"]
+    if len(cpu):
+        lines.append("- A round's learner work at round 20 (`bench_robot.py --cpu`: one new "
+                     "touch observed, update, predict; CPU seconds on one torch thread, "
+                     "which the machine's load does not change): " + "; ".join(
+                         f"{r.configuration} {r.max_s:.3f} s" for r in cpu.itertuples())
+                     + ".")
+    if len(wall):
+        lines.append("- Round latency at round 20, wall clock (`bench_robot.py`, median over "
+                     f"{int(wall['trials'].min())} synthetic trials of 25 touches, "
+                     f"{int(wall['threads'].iloc[0])} torch threads, on a shared machine at "
+                     f"load average {wall['load_1min'].max():.1f}, so the ratio is what "
+                     "carries): " + "; ".join(
+                         f"{r.configuration} with {r.strategy} {r.median_s:.3f} s"
+                         for r in wall.itertuples()) + ".")
+    return "\n".join(lines)
+
+
+SECTIONS: dict[str, Callable[[], str]] = {
+    "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
+    "paired": paired, "learners": learners, "calibration": calibration, "verdict": verdict}
+
+
+def markers(name: str) -> tuple[str, str]:
+    return f"<!-- plda_tables:{name}:start -->", f"<!-- plda_tables:{name}:end -->"
+
+
+def page_block(name: str, page: Path = PAGE) -> str:
+    """The text between a section's markers on the page (a missing marker: ``SystemExit``)."""
+    text = page.read_text(encoding="utf-8")
+    start, end = markers(name)
+    if start not in text or end not in text:
+        raise SystemExit(f"{page}: the {name} table needs its two markers ({start} ... {end})")
+    return text.split(start, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def rewrite(name: str, block: str, page: Path = PAGE) -> bool:
+    """Replace a section's block on the page; whether the page changed."""
+    text = page.read_text(encoding="utf-8")
+    start, end = markers(name)
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    new = f"{head}{start}\n{block.strip(chr(10))}\n{end}{tail}"
+    if new == text:
+        return False
+    page.write_text(new, encoding="utf-8")
+    return True
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true", help="rewrite the page's blocks")
+    parser.add_argument("--only", help="one section")
+    args = parser.parse_args()
+    for name, render in SECTIONS.items():
+        if args.only and name != args.only:
+            continue
+        block = render()
+        if args.write:
+            print(f"{name}: {'rewritten' if rewrite(name, block) else 'unchanged'}")
+        else:
+            print(f"## {name}\n{block}\n")
+
+
+if __name__ == "__main__":
+    main()
