@@ -50,7 +50,9 @@ For participant ``p`` and trial ``t`` (reference ``r``, distractors ``d_j``):
    reference with probability ``revisit_reference``, else to the answer
    finally given with probability ``revisit_chosen``, else to another
    comparison drawn from the participant's positional preference
-   ``w_p ~ Dirichlet(style_concentration)``; never twice in a row.
+   ``w_p ~ Dirichlet(style_concentration)``; never twice in a row. (The rule is
+   :mod:`protocols.exploration`'s, which the fit, ``tart fit exploration``, and the
+   robot strategy ``human`` share.)
 6. **Dwell.** A visit of object ``o`` lasts
    ``b_p · u_p[o] · LogNormal(0, dwell_noise_sd)`` seconds with
    ``b_p ~ LogNormal(ln dwell_median, dwell_person_sd)`` and personal object
@@ -80,6 +82,7 @@ work).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -89,10 +92,11 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from protocols import TOUCHES, TRIALS, DesignError, TartError, human_path, write_table
+from protocols.exploration import draw_next_visit, opening
 from study.simulate_settings import SimulateSettings, SimulationModel
 
 __all__ = ["SimulateSettings", "SimulationModel", "layout_difficulty", "simulate_participant",
-           "simulate_participants"]
+           "simulate_participants", "simulated_exploration"]
 
 _COMPARISONS = [f"comparison_{i}" for i in range(1, 5)]
 
@@ -158,6 +162,81 @@ def _theta(target: float, z: np.ndarray, slope: float) -> float:
     return float(brentq(lambda th: float(np.mean(expit(th - slope * z))) - target, -20, 20))
 
 
+@dataclass(frozen=True)
+class _Person:
+    """One simulated participant's own draws (steps 2, 4, 5 and 6 of the model)."""
+
+    ability: float
+    touches_mean: float
+    reverse: bool
+    preference: np.ndarray
+    dwell_base: float
+    dwell_object: np.ndarray
+
+
+def _person(design: pd.DataFrame, index: int, seed: int, model: SimulationModel,
+            similarity: pd.DataFrame | None) -> tuple[np.random.Generator, np.ndarray, _Person]:
+    """The participant's generator, the layouts' difficulty and the participant's draws, in
+    the order :func:`simulate_participant` has always drawn them."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    z = layout_difficulty(design, similarity)
+    slope = model.difficulty_slope
+    base_p = expit(_theta(model.accuracy_mean, z, slope) - slope * z)
+    ability = float(np.clip(rng.normal(model.accuracy_mean, _ability_sd(model, base_p)),
+                            0.3, 0.98))
+    touches_mean = rng.normal(model.touches_mean, model.touches_sd)
+    reverse = bool(rng.random() < model.right_to_left)
+    preference = rng.dirichlet(np.full(4, model.style_concentration))
+    dwell_base = math.exp(rng.normal(math.log(model.dwell_median), model.dwell_person_sd))
+    # math.exp, not np.exp: numpy's AVX-512 exp differs in the last bit (see
+    # robot.fabrics.structures.log_uniform)
+    dwell_object = np.array([math.exp(v) for v in rng.normal(0.0, model.dwell_object_sd, 5)])
+    return rng, z, _Person(ability, float(touches_mean), reverse, preference, dwell_base,
+                           dwell_object)
+
+
+def simulated_exploration(design: pd.DataFrame, index: int, seed: int,
+                          model: SimulationModel | None = None,
+                          similarity: pd.DataFrame | None = None) -> dict[str, float]:
+    """The true exploration parameters of the participant :func:`simulate_participant` makes.
+
+    What a fit of that participant's records should recover (the parameter names of the
+    fit file, :data:`protocols.exploration.PARAMETERS`): the participant's own draws
+    (first-sweep direction, positional preference, mean touches) and the model's shared
+    ones (revisit probabilities, the touches' slope and noise).
+
+    Parameters
+    ----------
+    design, index, seed, model, similarity
+        As given to :func:`simulate_participant`.
+
+    Returns
+    -------
+    dict
+        Parameter name → true value (``right_to_left`` is 0 or 1: a simulated participant
+        sweeps one way in every trial; ``other_opening`` is 0; ``touches_slope`` is NaN
+        without a similarity matrix: every layout is then alike).
+
+    Examples
+    --------
+    >>> from study.design import canonical_design
+    >>> d = canonical_design(["A", "B", "C", "D", "E"], seed=1).assign(trial=range(1, 21))
+    >>> truth = simulated_exploration(d, 0, seed=3)
+    >>> truth["revisit_chosen"], round(sum(truth[f"preference_{i}"] for i in range(1, 5)), 6)
+    (0.82, 1.0)
+    """
+    model = model or SimulationModel()
+    design = design.sort_values("trial").reset_index(drop=True)
+    _, _, person = _person(design, index, seed, model, similarity)
+    return {"right_to_left": float(person.reverse), "other_opening": 0.0,
+            "revisit_reference": model.revisit_reference,
+            "revisit_chosen": model.revisit_chosen,
+            **{f"preference_{i}": float(person.preference[i - 1]) for i in range(1, 5)},
+            "touches_mean": person.touches_mean,
+            "touches_slope": model.touches_slope if similarity is not None else math.nan,
+            "touches_noise_sd": model.touches_noise_sd}
+
+
 def simulate_participant(design: pd.DataFrame, label: str, index: int, seed: int,
                          model: SimulationModel | None = None,
                          similarity: pd.DataFrame | None = None,
@@ -197,20 +276,11 @@ def simulate_participant(design: pd.DataFrame, label: str, index: int, seed: int
     """
     model = model or SimulationModel()
     design = design.sort_values("trial").reset_index(drop=True)
-    rng = np.random.default_rng([int(seed), int(index)])
-    z = layout_difficulty(design, similarity)
+    rng, z, person = _person(design, index, seed, model, similarity)
     slope = model.difficulty_slope
-    base_p = expit(_theta(model.accuracy_mean, z, slope) - slope * z)
-    ability = float(np.clip(rng.normal(model.accuracy_mean, _ability_sd(model, base_p)),
-                            0.3, 0.98))
-    theta = _theta(ability, z, slope)
-    touches_mean = rng.normal(model.touches_mean, model.touches_sd)
-    reverse = rng.random() < model.right_to_left
-    preference = rng.dirichlet(np.full(4, model.style_concentration))
-    dwell_base = math.exp(rng.normal(math.log(model.dwell_median), model.dwell_person_sd))
-    # math.exp, not np.exp: numpy's AVX-512 exp differs in the last bit (see
-    # robot.fabrics.structures.log_uniform)
-    dwell_object = np.array([math.exp(v) for v in rng.normal(0.0, model.dwell_object_sd, 5)])
+    theta = _theta(person.ability, z, slope)
+    touches_mean, reverse, preference = person.touches_mean, person.reverse, person.preference
+    dwell_base, dwell_object = person.dwell_base, person.dwell_object
     sim = _similarity_rows(similarity)
 
     trials, touches, responses = [], [], []
@@ -228,18 +298,10 @@ def simulate_participant(design: pd.DataFrame, label: str, index: int, seed: int
             response = int(rng.choice(others, p=weights / weights.sum()))
         n = int(np.clip(round(rng.normal(touches_mean + model.touches_slope * z[t],
                                          model.touches_noise_sd)), 5, 9))
-        visits = [0, *([4, 3, 2, 1] if reverse else [1, 2, 3, 4])]
-        while len(visits) < n:
-            if rng.random() < model.revisit_reference:
-                target = 0
-            elif rng.random() < model.revisit_chosen:
-                target = response
-            else:
-                others = [p for p in range(1, 5) if p != response]
-                w = preference[[p - 1 for p in others]]
-                target = int(rng.choice(others, p=w / w.sum()))
-            if target != visits[-1]:
-                visits.append(target)
+        visits = list(opening(reverse))
+        while len(visits) < n:  # the rule never repeats the last object
+            visits.append(draw_next_visit(rng, model.revisit_reference, model.revisit_chosen,
+                                          preference, response, visits[-1]))
         clock = 0.0
         live = []
         for obj in visits:
