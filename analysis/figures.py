@@ -28,6 +28,7 @@ __all__ = [
     "RC",
     "accuracy_figure",
     "confusion_figure",
+    "exploration_figure",
     "heatmap_figure",
     "learning_figure",
     "most_touched_figure",
@@ -427,4 +428,61 @@ def power_figure(power: pd.DataFrame, alpha: float = 0.05, target: float = 0.8) 
                          else "Jensen–Shannon difference" if comparison == "js"
                          else comparison, fontsize=9)
             ax.legend(frameon=False, fontsize=7, title="band = ± 2 MC SE", title_fontsize=7)
+    return fig
+
+
+def exploration_figure(parameters: pd.DataFrame, models: pd.DataFrame | None = None) -> Figure:
+    """Each participant's fitted exploration (:func:`analysis.exploration.parameters_wide`).
+
+    Left: the revisit probabilities ``r`` (reference) and ``s`` (the chosen comparison) with
+    their 95 % intervals; middle: the positional preference ``w_1..w_4`` as a stacked bar;
+    right (with ``models``, :func:`analysis.exploration.models_wide`): each next-visit
+    model's held-out log-likelihood per touch.
+    """
+    agents = list(parameters["agent"])
+    n = len(agents)
+    panels = 3 if models is not None and len(models) else 2
+    with matplotlib.rc_context(RC):
+        fig, axes = _figure(3.0 * panels + 0.8, max(2.2, 0.28 * n + 1.2), ncols=panels,
+                            sharey=True)
+        y = np.arange(n)[::-1]
+        ax = axes[0]
+        for offset, (name, label, colour) in enumerate((
+                ("revisit_reference", "r: the reference", PALETTE[0]),
+                ("revisit_chosen", "s: the chosen comparison", PALETTE[1]))):
+            est = parameters[name].to_numpy(float)
+            low = parameters[f"{name}_low"].to_numpy(float)
+            high = parameters[f"{name}_high"].to_numpy(float)
+            yy = y + (0.15 if offset == 0 else -0.15)
+            ok = np.isfinite(est)
+            ax.errorbar(est[ok], yy[ok], xerr=[np.maximum(est - low, 0)[ok],
+                                                np.maximum(high - est, 0)[ok]],
+                        fmt="o", ms=3, lw=1, color=colour, label=label)
+        ax.set_xlim(-0.02, 1.02)
+        ax.set_yticks(y, agents)
+        ax.set_xlabel("Revisit probability (95 % interval)")
+        ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=1,
+                  frameon=False)
+        ax = axes[1]
+        left = np.zeros(n)
+        for i in range(1, 5):
+            share = np.nan_to_num(parameters[f"preference_{i}"].to_numpy(float))
+            ax.barh(y, share, left=left, height=0.6, color=PALETTE[(i + 1) % len(PALETTE)],
+                    label=f"w{i}")
+            left += share
+        ax.set_xlim(0, 1)
+        ax.set_xlabel("Positional preference (comparisons 1–4)")
+        ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=4,
+                  frameon=False)
+        if panels == 3:
+            ax = axes[2]
+            shown = models.set_index("agent").reindex(agents)
+            names = [c for c in ("uniform", "position", "leader", "full") if c in shown]
+            for k, name in enumerate(names):
+                ax.plot(shown[name].to_numpy(float), y, "o", ms=3.5, label=name,
+                        color=_EXTRA[k % len(_EXTRA)] if name != "full" else PALETTE[0])
+            ax.axvline(np.log(0.25), color="#999999", lw=0.8, ls=":")
+            ax.set_xlabel("Held-out log-likelihood per touch (nats)")
+            ax.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2,
+                      frameon=False)
     return fig

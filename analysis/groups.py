@@ -44,8 +44,10 @@ PARTICIPANT_KINDS = {"human": HUMANS, "simulated": SIMULATED}
 """``agent_kind`` of a participant's trial → its group."""
 
 _TITLES = {HUMANS: "Humans", SIMULATED: "Simulated participants", "variance": "Variance",
-           "entropy": "Entropy", "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo"}
-"""How the paper prints the names it uses; any other group is shown as written."""
+           "entropy": "Entropy", "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo",
+           "human": "Human policy"}
+"""How the paper prints the names it uses; any other group is shown as written (``human``,
+the robot playing a participant's fitted exploration, is titled apart from the Humans)."""
 
 
 PARTICIPANT_COLOURS = {HUMANS: "#555555", SIMULATED: "#a0a0a0"}

@@ -13,6 +13,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     register_design(subparsers)
     register_session(subparsers)
     register_simulate(subparsers)
+    register_fit(subparsers)
+
+
+def register_fit(subparsers: argparse._SubParsersAction) -> None:
+    """``tart fit exploration``: the exploration model fitted to each participant."""
+    from study.exploration.command import add_fit_parser
+
+    add_fit_parser(subparsers)
 
 
 def register_simulate(subparsers: argparse._SubParsersAction) -> None:

@@ -92,7 +92,8 @@ class Context:
     """What every section reads: the records, the comparison set and the options.
 
     ``records`` is ``None`` for a folder holding only the supervised experiment;
-    sections append to ``notes`` what they leave out and why.
+    sections append to ``notes`` what they leave out and why. ``data_dir`` is the folder
+    analysed (a section reading a derived file there, e.g. an exploration fit).
     """
 
     records: Records | None
@@ -103,6 +104,7 @@ class Context:
     tie: str = "fractional"
     js_exclude: tuple[str, ...] = ("yoto",)
     colours: dict[str, str] = field(default_factory=dict)
+    data_dir: str | None = None
 
     @property
     def order(self) -> tuple[str, ...]:

@@ -118,7 +118,7 @@ def build_report(
     groups = group_order(records.trials["group"], records.strategies)
     ctx = Context(records=records, comparison=comp, configuration=conf, classify=classify,
                   notes=notes, tie=tie, js_exclude=tuple(js_exclude),
-                  colours=group_colours(groups))
+                  colours=group_colours(groups), data_dir=str(data_dir))
     sections = _run(load_sections(), ctx)
     return Report(str(data_dir), sections, notes, _summary(records, comp, conf))
 

@@ -299,7 +299,8 @@ def plan_matched(protocol: RobotRunProtocol, data_dir: str | Path) -> RunPlan:
             budget, raised = matched_budget(int(r.n_touches))
             trials.append((layout, budget, raised))
         for repetition in range(protocol.seeds):
-            for strategy in protocol.strategies:
+            for named in protocol.strategies:
+                strategy = named.matched_to(participant)  # e.g. human: this participant's fit
                 touches = make_strategy(strategy).touches
                 label = run_label(strategy.label, participant=participant, seed=protocol.seed,
                                   repetition=repetition if repeated else None,

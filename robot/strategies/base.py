@@ -135,6 +135,16 @@ class Strategy(ABC):
         defaults: what tells two settings of one strategy apart (run labels, trajectories)."""
         return _label(self.name, _changed(self.params))
 
+    @classmethod
+    def matched_params(cls, params: dict[str, Any], participant: str) -> dict[str, Any]:
+        """The parameters this strategy runs with in a run matched to ``participant``.
+
+        ``params`` are those a protocol gave (not at their defaults); the default returns
+        them unchanged. A strategy that plays a participant (``human``) fills in the one
+        the run copies.
+        """
+        return params
+
     @property
     def chooses_reference(self) -> bool:
         """Whether :meth:`select` may return 0, a reference touch (``reference: choose``)."""
@@ -269,6 +279,12 @@ class StrategySpec(BaseModel):
         """The strategy part of a run label: the name, plus ``p`` and six hex digits of the
         parameters' SHA-256 when they differ from the defaults."""
         return _label(self.name, self.params)
+
+    def matched_to(self, participant: str) -> StrategySpec:
+        """This spec in a run matched to ``participant`` (:meth:`Strategy.matched_params`)."""
+        params = STRATEGIES[self.name].matched_params(dict(self.params), participant)
+        return self if params == self.params else StrategySpec.model_validate(
+            {"name": self.name, **params})
 
     # A spec at its defaults equals its name, so ``"yoto" in protocol.strategies`` and
     # ``sorted(protocol.strategies) == ["entropy", ...]`` read as they did when the
