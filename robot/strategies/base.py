@@ -281,10 +281,25 @@ class StrategySpec(BaseModel):
         return _label(self.name, self.params)
 
     def matched_to(self, participant: str) -> StrategySpec:
-        """This spec in a run matched to ``participant`` (:meth:`Strategy.matched_params`)."""
+        """This spec in a run matched to ``participant`` (:meth:`Strategy.matched_params`).
+
+        Raises
+        ------
+        TartError
+            When the strategy refuses the parameters for this participant (one line).
+        """
+        from pydantic import ValidationError
+
         params = STRATEGIES[self.name].matched_params(dict(self.params), participant)
-        return self if params == self.params else StrategySpec.model_validate(
-            {"name": self.name, **params})
+        if params == self.params:
+            return self
+        try:
+            return StrategySpec.model_validate({"name": self.name, **params})
+        except ValidationError as exc:
+            error = exc.errors()[0]
+            message = str(error.get("ctx", {}).get("error", error["msg"]))
+            raise TartError(f"strategy {self}, matched to participant {participant}: "
+                            f"{message}") from None
 
     # A spec at its defaults equals its name, so ``"yoto" in protocol.strategies`` and
     # ``sorted(protocol.strategies) == ["entropy", ...]`` read as they did when the

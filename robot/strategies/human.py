@@ -114,6 +114,9 @@ class Human(Strategy):
     def __init__(self, **params: Any) -> None:
         super().__init__(**params)
         settings: HumanParams = self.params  # type: ignore[assignment]
+        if not settings.fit:
+            raise TartError("strategy 'human': give the fit file: {name: human, fit: FILE, "
+                            "participant: LABEL} (tart fit exploration DATA writes it)")
         if not settings.participant:
             raise TartError("strategy 'human': name the participant ({name: human, fit: FILE, "
                             "participant: LABEL}) or run it --matched-to the participants")

@@ -47,7 +47,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from threadpoolctl import threadpool_limits
 
 from protocols import DesignError, TartError, write_table
 from protocols.exploration import (
@@ -208,13 +207,12 @@ def fit_visits(trials: pd.DataFrame, visits: pd.DataFrame,
     """
     parameters: list[dict] = []
     comparison: list[dict] = []
-    with threadpool_limits(1):  # BLAS threads make L-BFGS-B's small steps 50x slower
-        for agent, rows in visits.groupby("agent", sort=True):
-            own = trials[trials["agent"].astype(str) == str(agent)]
-            z = _difficulty(own, rows, similarity, similarity_source)
-            p, c = fit_participant(rows.reset_index(drop=True), z, intervals, compare)
-            parameters += p
-            comparison += c
+    for agent, rows in visits.groupby("agent", sort=True):
+        own = trials[trials["agent"].astype(str) == str(agent)]
+        z = _difficulty(own, rows, similarity, similarity_source)
+        p, c = fit_participant(rows.reset_index(drop=True), z, intervals, compare)
+        parameters += p
+        comparison += c
     return (pd.DataFrame(parameters, columns=EXPLORATION.column_names),
             pd.DataFrame(comparison, columns=EXPLORATION_MODELS.column_names))
 

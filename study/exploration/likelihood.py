@@ -157,11 +157,31 @@ def _identified(low: float, high: float, bounds: tuple[float, float]) -> bool:
     return not (low <= bounds[0] + 1e-3 * span and high >= bounds[1] - 1e-3 * span)
 
 
+_CONTROLLER: list = []
+
+
+def _one_blas_thread():
+    """A context in which BLAS runs one thread: L-BFGS-B's steps on 5 numbers are 50 times
+    slower when OpenBLAS wakes its threads for each (measured on a loaded 2-core machine)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0].limit(limits=1, user_api="blas")
+
+
 def _minimise(fun: Callable, starts: Sequence[Sequence[float]],
               bounds: Sequence[tuple[float, float]], jac: bool = True
               ) -> tuple[np.ndarray, float]:
     """L-BFGS-B from each start (``fun`` returns the value and gradient unless ``jac`` is
     False); the lowest minimum."""
+    with _one_blas_thread():
+        return _minimise_from(fun, starts, bounds, jac)
+
+
+def _minimise_from(fun: Callable, starts: Sequence[Sequence[float]],
+                   bounds: Sequence[tuple[float, float]], jac: bool
+                   ) -> tuple[np.ndarray, float]:
     best: tuple[np.ndarray, float] | None = None
     for x0 in starts:
         x0 = np.clip(np.asarray(x0, dtype=np.float64), [b[0] for b in bounds],
