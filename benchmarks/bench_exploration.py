@@ -3,7 +3,7 @@
 Run:  PYTHONPATH=. python benchmarks/bench_exploration.py recovery [--participants 240]
       PYTHONPATH=. python benchmarks/bench_exploration.py play [--families demo,woven,...]
           [--participants 10] [--trials 32] [--workers 2] [--trunks DIR]
-      PYTHONPATH=. python benchmarks/bench_exploration.py table
+      PYTHONPATH=. python benchmarks/bench_exploration.py table [--write]
 
 1. ``recovery`` (Wilson & Collins 2019, rule 6): ``--participants`` simulated participants
    at the paper's 32 trials (:mod:`study.exploration.recovery`), in two scenarios —
@@ -28,8 +28,9 @@ Run:  PYTHONPATH=. python benchmarks/bench_exploration.py recovery [--participan
    to. Every trial's dwell distribution and correctness go to
    ``benchmarks/results/human-policy-trials.tsv``. Resumable (``tart robot run`` skips
    finished trials); work under ``$TART_EXPLORATION_WORK`` or ``.tart-cache/exploration``.
-3. ``table``: the tables of ``docs/exploration.md`` from those results files
-   (``tests/test_exploration_docs.py`` keeps the page equal to them).
+3. ``table``: the tables of ``docs/exploration.md`` from those results files (``--write``
+   puts them between the page's markers; ``tests/test_exploration_docs.py`` keeps the page
+   equal to them).
 
 Participants are the units of every test (a participant's trials are not independent
 people): per participant, the accuracy and the mean Jensen–Shannon distance over their
@@ -384,14 +385,45 @@ def model_recovery_markdown(path: Path = MODEL_RECOVERY) -> str:
     return "\n".join(lines)
 
 
-def tables() -> str:
-    """Every table of docs/exploration.md, as the page prints them."""
-    parts = [recovery_markdown(scenario="drawn"), recovery_markdown(scenario="paper"),
-             model_recovery_markdown()]
+DOC = Path("docs/exploration.md")
+
+
+def tables() -> dict[str, str]:
+    """Every table of docs/exploration.md by its marker, as the page prints them."""
+    out = {"recovery-drawn": recovery_markdown(scenario="drawn"),
+           "recovery-paper": recovery_markdown(scenario="paper"),
+           "model-recovery": model_recovery_markdown()}
     if PLAY.exists():
         summary = per_participant(read_play())
-        parts += [accuracy_table(summary), js_table(summary)]
-    return "\n\n".join(parts)
+        out["accuracy"] = accuracy_table(summary)
+        out["js"] = js_table(summary)
+    return out
+
+
+def page_tables(text: str) -> dict[str, str]:
+    """The tables between ``<!-- exploration:NAME:start -->`` and ``...:end -->`` markers."""
+    import re
+
+    return {m.group(1): m.group(2).strip() for m in re.finditer(
+        r"<!-- exploration:([a-z-]+):start -->\n(.*?)<!-- exploration:\1:end -->", text,
+        flags=re.S)}
+
+
+def write_page(path: Path = DOC) -> None:
+    """Replace every marked table of the page by the one the results files give."""
+    import re
+
+    from protocols import atomic_write_text
+
+    text = path.read_text(encoding="utf-8")
+    for name, table in tables().items():
+        text, n = re.subn(rf"(<!-- exploration:{name}:start -->\n).*?"
+                          rf"(<!-- exploration:{name}:end -->)",
+                          lambda m, t=table: f"{m.group(1)}{t}\n{m.group(2)}", text,
+                          flags=re.S)
+        if n != 1:
+            raise SystemExit(f"{path}: no marker pair for table {name!r}")
+    atomic_write_text(path, text)
 
 
 def main() -> None:
@@ -405,6 +437,8 @@ def main() -> None:
     parser.add_argument("--families", default=",".join(FAMILIES))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--trunks", type=Path, default=None)
+    parser.add_argument("--write", action="store_true",
+                        help="table: write the tables into docs/exploration.md")
     args = parser.parse_args()
     if args.phase == "recovery":
         recovery(args.participants or 240, args.trials,
@@ -412,8 +446,11 @@ def main() -> None:
     elif args.phase == "play":
         play(args.families.split(","), args.participants or 10, args.trials,
              7 if args.seed is None else args.seed, args.workers, args.trunks)
+    elif args.write:
+        write_page()
+        print(f"wrote the tables of {DOC}")
     else:
-        print(tables())
+        print("\n\n".join(tables().values()))
 
 
 if __name__ == "__main__":

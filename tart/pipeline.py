@@ -11,6 +11,8 @@ is a wing's own public function; this module only strings them together::
     OUT/design/                 the study design (tart design) and the fabrics' similarity
     OUT/robot-demo.yaml         the robot protocol of the matched runs
     OUT/data/sub-sim*/          simulated participants' records
+    OUT/data/derivatives/exploration/
+                                their exploration model fitted (tart fit exploration)
     OUT/data/robot/<run>/       robot records, one run per strategy and participant
     OUT/report/                 the analysis (tart analyze)
 
@@ -113,6 +115,19 @@ def _write_similarity(path: Path, fabrics: list[str], matrix) -> None:
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 
+def _fit_exploration(data: Path, similarity, similarity_path: Path) -> Path:
+    """``tart fit exploration DATA --similarity ...``: each participant's exploration model,
+    where ``tart analyze DATA`` shows it ("How each participant explores")."""
+    from study.exploration.command import DEFAULT_OUT
+    from study.exploration.fit import fit_folder, write_fit
+
+    parameters, models = fit_folder(data, similarity)
+    path, _ = write_fit(data / DEFAULT_OUT, parameters, models,
+                        {"data": str(data), "touches": "prefer-video",
+                         "similarity": str(similarity_path)})
+    return path
+
+
 def run_demo(args: argparse.Namespace) -> int:
     from protocols import atomic_write_text
     from robot.execution.driver import run_protocol
@@ -148,6 +163,9 @@ def run_demo(args: argparse.Namespace) -> int:
                           provenance={"similarity": str(similarity_path)})
     print(f"[3/5] {n} simulated participant(s) (agent_kind = simulated, not people), "
           f"first {max(1, args.trials)} trials of their order: {out / 'data'}{_since(stage)}")
+    stage = time.perf_counter()
+    fit = _fit_exploration(out / "data", read_confusion(similarity_path), similarity_path)
+    print(f"      their way of exploring fitted (tart fit exploration): {fit}{_since(stage)}")
 
     protocol = out / "robot-demo.yaml"
     atomic_write_text(protocol, _PROTOCOL.format(seed=args.seed,

@@ -33,6 +33,9 @@ def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monk
     assert "SIMULATED" in html and "Simulated participants" in html
     assert (out / "report" / "tables" / "stats_mcnemar.csv").exists()
     assert (out / "report" / "tables" / "js_simulated_strategy.csv").exists()
+    # each participant's way of exploring, fitted and shown
+    assert next((out / "data" / "derivatives" / "exploration").glob("*_exploration.tsv"))
+    assert (out / "report" / "tables" / "exploration_parameters_simulated.csv").exists()
     assert "demo done" in capsys.readouterr().out
     # a rerun skips the finished robot trials
     assert main(args) == 0
