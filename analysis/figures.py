@@ -432,12 +432,13 @@ def power_figure(power: pd.DataFrame, alpha: float = 0.05, target: float = 0.8) 
 
 
 def exploration_figure(parameters: pd.DataFrame, models: pd.DataFrame | None = None) -> Figure:
-    """Each participant's fitted exploration (:func:`analysis.exploration.parameters_wide`).
+    """Each participant's fitted exploration (``parameters_wide`` of
+    :mod:`analysis.report.sections.exploration`).
 
     Left: the revisit probabilities ``r`` (reference) and ``s`` (the chosen comparison) with
     their 95 % intervals; middle: the positional preference ``w_1..w_4`` as a stacked bar;
-    right (with ``models``, :func:`analysis.exploration.models_wide`): each next-visit
-    model's held-out log-likelihood per touch.
+    right (with ``models``, that module's ``models_wide``): each next-visit model's held-out
+    log-likelihood per touch.
     """
     agents = list(parameters["agent"])
     n = len(agents)

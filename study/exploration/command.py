@@ -56,6 +56,7 @@ def add_fit_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_fit_exploration(args: argparse.Namespace) -> int:
+    """Run ``tart fit exploration`` (every check before the fit, the files after it)."""
     from study.exploration.fit import fit_folder, write_fit
 
     data = Path(args.data)

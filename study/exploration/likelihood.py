@@ -289,10 +289,6 @@ class RevisitLikelihood:
         """Later visits counted."""
         return int(self.counts.sum())
 
-    def restricted(self, counts: np.ndarray) -> RevisitLikelihood:
-        """The likelihood of other counts (e.g. all trials but one)."""
-        return RevisitLikelihood(counts)
-
     # --- value and gradient in q --------------------------------------------------
 
     def _of_q(self, q: np.ndarray) -> tuple[float, np.ndarray]:

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 from scipy.stats import t as student_t
 
-from analysis.exploration import model_tests, parameters_wide, read_exploration
+from analysis.report.sections.exploration import model_tests, parameters_wide, read_exploration
 from protocols import read_table
 from protocols.exploration import EXPLORATION
 from tart.cli import main
