@@ -241,6 +241,61 @@ def _trial_rows(family: str, fold: int, folder: Path) -> list[dict]:
     return rows
 
 
+def replay(families: list[str], seed: int) -> None:
+    """The floor: each participant's trials replayed by their *true* rule, their own answer
+    as the chosen comparison and their own touch count (group ``replay``, 1 s a touch).
+
+    The closest any robot that samples a participant's rule could come: two independent
+    draws of the same person's later visits. Read from the ``play`` work folder (the
+    simulated participants' records and their true parameters); rows of group ``replay``
+    are replaced in the results file.
+    """
+    from benchmarks._tsv import read_rows, write_rows
+    from protocols.exploration import draw_next_visit, opening
+    from study.design_files import read_designs
+    from study.exploration.sequences import read_participant_records, trial_visits
+    from study.fabric_selection import read_confusion
+    from study.simulate import SimulationModel, simulated_exploration
+    from tart.pipeline import SIMILARITY_NAME
+
+    rows = [r for r in read_rows(PLAY)
+            if not (r["group"] == "replay" and r["family"] in families)]
+    for family in families:
+        root = WORK / family
+        similarity = read_confusion(root / "design" / SIMILARITY_NAME)
+        design = read_designs([root / "design"])
+        records, touches = read_participant_records(root / "data")
+        visits = trial_visits(records, touches)
+        labels = sorted(design["participant"].astype(str).unique())
+        trials_per = int(records.groupby("agent").size().max())
+        half = trials_per // 2
+        for index, label in enumerate(labels):
+            agent = f"sim{label}"
+            own = visits[visits["agent"] == agent]
+            if own.empty:
+                continue
+            rows_design = design[design["participant"].astype(str) == label].sort_values(
+                "trial").head(trials_per)
+            truth = simulated_exploration(rows_design, index, seed,
+                                          SimulationModel(video_share=0.1), similarity)
+            rng = np.random.default_rng([seed, 0xF100, index])
+            w = [truth[f"preference_{i}"] for i in range(1, 5)]
+            for r in own.itertuples(index=False):
+                sequence = list(opening(bool(truth["right_to_left"])))
+                while len(sequence) < int(r.n_recorded):
+                    sequence.append(draw_next_visit(rng, truth["revisit_reference"],
+                                                    truth["revisit_chosen"], w,
+                                                    int(r.response), sequence[-1]))
+                counts = np.bincount(sequence, minlength=5) / len(sequence)
+                rows.append({"family": family, "fold": 1 if int(r.trial) <= half else 2,
+                             "group": "replay", "participant": agent, "trial": int(r.trial),
+                             "design_trial": int(r.design_trial),
+                             "n_touches": len(sequence), "correct": int(r.correct),
+                             **{d: _text(v) for d, v in zip(DWELL, counts, strict=True)}})
+    write_rows(PLAY, PLAY_FIELDS, rows)
+    print(f"wrote the replays of {', '.join(families)} into {PLAY}")
+
+
 # --------------------------------------------------------------------------- 3. tables
 
 def read_play(path: Path = PLAY) -> pd.DataFrame:
@@ -335,13 +390,14 @@ def accuracy_table(summary: pd.DataFrame) -> str:
 def js_table(summary: pd.DataFrame) -> str:
     """Markdown: JS to the robot's own participant, the human policy beside the strategies."""
     lines = ["| family | human policy → own | variance → own | random → own | yoto → own | "
-             "human policy → others | participant → others | human below variance / random "
-             "/ yoto (p W) | own below others (p W) |", "|" + " --- |" * 9]
+             "replay → own | human policy → others | participant → others | human below "
+             "variance / random / yoto (p W) | own below others (p W) |", "|" + " --- |" * 10]
     for family, fam in summary.groupby("family", sort=False):
         own = fam.set_index(["group", "participant"])["js_own"]
         others = fam.set_index(["group", "participant"])["js_others"]
         cells = [family]
         cells += [_mean_sd(own.loc[g]) for g in STRATEGIES]
+        cells.append(_mean_sd(own.loc["replay"]) if "replay" in own.index else "n/a")
         cells += [_mean_sd(others.loc["human"]), _mean_sd(others.loc["simulated"])]
         tests = [paired(own.loc["human"], own.loc[g]) for g in STRATEGIES[1:]]
         cells.append(" / ".join(f"{t['below']}/{t['n']} ({_p(t['wilcoxon_p'])})"
@@ -371,6 +427,33 @@ def recovery_markdown(path: Path = RECOVERY, scenario: str = "drawn") -> str:
     return "\n".join(lines)
 
 
+def tradeoff_markdown(path: Path = RECOVERY, scenario: str = "drawn",
+                      threshold: float = 0.3) -> str:
+    """Markdown: pairs of parameters whose estimation errors move together (trade-offs).
+
+    The correlation over participants of (estimate − truth) of two parameters; pairs with
+    ``|r| >= threshold`` are listed (the preference weights sum to 1, so their errors are
+    negatively correlated by construction and left out among themselves).
+    """
+    frame = pd.read_csv(path, sep="\t", na_values=["n/a"], keep_default_na=False)
+    frame = frame[frame["scenario"] == scenario]
+    errors = (frame.assign(error=frame["estimate"] - frame["truth"])
+              .pivot(index="agent", columns="parameter", values="error"))
+    names = [c for c in errors.columns if errors[c].notna().sum() > 2 and errors[c].std() > 0]
+    lines = ["| parameters | r(errors) | participants |", "| --- | --- | --- |"]
+    found = []
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            if a.startswith("preference") and b.startswith("preference"):
+                continue
+            pair = errors[[a, b]].dropna()
+            r = float(np.corrcoef(pair[a], pair[b])[0, 1])
+            if abs(r) >= threshold:
+                found.append((abs(r), f"| {a} – {b} | {r:+.2f} | {len(pair)} |"))
+    lines += [line for _, line in sorted(found, reverse=True)] or ["| none | | |"]
+    return "\n".join(lines)
+
+
 def model_recovery_markdown(path: Path = MODEL_RECOVERY) -> str:
     """Markdown: how often each next-visit model predicts simulated participants best."""
     frame = pd.read_csv(path, sep="\t", na_values=["n/a"], keep_default_na=False)
@@ -392,6 +475,7 @@ def tables() -> dict[str, str]:
     """Every table of docs/exploration.md by its marker, as the page prints them."""
     out = {"recovery-drawn": recovery_markdown(scenario="drawn"),
            "recovery-paper": recovery_markdown(scenario="paper"),
+           "recovery-tradeoffs": tradeoff_markdown(),
            "model-recovery": model_recovery_markdown()}
     if PLAY.exists():
         summary = per_participant(read_play())
@@ -428,7 +512,7 @@ def write_page(path: Path = DOC) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("phase", choices=["recovery", "play", "table"])
+    parser.add_argument("phase", choices=["recovery", "play", "replay", "table"])
     parser.add_argument("--participants", type=int, default=None,
                         help="recovery: 240; play: 10 per family")
     parser.add_argument("--trials", type=int, default=32)
@@ -446,6 +530,8 @@ def main() -> None:
     elif args.phase == "play":
         play(args.families.split(","), args.participants or 10, args.trials,
              7 if args.seed is None else args.seed, args.workers, args.trunks)
+    elif args.phase == "replay":
+        replay(args.families.split(","), 7 if args.seed is None else args.seed)
     elif args.write:
         write_page()
         print(f"wrote the tables of {DOC}")
