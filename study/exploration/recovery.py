@@ -148,7 +148,7 @@ def recovery_table(frame: pd.DataFrame) -> pd.DataFrame:
             continue
         error = cell["estimate"] - cell["truth"]
         coverage = float(cell["covered"].mean())
-        spread = cell["truth"].std() > 0 and cell["estimate"].std() > 0
+        spread = cell["truth"].std() > 1e-9 and cell["estimate"].std() > 1e-9  # else n/a
         rows.append({
             "parameter": parameter, "participants": len(cell),
             "truth_mean": float(cell["truth"].mean()), "bias": float(error.mean()),
