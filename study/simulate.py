@@ -92,6 +92,7 @@ from scipy.optimize import brentq
 from scipy.special import expit
 
 from protocols import TOUCHES, TRIALS, DesignError, TartError, human_path, write_table
+from protocols.dataset import ensure_dataset, read_participants, register_participant
 from protocols.exploration import draw_next_visit, opening
 from study.simulate_settings import SimulateSettings, SimulationModel
 
@@ -430,6 +431,8 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
                 raise
             raise DesignError(f"{similarity_source}: {exc}") from None
     out = Path(out)
+    ensure_dataset(out)
+    read_participants(out)  # one it could not update stops it before any record is written
     written = []
     for index, label in enumerate(labels[:n]):
         agent = f"{prefix}{label}"
@@ -451,4 +454,5 @@ def simulate_participants(design_dir: str | Path, n: int, seed: int, out: str | 
         write_table(human_path(out, agent, session, "events"), touches, TOUCHES, info)
         written.append(write_table(human_path(out, agent, session, "beh"), done, TRIALS,
                                    info, description))
+        register_participant(out, agent, "simulated")
     return written

@@ -19,6 +19,10 @@ Files, under ``<data>/sub-<p>/ses-<s>/beh/``:
   screening, every confirmation and correction, and the aborted attempts;
 - ``..._events.tsv`` + ``.json`` the live-coded touches of confirmed trials;
 - ``..._setupsheet.txt`` (blinded mode) the layouts for the second person.
+
+The data folder is a BIDS dataset (:func:`protocols.dataset.ensure_dataset`, made
+before the session's first event) whose ``participants.tsv`` gets the participant's
+row with the session's first records.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from protocols import (
     write_table,
 )
 from protocols.atomic import fsync_dir
+from protocols.dataset import ensure_dataset, read_participants, register_participant
 from protocols.paths import check_label
 from study.session.machine import SessionMachine
 
@@ -142,7 +147,11 @@ class SessionRunner:
         self.session = check_label(session, "session")
         self.paths = session_paths(root, participant, session)
         self._wall = wall
+        self._registered: object = None  # the screening last written to participants.tsv
         log_path = self.paths["log"]
+        # the dataset files, and a participants.tsv the session can update, before any event
+        ensure_dataset(self.root)
+        read_participants(self.root)
         if resume:
             self._open_resume(design, blind)
         else:
@@ -179,17 +188,29 @@ class SessionRunner:
         if not events or events[0].get("event") != "session_start":
             raise SessionError(f"{log_path}: line 1: the log does not begin with session_start")
         start = events[0]
-        if (start["participant"], start["session"]) != (self.participant, self.session):
-            raise SessionError(f"{log_path}: line 1: the log is of sub-{start['participant']} "
-                               f"ses-{start['session']}")
-        rows = [DesignRow(**r) for r in start["rows"]]
+        try:
+            who = (start["participant"], start["session"])
+            rows = [DesignRow(**r) for r in start["rows"]]
+            screening_required = bool(start["screening_required"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise SessionError(f"{log_path}: line 1: not a session_start this tool wrote "
+                               f"({type(exc).__name__}: {exc}); the log is left as it is"
+                               ) from None
+        if who != (self.participant, self.session):
+            raise SessionError(f"{log_path}: line 1: the log is of sub-{who[0]} ses-{who[1]}")
         if design is not None and load_design(design, self.participant) != rows:
             raise SessionError(f"{design}: participant {self.participant!r}'s trials differ from "
                                f"those the session began with ({log_path}, line 1)")
         self.blind = bool(start.get("blind")) or blind
         self.machine = SessionMachine(self.participant, self.session, rows,
-                                      screening_required=bool(start["screening_required"]))
-        self.machine.replay(events)
+                                      screening_required=screening_required)
+        for number, event in enumerate(events, start=1):  # the tool writes no blank lines
+            try:
+                self.machine.apply(event)
+            except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+                raise SessionError(f"{log_path}: line {number}: an event this tool cannot "
+                                   f"replay ({type(exc).__name__}: {exc}); the log is left as "
+                                   "it is") from None
         self.log = EventLog(log_path)
         removed = self._remove_temp_files()
         cur = self.machine.current
@@ -290,6 +311,9 @@ class SessionRunner:
                                                              t.onset))
         write_table(self.paths["touches"], touches, TOUCHES, provenance)
         write_table(self.paths["trials"], trials, TRIALS, provenance, description)
+        if self._registered != ("written", m.screening):
+            register_participant(self.root, self.participant, "human")
+            self._registered = ("written", m.screening)
 
     def _imported_touches(self) -> list[TouchRecord]:
         path = self.paths["touches"]
