@@ -11,6 +11,7 @@ import pytest
 
 from protocols import TartError, read_table, write_table
 from protocols.exploration import EXPLORATION, PARAMETERS, next_visit_probabilities
+from protocols.paths import robot_derivative, robot_path
 from robot.runs.plan import plan_matched, plan_protocol, random_layouts
 from robot.runs.run_protocol import RobotRunProtocol
 from robot.strategies import STRATEGIES, default_strategies, make_strategy, strategy_names
@@ -116,17 +117,15 @@ def test_a_matched_run_plays_each_participants_own_fit(tmp_path, fit_file):
     summary = execute(plan, TINY, GratingSensor(), tmp_path / "out")
     (label,) = [r for r in summary.runs if r.startswith("human")]
     assert label.endswith("m07s0")
-    folder = tmp_path / "out" / "robot" / label
-    trials = read_table(folder / f"run-{label}_task-fabric4afc_beh.tsv")
+    trials = read_table(robot_path(tmp_path / "out", label, "beh"))
     assert trials["n_touches"].tolist() == [7, 8] and set(trials["strategy"]) == {"human"}
-    touches = read_table(folder / f"run-{label}_task-fabric4afc_events.tsv")
+    touches = read_table(robot_path(tmp_path / "out", label, "events"))
     for _, trial in touches.groupby("trial"):
         objects = trial["object"].tolist()
         assert objects[:5] == [0, 1, 2, 3, 4]  # the robot's own initial phase
         assert all(a != b for a, b in itertools.pairwise(objects))
     # variance, with the same seeds, opened the same way: the runs are paired
-    variance = read_table(tmp_path / "out" / "robot" / "variancem07s0" /
-                          "run-variancem07s0_task-fabric4afc_events.tsv")
+    variance = read_table(robot_path(tmp_path / "out", "variancem07s0", "events"))
     assert variance.groupby("trial").head(5)["object"].tolist() == \
         touches.groupby("trial").head(5)["object"].tolist()
 
@@ -184,5 +183,5 @@ def test_a_sweep_runs_it_in_every_cell(tmp_path, fit_file):
     summary = run_sweep(sweep, tmp_path / "out", workers=1, progress=False)
     assert sum(s.trials_run for s in summary.summaries) == 4  # 2 cells x 2 strategies
     for cell in ("da", "noda"):
-        (path,) = (tmp_path / "out" / cell / "robot").glob("*human*/*_beh.tsv")
+        (path,) = robot_derivative(tmp_path / "out" / cell).glob("*human*/beh/*_beh.tsv")
         assert set(read_table(path)["strategy"]) == {"human"}
