@@ -41,6 +41,7 @@ __all__ = [
     "DESCRIPTION",
     "PARTICIPANTS_TSV",
     "ensure_dataset",
+    "ensure_derivative",
     "ensure_robot_derivative",
     "participant_screening",
     "read_participants",
@@ -233,6 +234,26 @@ def ensure_robot_derivative(root: str | Path) -> Path:
     }, what)
     _ensure_readme(folder, _robot_readme())
     _ensure_ignored(folder, ROBOT_IGNORED)
+    return folder
+
+
+def ensure_derivative(folder: str | Path, name: str, what: str, readme: str,
+                      ignored: tuple[tuple[str, tuple[str, ...]], ...] = ()) -> Path:
+    """Make ``folder`` (``DATA/derivatives/<name>/``) a BIDS derivative dataset of tart's.
+
+    Its description (``DatasetType: derivative``, tart in ``GeneratedBy`` for ``what``),
+    ``readme`` as its README unless it has one, and ``ignored`` in its ``.bidsignore`` (the
+    files BIDS has no name for, each group with why). Returns the folder.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    _ensure_description(folder, {
+        "Name": name, "BIDSVersion": BIDS_VERSION, "DatasetType": "derivative",
+        "GeneratedBy": [_tart_entry(what)],
+    }, what)
+    _ensure_readme(folder, readme)
+    if ignored:
+        _ensure_ignored(folder, ignored)
     return folder
 
 

@@ -49,6 +49,7 @@ import numpy as np
 import pandas as pd
 
 from protocols import DesignError, TartError, write_table
+from protocols.dataset import ensure_derivative
 from protocols.exploration import (
     EXPLORATION,
     EXPLORATION_MODELS,
@@ -63,6 +64,26 @@ from study.exploration.sequences import read_participant_records, trial_visits
 
 __all__ = ["fit_folder", "fit_participant", "fit_visits", "later_visit_counts",
            "write_fit"]
+
+_IGNORED = (("the exploration model's fits and their next-visit model comparison (tart fit "
+             "exploration): BIDS has no suffix for them",
+             ("*_exploration.tsv", "*_exploration.json", "*_explorationmodels.tsv",
+              "*_explorationmodels.json")),)
+
+_README = """# TART exploration fits
+
+Each participant's way of exploring (tart fit exploration): the exploration model of tart
+simulate participants fitted to the touches of the participants in `../../`, as a BIDS
+derivative dataset.
+
+- `*_exploration.tsv`: one row per participant and parameter: the maximum-likelihood
+  estimate, its 95 % profile-likelihood interval, whether the records identify it, and
+  the trials and events it was fitted from.
+- `*_explorationmodels.tsv`: one row per participant and next-visit model: the held-out
+  (leave-one-trial-out) log-likelihood per visit, and which model is best.
+- Each sidecar describes the columns and holds the fit's provenance. `.bidsignore` lists
+  these files, as BIDS has no suffix for them.
+"""
 
 
 def later_visit_counts(visits: tuple[int, ...], later: int, chosen: int) -> np.ndarray:
@@ -261,6 +282,10 @@ def write_fit(path: str | Path, parameters: pd.DataFrame, comparison: pd.DataFra
     description = {"Parameters": PARAMETERS, "Models": MODELS,
                    "Intervals": "95 % profile likelihood (chi-square 1 df), cut at the "
                                 "parameter's range"}
+    if path.parent.parent.name == "derivatives":  # DATA/derivatives/<name>/: a BIDS one
+        ensure_derivative(path.parent, "TART exploration fits",
+                          "the exploration model fitted to each participant (tart fit "
+                          "exploration)", _README, _IGNORED)
     other = write_table(models_path(path), comparison, EXPLORATION_MODELS, provenance,
                         description)
     return write_table(path, parameters, EXPLORATION, provenance, description), other

@@ -3,7 +3,9 @@
 A small demo (1 simulated participant, 2 trials: 6 matched robot trials, the model's
 fewest epochs and samples, no report) keeps this to a few seconds. The raw dataset
 (participants) and the robot runs' derivative dataset are each validated on their own:
-the validator skips ``derivatives/`` when it checks the raw one.
+the validator skips ``derivatives/`` when it checks the raw one. The exploration fits'
+derivative (``tart fit exploration``: group-level tables, no ``sub-*`` folder) is only
+checked for its description: the validator's quick check wants a subject folder.
 """
 
 from __future__ import annotations
@@ -66,6 +68,14 @@ def test_the_demo_folder_is_a_dataset_with_a_robot_derivative(data):
         assert all(side[c]["Description"] for c in header), table
         if table.name.endswith("_events.tsv"):
             assert header[:2] == ["onset", "duration"], table
+
+
+def test_the_exploration_fit_is_a_derivative_dataset_of_its_own(data):
+    fits = data / "derivatives" / "exploration"
+    description = json.loads((fits / "dataset_description.json").read_text())
+    assert description["DatasetType"] == "derivative"
+    assert [g["Name"] for g in description["GeneratedBy"]] == ["tart"]
+    assert "*_exploration.tsv" in (fits / ".bidsignore").read_text().splitlines()
 
 
 @pytest.mark.parametrize("dataset", ["raw", "robot derivative"])
