@@ -19,8 +19,10 @@ Run:  PYTHONPATH=. python benchmarks/bench_exploration.py recovery [--participan
    replay sets: 8 fabrics of the family, seed 2, 24 touches each) — a design for
    ``--participants`` participants, ``tart simulate participants`` for ``--trials`` trials
    each (video-coded touches in 10 % of trials, the similarity of the fabrics measured as
-   ``tart demo`` does), and the robot matched to every participant trial (its budget) with
-   ``human`` (the participant's own fit), Variance, Random and YOTO, the fast default model
+   ``tart demo`` does; once simulated, a family's work folder keeps its participants and
+   trials: the committed results have 32 on the demo, 16 on the LOFO families), and the
+   robot matched to every participant trial (its budget) with ``human`` (the participant's
+   own fit), Variance, Entropy, Random and YOTO, the fast default model
    (``tactile-v1``; ``--trunks DIR``: the LOFO trunk without the family,
    ``simclr-bg-without-<family>-300-s0.pt``). The fit the robot plays is **cross-fitted**:
    a participant's first half of trials is played with the fit of their second half and
@@ -52,7 +54,7 @@ RESULTS = Path("benchmarks/results")
 RECOVERY = RESULTS / "exploration-recovery.tsv"
 MODEL_RECOVERY = RESULTS / "exploration-model-recovery.tsv"
 PLAY = RESULTS / "human-policy-trials.tsv"
-STRATEGIES = ("human", "variance", "random", "yoto")
+STRATEGIES = ("human", "variance", "entropy", "random", "yoto")
 FAMILIES = ("demo", "woven", "knit", "pile", "nonwoven", "mesh")
 DWELL = [f"dwell_{i}" for i in range(5)]
 PLAY_FIELDS = ["family", "fold", "group", "participant", "trial", "design_trial", "n_touches",
@@ -186,14 +188,14 @@ def play(families: list[str], participants: int, trials: int, seed: int, workers
     from study.exploration.sequences import read_participant_records, trial_visits
 
     print(f"before: {_load()}", flush=True)
-    kept = [r for r in read_rows(PLAY) if r["family"] not in families]
+    kept = [r for r in read_rows(PLAY) if r["family"] not in families or r["group"] == "replay"]
     out_rows = list(kept)
     for family in families:
         started = time.perf_counter()
         root, sensor, model, similarity = _family_setup(family, participants, trials, seed,
                                                         trunks)
         records, touches = read_participant_records(root / "data")
-        half = trials // 2
+        half = int(records.groupby("agent")["trial"].max().max()) // 2  # as simulated
         folds = {1: records[records["trial"] <= half], 2: records[records["trial"] > half]}
         for fold, own in folds.items():
             other = folds[3 - fold]
@@ -299,10 +301,34 @@ def replay(families: list[str], seed: int) -> None:
 # --------------------------------------------------------------------------- 3. tables
 
 def read_play(path: Path = PLAY) -> pd.DataFrame:
-    """The ``play`` results, typed."""
+    """The ``play`` results, typed, the families in :data:`FAMILIES` order."""
     frame = pd.read_csv(path, sep="\t", na_values=["n/a"], keep_default_na=False,
                         dtype={"participant": str})
-    return frame
+    rank = {f: i for i, f in enumerate(FAMILIES)}
+    order = frame["family"].map(lambda f: rank.get(f, len(rank)))
+    return frame.iloc[np.argsort(order.to_numpy(), kind="stable")].reset_index(drop=True)
+
+
+def js_by_answer(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per family, group and the participant's answer (right or wrong): the mean JS of a
+    trial to its own participant's trial of the same design trial, over trials.
+
+    Where the participant answered wrong, "the comparison finally chosen" (their answer)
+    and the robot's prediction (mostly right) differ, so the human policy's revisits go
+    where the participant's did not; this splits the distance by it.
+    """
+    from analysis.dwell import jensenshannon
+
+    people = frame[frame["group"] == "simulated"]
+    robots = frame[frame["group"] != "simulated"].merge(
+        people[["family", "participant", "design_trial", "correct", *DWELL]],
+        on=["family", "participant", "design_trial"], suffixes=("", "_own"))
+    robots = robots.dropna(subset=[*DWELL, *(f"{d}_own" for d in DWELL)])
+    robots["js"] = jensenshannon(robots[DWELL].to_numpy(float),
+                                 robots[[f"{d}_own" for d in DWELL]].to_numpy(float))
+    robots["answer"] = np.where(robots["correct_own"] == 1, "right", "wrong")
+    return (robots.groupby(["family", "answer", "group"], sort=False)["js"]
+            .agg(["mean", "size"]).reset_index())
 
 
 def per_participant(frame: pd.DataFrame) -> pd.DataFrame:
@@ -368,18 +394,27 @@ def _p(value: float) -> str:
         else f"{value:.3f}"
 
 
+def _title(group: str) -> str:
+    return "human policy" if group == "human" else group
+
+
 def accuracy_table(summary: pd.DataFrame) -> str:
     """Markdown: each family's accuracy of the human policy beside the strategies, paired."""
-    lines = ["| family | participants | simulated participants | human policy | variance | "
-             "random | yoto | human − variance (p W / t) | human − random (p W / t) | "
-             "human − yoto (p W / t) |", "|" + " --- |" * 10]
+    others = STRATEGIES[1:]
+    lines = ["| family | participants | simulated participants | "
+             + " | ".join(_title(g) for g in STRATEGIES) + " | "
+             + " | ".join(f"human − {g} (p W / t)" for g in others) + " |",
+             "|" + " --- |" * (3 + len(STRATEGIES) + len(others))]
     for family, fam in summary.groupby("family", sort=False):
         by = fam.set_index(["group", "participant"])["accuracy"]
+        groups = set(fam["group"])
         cells = [family, str(fam["participant"].nunique())]
         for group in ("simulated", *STRATEGIES):
-            cells.append(_mean_sd(by.loc[group], percent=True) if group in by.index
-                         else "n/a")
-        for other in STRATEGIES[1:]:
+            cells.append(_mean_sd(by.loc[group], percent=True) if group in groups else "n/a")
+        for other in others:
+            if other not in groups:
+                cells.append("n/a")
+                continue
             t = paired(by.loc["human"], by.loc[other])
             cells.append(f"{100 * t['difference']:+.1f} pts ({_p(t['wilcoxon_p'])} / "
                          f"{_p(t['t_p'])})")
@@ -389,23 +424,50 @@ def accuracy_table(summary: pd.DataFrame) -> str:
 
 def js_table(summary: pd.DataFrame) -> str:
     """Markdown: JS to the robot's own participant, the human policy beside the strategies."""
-    lines = ["| family | human policy → own | variance → own | random → own | yoto → own | "
-             "replay → own | human policy → others | participant → others | human below "
-             "variance / random / yoto (p W) | own below others (p W) |", "|" + " --- |" * 10]
+    others = STRATEGIES[1:]
+    lines = ["| family | " + " | ".join(f"{_title(g)} → own" for g in STRATEGIES)
+             + " | replay → own | human policy → others | participant → others | "
+             + " | ".join(f"human below {g} (p W)" for g in others)
+             + " | own below others (p W) |",
+             "|" + " --- |" * (5 + len(STRATEGIES) + len(others))]
     for family, fam in summary.groupby("family", sort=False):
         own = fam.set_index(["group", "participant"])["js_own"]
-        others = fam.set_index(["group", "participant"])["js_others"]
+        away = fam.set_index(["group", "participant"])["js_others"]
+        groups = set(fam["group"])
         cells = [family]
-        cells += [_mean_sd(own.loc[g]) for g in STRATEGIES]
-        cells.append(_mean_sd(own.loc["replay"]) if "replay" in own.index else "n/a")
-        cells += [_mean_sd(others.loc["human"]), _mean_sd(others.loc["simulated"])]
-        tests = [paired(own.loc["human"], own.loc[g]) for g in STRATEGIES[1:]]
-        cells.append(" / ".join(f"{t['below']}/{t['n']} ({_p(t['wilcoxon_p'])})"
-                                for t in tests))
-        t = paired(own.loc["human"], others.loc["human"])
+        cells += [_mean_sd(own.loc[g]) if g in groups else "n/a" for g in STRATEGIES]
+        cells.append(_mean_sd(own.loc["replay"]) if "replay" in groups else "n/a")
+        cells += [_mean_sd(away.loc["human"]), _mean_sd(away.loc["simulated"])]
+        for g in others:
+            if g not in groups:
+                cells.append("n/a")
+                continue
+            t = paired(own.loc["human"], own.loc[g])
+            cells.append(f"{t['below']}/{t['n']} ({_p(t['wilcoxon_p'])})")
+        t = paired(own.loc["human"], away.loc["human"])
         cells.append(f"{t['below']}/{t['n']} ({_p(t['wilcoxon_p'])})")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def js_by_answer_table(frame: pd.DataFrame) -> str:
+    """Markdown: JS to the own participant's trial, split by the participant's answer."""
+    split = js_by_answer(frame)
+    groups = [g for g in (*STRATEGIES, "replay") if g in set(split["group"])]
+    lines = ["| family | participant's answer | trials | "
+             + " | ".join(f"{_title(g)} → own" for g in groups) + " |",
+             "|" + " --- |" * (3 + len(groups))]
+    for family, cells_of in split.groupby("family", sort=False):
+        for answer, cell in cells_of.groupby("answer"):  # right, then wrong
+            lines.append(_answer_row(family, answer, cell.set_index("group"), groups))
+    return "\n".join(lines)
+
+
+def _answer_row(family: str, answer: str, by: pd.DataFrame, groups: list[str]) -> str:
+    n = int(by.loc["human", "size"]) if "human" in by.index else int(by["size"].max())
+    cells = [family, answer, str(n)]
+    cells += [f"{by.loc[g, 'mean']:.3f}" if g in by.index else "n/a" for g in groups]
+    return "| " + " | ".join(cells) + " |"
 
 
 def recovery_markdown(path: Path = RECOVERY, scenario: str = "drawn") -> str:
@@ -481,6 +543,7 @@ def tables() -> dict[str, str]:
         summary = per_participant(read_play())
         out["accuracy"] = accuracy_table(summary)
         out["js"] = js_table(summary)
+        out["js-by-answer"] = js_by_answer_table(read_play())
     return out
 
 

@@ -39,3 +39,20 @@ def test_the_recovery_covers_every_parameter_in_at_least_90_percent(monkeypatch)
         table = recovery_table(cell.assign(covered=cell["covered"].astype(bool)))
         assert (table["participants"] >= 200).all(), scenario
         assert (table["coverage"] >= 0.9).all(), (scenario, table.to_dict("records"))
+
+
+def test_in_the_demo_the_human_policy_explores_closer_to_its_participant(monkeypatch):
+    """The issue's bar, on the committed demo results: the human-policy robot's JS to its own
+    participant below every exploring strategy's (YOTO explores not at all, and the paper
+    leaves it out of the JS comparison), paired over participants, Wilcoxon p < 0.05."""
+    monkeypatch.chdir(ROOT)
+    from scipy.stats import wilcoxon
+
+    frame = bench_exploration.read_play()
+    summary = bench_exploration.per_participant(frame[frame["family"] == "demo"])
+    own = summary.pivot(index="participant", columns="group", values="js_own")
+    assert len(own) >= 10
+    for strategy in ("variance", "entropy", "random"):
+        difference = own["human"] - own[strategy]
+        assert difference.mean() < 0, strategy
+        assert wilcoxon(difference, method="exact").pvalue < 0.05, strategy
