@@ -51,8 +51,10 @@ without numbers, ordered by clustering, beside the distribution of its distances
 table shows each agent's summary; its CSV keeps every cell."""
 
 _TITLES = {HUMANS: "Humans", SIMULATED: "Simulated participants", "variance": "Variance",
-           "entropy": "Entropy", "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo"}
-"""How the paper prints the names it uses; any other group is shown as written."""
+           "entropy": "Entropy", "random": "Random", "yoto": "YOTO", "toptwo": "TopTwo",
+           "human": "Human policy"}
+"""How the paper prints the names it uses; any other group is shown as written (``human``,
+the robot playing a participant's fitted exploration, is titled apart from the Humans)."""
 
 
 PARTICIPANT_COLOURS = {HUMANS: "#555555", SIMULATED: "#a0a0a0"}

@@ -128,8 +128,11 @@ def test_the_special_table_compiles_and_reads_back_as_written(encoding, tmp_path
 @pytest.mark.slow
 def test_every_table_of_a_full_report_compiles(full_records, tmp_path, record_property):
     report = build_report(full_records)
-    # every section but Sites, shown for several data folders only (compiled in test_sites.py)
-    assert {s.title for s in report.sections} == {s.title for s in load_sections()} - {"Sites"}
+    # every section but Sites, shown for several data folders only (compiled in test_sites.py),
+    # and the participants' exploration, shown where `tart fit exploration` wrote its fit
+    # (compiled in tests/analysis/test_exploration_section.py)
+    assert {s.title for s in report.sections} == {s.title for s in load_sections()} - {
+        "Sites", "How each participant explores"}
     write_report(report, tmp_path / "report", figures=False)
     tables = sorted((tmp_path / "report" / "tables").glob("*.tex"))
     expected = {"table2_accuracy", "table1_configurations", "accuracy_participants",
