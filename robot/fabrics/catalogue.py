@@ -11,12 +11,13 @@ fabric's height map at the GelSight Mini's scale (:data:`MM_PER_PX` ≈ 0.0634
 mm per pixel at 320×240), which the synthetic sensor presses into the
 simulated gel (:mod:`robot.sensors.synthetic`).
 
-Two catalogues ship with the package (:data:`PACKAGED_CATALOGUES`): ``wovens``,
+Three catalogues ship with the package (:data:`PACKAGED_CATALOGUES`): ``wovens``,
 the default (``robot/fabrics/fabrics.yaml``, 25 denim- and cotton-like fabrics
-F01–F25), and ``families`` (``robot/fabrics/fabric-families.yaml``: knits,
-piles, felts and leno meshes). A fabric may name another with ``like:`` and
-override only some parameters, which is how the subtly different pairs are
-written. Loading validates every field and names the file, line and field of
+F01–F25), ``families`` (``robot/fabrics/fabric-families.yaml``: knits,
+piles, felts and leno meshes) and ``ablation-hard`` (the hard set of the paper's
+ablation, 8 random fabrics chosen by a rule: docs/reproduction.md). A fabric may name
+another with ``like:`` and override only some parameters, which is how the subtly
+different pairs are written. Loading validates every field and names the file, line and field of
 each fault.
 
 The woven model's names (:class:`FabricParams`, :data:`WEAVES`,
@@ -146,9 +147,11 @@ class Catalogue(Mapping[str, "AnyFabric"]):
         return f"Catalogue({self.name!r}, {len(self)} fabrics)"
 
 
-PACKAGED_CATALOGUES = {"wovens": "fabrics.yaml", "families": "fabric-families.yaml"}
-"""Catalogues shipped with the package, by name: ``wovens`` (the default, F01–F25)
-and ``families`` (knits, piles, felts and leno meshes)."""
+PACKAGED_CATALOGUES = {"wovens": "fabrics.yaml", "families": "fabric-families.yaml",
+                       "ablation-hard": "fabrics-ablation-hard.yaml"}
+"""Catalogues shipped with the package, by name: ``wovens`` (the default, F01–F25),
+``families`` (knits, piles, felts and leno meshes) and ``ablation-hard`` (H01–H08, the
+hard set of the paper's ablation, chosen by ``benchmarks/select_hard_fabrics.py``)."""
 
 
 def default_catalogue_path() -> Path:

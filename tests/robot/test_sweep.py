@@ -69,6 +69,24 @@ def test_shipped_acp_sweep_is_a_replay_of_the_ablation():
         "robot-sweep-ablation").cells]
 
 
+def test_shipped_hard_sweep_is_the_ablation_on_the_hard_set_with_its_learner_pinned():
+    from robot.fabrics.catalogue import catalogue_path
+
+    sweep = load_sweep("robot-sweep-ablation-hard")
+    assert [(c.name, c.label) for c in sweep.cells] == [
+        (c.name, c.label) for c in load_sweep("robot-sweep-ablation").cells]
+    for cell in sweep.cells:
+        p = cell.protocol
+        assert p.sensor.kind == "synthetic" and p.sensor.catalogue == "ablation-hard"
+        assert p.layouts.random.trials == 100 and p.seeds == 1 and p.budgets == [25]
+        assert p.layouts.random.fabrics == [f"H{i:02d}" for i in range(1, 9)]
+        # the learner does not follow a new default: the paper's MC-dropout head on the
+        # frozen tactile-v1 trunk
+        assert (p.model.name, p.model.weights, p.model.train_layers) == (
+            "inception-s", "tactile-v1", "head")
+    assert catalogue_path("ablation-hard").is_file()
+
+
 def test_grid_and_cells_cross_and_name_the_cells(folder):
     path = write_sweep(folder, TWO_CELLS + "grid:\n  seed: [0, 5]\n  model.dropout: [0.15]\n")
     sweep = load_sweep(path)
