@@ -78,6 +78,10 @@ def classify_curves(record: pd.DataFrame) -> pd.DataFrame:
 def final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
     """Per model: runs, the last step, and training / validation accuracy there (mean, SD).
 
+    Each run counts at its own last step: runs trained to their plateau
+    (``tart robot classify --until-plateau``) stop at different steps, and ``step`` is
+    then the longest run's.
+
     Parameters
     ----------
     record : pandas.DataFrame
@@ -89,12 +93,12 @@ def final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
         One row per model (sorted by name): ``model``, ``runs``, ``step``,
         ``train_mean``, ``train_sd``, ``val_mean``, ``val_sd``.
     """
-    last = record[record["step"] == record.groupby("model")["step"].transform("max")]
+    last = record[record["step"] == record.groupby(["model", "run"])["step"].transform("max")]
     wide = last.pivot_table(index=["model", "run"], columns="split", values="accuracy")
     rows = []
     for model, part in wide.groupby(level="model", sort=False):
         rows.append({"model": model, "runs": len(part),
-                     "step": int(last.loc[last["model"] == model, "step"].iloc[0]),
+                     "step": int(last.loc[last["model"] == model, "step"].max()),
                      "train_mean": part["train"].mean(), "train_sd": part["train"].std(),
                      "val_mean": part["val"].mean(), "val_sd": part["val"].std()})
     return pd.DataFrame(rows)

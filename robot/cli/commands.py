@@ -513,7 +513,8 @@ _CLASSIFY_OPTIONS = {
     "settings.runs": "--runs", "settings.train_per_fabric": "--train",
     "settings.val_per_fabric": "--val", "settings.steps": "--steps",
     "settings.eval_every": "--eval-every", "settings.input_size": "--input-size",
-    "settings.seed": "--seed", "settings.device": "--device"}
+    "settings.seed": "--seed", "settings.device": "--device",
+    "settings.patience": "--until-plateau"}
 
 
 def register_classify(robot_sub: argparse._SubParsersAction) -> None:
@@ -553,7 +554,12 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
                      help="training touches per fabric (default: %(default)s)")
     cls.add_argument("--val", default=d.val_per_fabric, metavar="N",
                      help="validation touches per fabric (default: %(default)s)")
-    cls.add_argument("--steps", default=d.steps, help="training steps (default: %(default)s)")
+    cls.add_argument("--steps", default=d.steps, help="training steps (default: %(default)s); "
+                     "with --until-plateau, the most a run may train")
+    cls.add_argument("--until-plateau", metavar="N", default=None,
+                     help="train each run until its validation accuracy has not risen above "
+                          "its best for N evaluations in a row (the paper trains to "
+                          "convergence); a run cut short is resumed from its last evaluation")
     cls.add_argument("--eval-every", default=d.eval_every, metavar="N",
                      help="steps between two evaluations (default: %(default)s)")
     cls.add_argument("--input-size", metavar="RxC",
@@ -574,6 +580,8 @@ def register_classify(robot_sub: argparse._SubParsersAction) -> None:
 def _classify_key(args: argparse.Namespace, settings, fabrics: list[str]) -> dict:
     """What makes two classify calls' runs comparable (the runs and models may differ)."""
     key = {k: v for k, v in settings.model_dump().items() if k != "runs"}
+    if key.get("patience") is None:  # records made before the plateau rule keep their key
+        key.pop("patience", None)
     key["input_size"] = list(key["input_size"])
     return {"settings": key, "fabrics": list(fabrics),
             "touches": str(Path(args.replay).resolve()) if args.replay
@@ -616,13 +624,14 @@ def _differences(earlier: dict, now: dict) -> list[str]:
 
 
 def _final_accuracy(record: pd.DataFrame) -> pd.DataFrame:
-    """Per model, at its last step: runs and train / validation accuracy (mean, SD over runs).
+    """Per model, each run at its last step (a run trained to its plateau stops at its
+    own): runs and train / validation accuracy (mean, SD over runs).
 
     The command's own summary line; ``tart analyze`` reports the record in full.
     """
     import pandas as pd
 
-    last = record[record["step"] == record.groupby("model")["step"].transform("max")]
+    last = record[record["step"] == record.groupby(["model", "run"])["step"].transform("max")]
     wide = last.pivot_table(index=["model", "run"], columns="split", values="accuracy")
     by_model = wide.groupby(level="model", sort=False)
     return pd.DataFrame({"runs": by_model.size(), "train_mean": by_model["train"].mean(),
@@ -642,7 +651,8 @@ def run_classify(args: argparse.Namespace) -> int:
         "settings": {"runs": args.runs, "train_per_fabric": args.train,
                      "val_per_fabric": args.val, "steps": args.steps,
                      "eval_every": args.eval_every, "seed": args.seed,
-                     "device": args.device}}, _CLASSIFY_OPTIONS)
+                     "device": args.device, "patience": args.until_plateau}},
+        _CLASSIFY_OPTIONS)
     return classify_command(options, args)
 
 
@@ -716,13 +726,20 @@ def classify_command(options: Any, args: argparse.Namespace) -> int:
         atomic_write_text(target, record.to_csv(sep="\t", index=False, lineterminator="\n"))
         bar.update(1)
 
+    def progress(step: int, accuracy: float) -> None:
+        bar.set_postfix_str(f"step {step}, validation {100 * accuracy:.1f}%")
+
     run_classification(sensor, fabrics, models, settings, imagenet_weights=weights,
-                       trunk=options.trunk, skip=done, on_run=write)
+                       trunk=options.trunk, skip=done, on_run=write,
+                       checkpoints=target.parent / "checkpoints", on_eval=progress)
     bar.close()
     record = record[record["model"].isin(models) & (record["run"] < settings.runs)]
     final = _final_accuracy(record)
+    length = (f"{settings.steps} steps" if settings.patience is None else
+              f"until the validation accuracy plateaus ({settings.patience} evaluations "
+              f"without a gain; at most {settings.steps} steps)")
     print(f"classify: {len(fabrics)} fabrics, {settings.train_per_fabric} training and "
-          f"{settings.val_per_fabric} validation touches each, {settings.steps} steps, "
+          f"{settings.val_per_fabric} validation touches each, {length}, "
           f"input {rows}x{cols} -> {target}")
     for row in final.itertuples(index=False):
         print(f"  {row.model:18s} validation {100 * row.val_mean:5.1f}% ± {100 * row.val_sd:4.1f} "

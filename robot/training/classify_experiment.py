@@ -23,11 +23,21 @@ learner's ``all`` mode does; see :meth:`robot.model.learner.Learner.predict`).
 
 :func:`run_classification` returns the tidy record ``model, run, step, split,
 accuracy`` that ``tart robot classify`` writes and ``tart analyze`` draws.
+
+Trained to convergence (``settings.patience``), a run stops where
+:func:`plateau_reached` says its validation accuracy has plateaued. Such a run can take
+hours on a CPU, so with a ``checkpoint`` file it saves its whole state (weights, the
+optimiser's moments, both random generators, the rows so far) at an evaluation every
+few minutes, and a later call resumes from there: the run's record is the one an
+uninterrupted run gives.
 """
 
 from __future__ import annotations
 
+import io
+import time
 from collections.abc import Callable, Collection, Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -35,16 +45,22 @@ import torch
 import torch.nn.functional as F  # noqa: N812 - the usual name
 from torch import Tensor, nn
 
+from protocols.atomic import atomic_write_bytes
 from protocols.records import CLASSIFY_COLUMNS as COLUMNS
 from robot.model.learner import rotated_crops
 from robot.model.registry import ModelError, model_names, model_spec
 from robot.sensors.interface import PoseLimits, Sensor, sample_pose
+from robot.training.plateau import plateau_reached
 from robot.training.pretrain import images_to_tensor
 from robot.training.settings import ClassifySettings
 from robot.training.touchset import TouchSet, pooled
 
-__all__ = ["ClassifySettings", "classification_touches", "run_classification",
-           "train_classifier"]
+__all__ = ["ClassifySettings", "classification_touches", "plateau_reached",
+           "run_classification", "train_classifier"]
+
+CHECKPOINT_EVERY_S = 300.0
+"""Least wall time between two checkpoints of a run (each is its weights and the
+optimiser's moments: ~0.3 GB for Inception-v3)."""
 
 
 def classification_touches(sensor: Sensor, fabrics: Sequence[str], n_train: int, n_val: int,
@@ -108,11 +124,38 @@ def _recalibrate(net: nn.Module, x: Tensor, chunk: int = 128) -> None:
     net.eval()
 
 
+def _checkpoint_key(name: str, run: int, settings: ClassifySettings) -> dict:
+    return {"model": name, "run": int(run),
+            "settings": {k: (list(v) if isinstance(v, tuple) else v)
+                         for k, v in settings.model_dump().items() if k != "runs"}}
+
+
+def _read_checkpoint(path: Path | None, key: dict) -> dict | None:
+    """A run's saved state if ``path`` holds one of this run and settings, else ``None``
+    (a damaged or foreign file is ignored: the run starts again)."""
+    if path is None or not path.is_file():
+        return None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # a file cut short by a crash: start the run again
+        return None
+    return state if isinstance(state, dict) and state.get("key") == key else None
+
+
 def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: ClassifySettings,
                      run: int, *, imagenet_weights: str | None = None,
-                     trunk: str | None = None) -> pd.DataFrame:
+                     trunk: str | None = None, checkpoint: Path | None = None,
+                     checkpoint_every_s: float = CHECKPOINT_EVERY_S,
+                     on_eval: Callable[[int, float], None] | None = None) -> pd.DataFrame:
     """One run of one model: ``model, run, step, split, accuracy`` every ``eval_every``
-    steps (and at step 0, before training)."""
+    steps (and at step 0, before training), until ``settings.steps`` or, with
+    ``settings.patience``, the plateau (:func:`plateau_reached`).
+
+    ``checkpoint``: a file where the run's state is saved at an evaluation at most every
+    ``checkpoint_every_s`` seconds, and from which it resumes if the file holds this
+    run (same model, run and settings); it is deleted when the run ends. ``on_eval``
+    gets each evaluation's step and validation accuracy (for a progress display).
+    """
     labels, names = train.labels()
     index = {n: i for i, n in enumerate(names)}
     val_y = torch.as_tensor([index[f] for f in val.fabrics])
@@ -138,16 +181,47 @@ def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: Classi
     y_train = torch.as_tensor(labels, device=device)
     val_y = val_y.to(device)
     optimizer = torch.optim.Adam(net.parameters(), lr=settings.lr)
-    rows = []
+    rows: list[dict] = []
+    val_curve: list[float] = []
+    key = _checkpoint_key(name, run, settings)
 
     def evaluate(step: int) -> None:
         _recalibrate(net, eval_train)
         for split, x, y in (("train", eval_train, y_train), ("val", eval_val, val_y)):
             rows.append({"model": name, "run": run, "step": step, "split": split,
                          "accuracy": _accuracy(net, x, y)})
+        val_curve.append(rows[-1]["accuracy"])
+        if on_eval is not None:
+            on_eval(step, rows[-1]["accuracy"])
 
-    evaluate(0)
-    for step in range(1, settings.steps + 1):
+    def stopped() -> bool:
+        return settings.patience is not None and plateau_reached(
+            val_curve, settings.patience) is not None
+
+    def save(step: int) -> None:
+        state = {"key": key, "step": step, "rows": rows, "net": net.state_dict(),
+                 "optimizer": optimizer.state_dict(), "numpy": rng.bit_generator.state,
+                 "torch": torch.get_rng_state()}
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        atomic_write_bytes(checkpoint, buffer.getvalue())
+
+    saved = _read_checkpoint(checkpoint, key)
+    if saved is not None:
+        net.load_state_dict(saved["net"])
+        optimizer.load_state_dict(saved["optimizer"])
+        rng.bit_generator.state = saved["numpy"]
+        torch.set_rng_state(saved["torch"])
+        rows.extend(saved["rows"])
+        val_curve.extend(r["accuracy"] for r in rows if r["split"] == "val")
+        start = int(saved["step"]) + 1
+    else:
+        evaluate(0)
+        start = 1
+    last_save = time.monotonic()
+    for step in range(start, settings.steps + 1):
+        if stopped():
+            break
         pick = rng.integers(len(x_train), size=settings.batch_size)
         batch = torch.cat([rotated_crops(x_train[i], rng.uniform(0.0, 360.0, 1),
                                          settings.input_size) for i in pick]).to(device)
@@ -158,6 +232,12 @@ def train_classifier(name: str, train: TouchSet, val: TouchSet, settings: Classi
         optimizer.step()
         if step % settings.eval_every == 0 or step == settings.steps:
             evaluate(step)
+            if (checkpoint is not None and step < settings.steps and not stopped()
+                    and time.monotonic() - last_save >= checkpoint_every_s):
+                save(step)
+                last_save = time.monotonic()
+    if checkpoint is not None:
+        checkpoint.unlink(missing_ok=True)
     return pd.DataFrame(rows)
 
 
@@ -165,7 +245,9 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
                        settings: ClassifySettings | None = None, *,
                        imagenet_weights: str | None = None, trunk: str | None = None,
                        skip: Collection[tuple[str, int]] = (),
-                       on_run: Callable[[pd.DataFrame], None] | None = None) -> pd.DataFrame:
+                       on_run: Callable[[pd.DataFrame], None] | None = None,
+                       checkpoints: Path | None = None,
+                       on_eval: Callable[[int, float], None] | None = None) -> pd.DataFrame:
     """Every model's ``runs`` runs on the same touches: the tidy record.
 
     Training and validation touches are drawn once (from ``settings.seed``) and shared
@@ -174,7 +256,9 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
     the rotations. A run depends only on the settings, the model and its index, so
     the ``(model, run)`` pairs in ``skip`` (done earlier) are left out and the others
     are the same as in one uninterrupted call. ``on_run`` receives each run's rows as
-    soon as it ends (``tart robot classify`` writes them then).
+    soon as it ends (``tart robot classify`` writes them then). ``checkpoints``: a
+    folder for each unfinished run's saved state (``<model>-run<N>.pt``; see
+    :func:`train_classifier`), so a run cut short resumes where it was saved.
     """
     settings = settings or ClassifySettings()
     if len(set(fabrics)) < 2:
@@ -194,8 +278,10 @@ def run_classification(sensor: Sensor, fabrics: Sequence[str], models: Sequence[
                                         settings.val_per_fabric, settings.seed)
     parts = []
     for name, run in todo:
-        part = train_classifier(name, train, val, settings, run,
-                                imagenet_weights=imagenet_weights, trunk=trunk)
+        part = train_classifier(
+            name, train, val, settings, run, imagenet_weights=imagenet_weights, trunk=trunk,
+            checkpoint=None if checkpoints is None else checkpoints / f"{name}-run{run}.pt",
+            on_eval=on_eval)
         parts.append(part)
         if on_run is not None:
             on_run(part)

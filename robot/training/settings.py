@@ -251,11 +251,19 @@ class ClassifySettings(_Model):
     :data:`robot.model.registry.DEFAULT_INPUT_SIZE`); the paper's 240 × 320 on a GPU
     (``device="cuda"``). Every count is at least 1, ``batch_size`` at least 2 (batch
     norm), ``lr`` positive, ``seed`` at least 0.
+
+    ``patience``: train each run until its validation accuracy has plateaued, the
+    paper's "trained until the validation accuracy converges": a run stops at the first
+    evaluation that ends ``patience`` evaluations in a row none of which rose above the
+    best accuracy before them (step 0 included), or at ``steps``, whichever comes first
+    (:func:`robot.training.plateau.plateau_reached` says which). ``None``
+    (default): every run trains ``steps`` steps.
     """
 
     train_per_fabric: int = Field(10, ge=1)
     val_per_fabric: int = Field(20, ge=1)
     steps: int = Field(300, ge=1)
+    patience: int | None = Field(None, ge=1)
     eval_every: int = Field(10, ge=1)
     batch_size: int = Field(32, ge=2)
     lr: float = Field(1e-3, gt=0)

@@ -305,3 +305,100 @@ def test_classify_refuses_a_file_as_its_data_folder(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"tart: error: --out: {out}: is a file, not a folder"]
     assert out.read_text() == "a file\n"
+
+
+# --------------------------------------------------------------------------- to the plateau
+
+
+def test_the_plateau_rule_stops_after_patience_evaluations_without_a_new_best():
+    from robot.training.classify_experiment import plateau_reached
+
+    # by hand: the best rises to 0.75 at evaluation 2; evaluations 3, 4, 5 do not pass
+    # it (a tie is no gain), so with patience 3 the run stops at evaluation 5
+    assert plateau_reached([0.25, 0.5, 0.75, 0.75, 0.7, 0.75, 0.9], 3) == 5
+    # a new best at evaluation 4 starts the count again: 5, 6, 7 end it
+    assert plateau_reached([0.25, 0.5, 0.75, 0.7, 0.8, 0.8, 0.8, 0.79], 3) == 7
+    assert plateau_reached([0.25, 0.5, 0.75, 0.7, 0.8, 0.8], 3) is None
+    # step 0 sets the first best: a curve that never rises stops after patience more
+    assert plateau_reached([0.5, 0.25, 0.25], 2) == 2
+
+
+TINY = ClassifySettings(train_per_fabric=2, val_per_fabric=3, steps=40, eval_every=2,
+                        batch_size=4, input_size=(48, 64), runs=1, seed=0, patience=2)
+
+
+def _tiny_touches():
+    return classification_touches(GratingSensor(), list(FREQUENCIES), 2, 3, seed=0)
+
+
+def test_a_run_to_its_plateau_stops_where_the_rule_says(monkeypatch):
+    from robot.training import classify_experiment as ce
+
+    # the validation accuracy a run sees, evaluation by evaluation, is fixed here so that
+    # the rule's stop is known: best 2/9 at step 4, then three evaluations without a gain
+    curve = iter([1 / 9, 1 / 9, 2 / 9, 2 / 9, 1 / 9, 2 / 9, 5 / 9, 5 / 9])
+    monkeypatch.setattr(ce, "_accuracy", lambda net, x, y: next(curve) if len(y) == 9 else 0.5)
+    torch.set_num_threads(1)
+    train, val = _tiny_touches()
+    record = ce.train_classifier("inception-s", train, val, TINY.model_copy(
+        update={"patience": 3}), 0)
+    steps = sorted(record["step"].unique())
+    # evaluations at steps 0, 2, 4, 6, 8, 10: best 2/9 first reached at step 4, and
+    # steps 6, 8, 10 bring nothing more (2/9 is no gain, 1/9 and 2/9 neither)
+    assert steps == [0, 2, 4, 6, 8, 10]
+    curve = iter([1 / 9] * 3)
+    without = ce.train_classifier("inception-s", train, val, TINY.model_copy(
+        update={"patience": None, "steps": 4}), 0)
+    assert sorted(without["step"].unique()) == [0, 2, 4]  # no rule: every step asked for
+
+
+def test_a_run_cut_short_resumes_from_its_checkpoint_with_the_same_record(tmp_path,
+                                                                         monkeypatch):
+    from robot.training import classify_experiment as ce
+
+    torch.set_num_threads(1)
+    train, val = _tiny_touches()
+    settings = TINY.model_copy(update={"patience": 1000, "steps": 12})
+    whole = ce.train_classifier("inception-s", train, val, settings, 0)
+    checkpoint = tmp_path / "checkpoints" / "inception-s-run0.pt"
+
+    class CutError(Exception):
+        pass
+
+    seen = []
+
+    def cut_at_step_8(step, accuracy):
+        seen.append(step)
+        if step == 8:
+            raise CutError
+
+    with pytest.raises(CutError):
+        ce.train_classifier("inception-s", train, val, settings, 0, checkpoint=checkpoint,
+                            checkpoint_every_s=0.0, on_eval=cut_at_step_8)
+    assert checkpoint.is_file()  # saved at step 6, the last evaluation before the cut
+    resumed_steps = []
+    resumed = ce.train_classifier("inception-s", train, val, settings, 0, checkpoint=checkpoint,
+                                  checkpoint_every_s=0.0,
+                                  on_eval=lambda step, acc: resumed_steps.append(step))
+    assert resumed_steps == [8, 10, 12]  # steps 0-6 were not trained again
+    pd.testing.assert_frame_equal(resumed, whole)
+    assert not checkpoint.exists()  # the finished run needs it no more
+    # a checkpoint of other settings is not this run's: the run starts from step 0
+    with pytest.raises(CutError):
+        ce.train_classifier("inception-s", train, val, settings, 0, checkpoint=checkpoint,
+                            checkpoint_every_s=0.0, on_eval=cut_at_step_8)
+    again = []
+    ce.train_classifier("inception-s", train, val, settings.model_copy(update={"lr": 0.01}), 0,
+                        checkpoint=checkpoint, on_eval=lambda step, acc: again.append(step))
+    assert again[0] == 0
+
+
+def test_until_plateau_is_checked_and_refused_in_one_line(tmp_path, capsys):
+    from tart.cli import main
+
+    out = tmp_path / "data"
+    assert main(["robot", "classify", "--out", str(out), "--until-plateau", "0",
+                 "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["tart: error: --until-plateau must be at least 1 (got 0)"]
+    assert not out.exists()
