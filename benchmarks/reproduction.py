@@ -55,6 +55,8 @@ README_SECTION = "reproduction"
 
 FILES = {
     "table1": "repro-table1-trials.tsv",
+    "table1_hard": "repro-table1-hard-trials.tsv",
+    "hard_selection": "hard-fabrics-selection.tsv",
     "entropy_rounds": "repro-entropy-rounds.tsv",
     "entropy_trials": "repro-entropy-trials.tsv",
     "matched": "repro-matched-accuracy.tsv",
@@ -102,7 +104,8 @@ FULL_TABLE1 = "tart robot sweep robot-sweep-ablation --out ablation --set seeds=
 FULL_MODELS = ("tart robot sweep robot-sweep-models --out models --set seeds=4 "
                "--set model.weights=/path/to/inception_v3_google-0cc3c7bd.pth")
 FULL_FIG2 = ("tart robot classify --out fig2 --models inception-s,inception-ri,inception-pt "
-             "--runs 5 --imagenet-weights /path/to/inception_v3_google-0cc3c7bd.pth")
+             "--runs 5 --until-plateau 10 --eval-every 25 --steps 3000 "
+             "--imagenet-weights /path/to/inception_v3_google-0cc3c7bd.pth")
 FULL_MATCHED = ("tart design --protocol protocols/paper-human-study.yaml --out design && "
                 "tart simulate participants --design design --out matched && "
                 "tart robot run robot-default --out matched --matched-to matched "
@@ -238,21 +241,50 @@ def complete_participants(comp) -> list[str]:
 
 
 FIG2_FABRICS = ["F01", "F02", "F03", "F04", "F05", "F06", "F08", "F09"]
-FIG2_SETTINGS = {"steps": 150, "input_size": [96, 128], "train_per_fabric": 10,
-                 "val_per_fabric": 20}
-"""The supervised experiment the page reports (``collect --classify`` refuses others)."""
-FIG2_CONDITIONS = "8 synthetic fabrics (F01–F06, F08, F09), 96×128 input, 150 steps"
+FIG2_SETTINGS = {"steps": 3000, "eval_every": 25, "patience": 10, "input_size": [96, 128],
+                 "train_per_fabric": 10, "val_per_fabric": 20}
+"""The supervised experiment the page reports (``collect --classify`` refuses others): every
+run trained to its plateau (no gain over 10 evaluations 25 steps apart), at most 3,000
+steps."""
+FIG2_CONDITIONS = ("8 synthetic fabrics (F01–F06, F08, F09), 96×128 input, each run to its "
+                   "plateau")
 FIG2_COMMAND = ("tart robot classify --out fig2-MODEL --models MODEL --fabrics "
-                f"{','.join(FIG2_FABRICS)} --runs 5 --steps 150 --eval-every 15 --threads 1 "
-                "--input-size 96x128")
+                f"{','.join(FIG2_FABRICS)} --runs 5 --steps 3000 --eval-every 25 "
+                "--until-plateau 10 --threads 1 --input-size 96x128")
 
 TABLE1_COMMAND = ("tart robot sweep benchmarks/repro-sweep-table1.yaml --out ablation "
                   "--workers 1")
+TABLE1_HARD_COMMAND = ("tart robot sweep robot-sweep-ablation-hard --out ablation-hard "
+                       "--workers 1")
+SELECT_COMMAND = "PYTHONPATH=. python benchmarks/select_hard_fabrics.py"
 MATCHED_COMMAND = FULL_MATCHED
 
 
+def _sweep_trials(folder: Path) -> tuple[list[dict], object]:
+    """A Table I sweep's trials (``configuration`` = the cell's label) and its records."""
+    from analysis.load import load_records, sweep_set
+
+    rec = load_records(folder)
+    sweep = sweep_set(rec.trials)
+    label = {name: cell for cell, name in TABLE1_CELLS.items()}
+    sweep = sweep.assign(configuration=sweep["configuration"].astype(str).map(
+        lambda c: label.get(c, c)))
+    rows = [{"configuration": r.configuration, "strategy": r.group, "trial": int(r.trial),
+             "correct": int(r.correct)}
+            for r in sweep.sort_values(["configuration", "group", "trial"]).itertuples()]
+    return rows, (rec, sweep)
+
+
+def _sweep_n(sweep) -> str:
+    cells = sweep.groupby(["configuration", "group"]).size()
+    return f"{len(sweep)} trials; " + (f"{cells.min()}" if cells.min() == cells.max()
+                                       else f"{cells.min()}–{cells.max()}") + \
+        " per cell and strategy"
+
+
 def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
-            where: str = "", classify: list[Path] | None = None) -> list[Path]:
+            where: str = "", classify: list[Path] | None = None,
+            table1_hard: Path | None = None) -> list[Path]:
     """Read the records and write the repro-*.tsv results files; return the paths written.
 
     Parameters
@@ -269,6 +301,9 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
     classify : list of path, optional
         Data folders of ``tart robot classify`` runs of the page's supervised experiment
         (:data:`FIG2_SETTINGS` on :data:`FIG2_FABRICS`; a folder per model is fine).
+    table1_hard : path, optional
+        Data folder of ``tart robot sweep robot-sweep-ablation-hard`` (Table I on the hard
+        fabric set).
 
     Returns
     -------
@@ -280,22 +315,22 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
         js_participant_strategy,
         js_strategy_strategy,
     )
-    from analysis.load import comparison_set, load_records, sweep_set
+    from analysis.load import comparison_set, load_records
     from analysis.most_touched import most_touched
     from analysis.rounds.entropy import entropy_by_round, trial_entropy_areas
 
     written: list[Path] = []
     runs = {r["set"]: r for r in (read_tsv(results / FILES["runs"])
                                   if (results / FILES["runs"]).exists() else [])}
+    if table1_hard is not None:
+        rows, (_, sweep) = _sweep_trials(table1_hard)
+        path = results / FILES["table1_hard"]
+        write_tsv(path, ["configuration", "strategy", "trial", "correct"], rows)
+        written.append(path)
+        runs["table1-hard"] = {"set": "table1-hard", "command": TABLE1_HARD_COMMAND,
+                               "n": _sweep_n(sweep), "where": where}
     if table1 is not None:
-        rec = load_records(table1)
-        sweep = sweep_set(rec.trials)
-        label = {name: cell for cell, name in TABLE1_CELLS.items()}
-        sweep = sweep.assign(configuration=sweep["configuration"].astype(str).map(
-            lambda c: label.get(c, c)))
-        rows = [{"configuration": r.configuration, "strategy": r.group, "trial": int(r.trial),
-                 "correct": int(r.correct)}
-                for r in sweep.sort_values(["configuration", "group", "trial"]).itertuples()]
+        rows, (rec, sweep) = _sweep_trials(table1)
         path = results / FILES["table1"]
         write_tsv(path, ["configuration", "strategy", "trial", "correct"], rows)
         written.append(path)
@@ -312,11 +347,7 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
             {k: (_g(v, 6) if isinstance(v, float) else v) for k, v in row.items()}
             for row in areas.to_dict("records")])
         written.append(path)
-        cells = sweep.groupby(["configuration", "group"]).size()
-        runs["table1"] = {"set": "table1", "command": TABLE1_COMMAND,
-                          "n": f"{len(sweep)} trials; " + (
-                              f"{cells.min()}" if cells.min() == cells.max()
-                              else f"{cells.min()}–{cells.max()}") + " per cell and strategy",
+        runs["table1"] = {"set": "table1", "command": TABLE1_COMMAND, "n": _sweep_n(sweep),
                           "where": where}
     if matched is not None:
         rec = load_records(matched)
@@ -380,8 +411,10 @@ def collect(table1: Path | None, matched: Path | None, results: Path = RESULTS,
         path = results / FILES["classify"]
         write_tsv(path, ["model", "run", "step", "split", "accuracy"], rows)
         written.append(path)
+        at = {m: sum(r["plateau"] for r in curves) for m, curves in fig2_runs(rows).items()}
         runs["classify"] = {"set": "classify", "command": FIG2_COMMAND, "where": where,
-                            "n": ", ".join(f"{m}: {len(r)} run{'s' * (len(r) != 1)}"
+                            "n": ", ".join(f"{m}: {len(r)} run{'s' * (len(r) != 1)} "
+                                          f"({at.get(m, 0)} at the plateau)"
                                           for m, r in models.items())}
     if runs:
         path = results / FILES["runs"]
@@ -397,11 +430,12 @@ def _classify_records(folder: Path) -> tuple[dict, list[dict[str, str]]]:
     import json
 
     record = folder / "derivatives" / "tart-robot" / "classify" / "fig2_classify.tsv"
-    if not record.exists():  # written by an earlier version of tart
+    if not record.with_suffix(".json").exists():  # written by an earlier version of tart
         record = folder / "robot" / "classify" / "fig2_classify.tsv"
     try:
         key = json.loads(record.with_suffix(".json").read_text(encoding="utf-8"))
-        rows = read_tsv(record)
+        # no record yet: every run is still training (its rows are in its checkpoint)
+        rows = read_tsv(record) if record.exists() else []
     except (OSError, ValueError) as err:
         raise SystemExit(f"{record}: no readable classify record ({err})") from None
     settings = key.get("settings", {})
@@ -413,7 +447,31 @@ def _classify_records(folder: Path) -> tuple[dict, list[dict[str, str]]]:
         wrong.append(f"touches {key.get('touches')!r} (the page's: the synthetic wovens)")
     if wrong:
         raise SystemExit(f"{record}: not the page's supervised experiment: {'; '.join(wrong)}")
-    return key, rows
+    return key, rows + _unfinished_runs(record.parent / "checkpoints", settings, rows)
+
+
+def _unfinished_runs(folder: Path, settings: dict, finished: list[dict[str, str]]
+                     ) -> list[dict[str, str]]:
+    """The evaluations so far of the runs still training: the rows their checkpoints hold
+    (``tart robot classify`` saves them at most every 5 minutes), so that the page shows
+    how far a run that has not reached its plateau went. A checkpoint of other settings, or
+    of a run the record already holds, is not read."""
+    import torch
+
+    done = {(r["model"], int(r["run"])) for r in finished}
+    rows: list[dict[str, str]] = []
+    for path in sorted(folder.glob("*.pt")) if folder.is_dir() else []:
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as err:  # a damaged checkpoint: the run restarts, not read here
+            print(f"{path}: not read ({str(err).splitlines()[0]})", file=sys.stderr)
+            continue
+        key = state.get("key", {}) if isinstance(state, dict) else {}
+        if key.get("settings") != settings or (key.get("model"), key.get("run")) in done:
+            continue
+        rows += [{k: str(r[k]) for k in ("model", "run", "step", "split", "accuracy")}
+                 for r in state.get("rows", [])]
+    return rows
 
 
 # --- the page -----------------------------------------------------------------------------
@@ -443,13 +501,19 @@ def _interval_pct(low: float, high: float) -> str:
 
 
 def _verdict_greater(low: float, high: float) -> str:
-    """A claim 'A > B' from the interval of A − B."""
+    """A claim 'A > B' (an effect) from the interval of A − B.
+
+    Examples
+    --------
+    >>> [_verdict_greater(*ci)[:8] for ci in ((0.01, 0.2), (-0.2, -0.01), (-0.1, 0.1))]
+    ['reproduc', 'reversed', 'not show']
+    """
     if math.isnan(low):
         return "not testable here (too few samples)"
     if low > 0:
-        return "yes"
+        return "reproduced"
     if high < 0:
-        return "no (reversed: the interval lies below 0)"
+        return "reversed (the interval lies below 0)"
     return "not shown at this n (the interval includes 0)"
 
 
@@ -458,18 +522,24 @@ class Page:
 
     def __init__(self) -> None:
         self.groups: list[tuple[str, str, list[list[str]]]] = []
+        self.prefaces: dict[int, str] = {}
 
-    def group(self, title: str, note: str) -> list[list[str]]:
+    def group(self, title: str, note: str, preface: str = "") -> list[list[str]]:
+        """A new group's rows (append to them); ``preface``: Markdown shown before its table."""
         rows: list[list[str]] = []
         self.groups.append((title, note, rows))
+        self.prefaces[len(self.groups) - 1] = preface
         return rows
 
     def markdown(self) -> str:
         head = ("| Result | Paper | Suite [95 % CI] (n) | Conditions | Paper's conclusion holds? "
                 "| Smallest detectable difference (80 %, α 0.05) |")
         out = []
-        for title, note, rows in self.groups:
-            out += [f"### {title}", "", note, "", head, "| --- | --- | --- | --- | --- | --- |"]
+        for i, (title, note, rows) in enumerate(self.groups):
+            out += [f"### {title}", "", note, ""]
+            if self.prefaces.get(i):
+                out += [self.prefaces[i], ""]
+            out += [head, "| --- | --- | --- | --- | --- | --- |"]
             out += ["| " + " | ".join(r) + " |" for r in rows]
             out.append("")
         return "\n".join(out)
@@ -488,8 +558,52 @@ SWEEP_CONDITIONS = ("synthetic fabrics (random layouts over F01–F06, F08, F09)
                     "model (frozen tactile-v1 trunk, MC-dropout head, 72×96 input); budget 25")
 
 
-def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
-    trials = data["table1"] or []
+HARD_CONDITIONS = ("the hard fabric set (random layouts over H01–H08, the packaged catalogue "
+                   "`ablation-hard`); the same model, pinned (frozen tactile-v1 trunk, MC-dropout "
+                   "head, 72×96 input); budget 25")
+PAPER_CEILING = max(v for cells in PAPER_TABLE1.values() for v in cells.values()) / 100
+"""The paper's highest Table I cell (86.56 %): a level above it is "at the ceiling" for a
+no-effect claim, which the paper made on levels of 47–87 %."""
+
+
+def _verdict_no_effect(low: float, high: float, levels: list[float], mde: float,
+                       paper_largest: float, ceiling: float | None = PAPER_CEILING) -> str:
+    """A claim "no effect" (or "minor") from the interval of the difference, the two cells'
+    levels and the row's smallest detectable difference.
+
+    Reproduced only if the interval includes 0, both levels lie off the ceiling (at or
+    below the paper's highest Table I cell) and the smallest detectable difference is below
+    the largest cell difference the paper's own row shows; otherwise "no difference
+    detected" is said, and not counted as reproduced. ``ceiling`` ``None``: no ceiling
+    rule (a claim the paper made on levels near this suite's).
+
+    Examples
+    --------
+    >>> _verdict_no_effect(-0.05, 0.04, [0.6, 0.62], 0.04, 0.0594)[:10]
+    'reproduced'
+    >>> _verdict_no_effect(-0.05, 0.04, [0.95, 0.96], 0.04, 0.0594)[:22]
+    'no difference detected'
+    """
+    if math.isnan(low):
+        return "not testable here (too few samples)"
+    if not low <= 0 <= high:
+        return "not reproduced (an effect: the interval excludes 0)"
+    why = []
+    top = max(levels)
+    if ceiling is not None and top > ceiling:
+        why.append(f"at the ceiling: a level of {_pct(top)}, above the paper's highest cell "
+                   f"{_pct(ceiling, 2)}")
+    if math.isnan(mde) or mde >= paper_largest:
+        why.append(f"smallest detectable difference {_mde_pts(mde)} is not below the paper's "
+                   f"largest cell difference here, {100 * paper_largest:.2f} points")
+    if why:
+        return "no difference detected, not counted as reproduced (" + "; ".join(why) + ")"
+    return (f"reproduced (no difference detected{', off the ceiling' * (ceiling is not None)}"
+            f", smallest detectable difference below the paper's {100 * paper_largest:.2f} "
+            "points)")
+
+
+def _table1_counts(trials: list[dict[str, str]]) -> tuple[dict, dict]:
     counts: dict[tuple[str, str], list[int]] = {}
     outcome: dict[tuple[str, str], dict[int, int]] = {}  # (cell, strategy) -> trial -> correct
     for r in trials:
@@ -498,22 +612,45 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
         c[1] += 1
         outcome.setdefault((r["configuration"], r["strategy"]), {})[int(r["trial"])] = int(
             r["correct"])
-    rows = page.group(
-        "The ablation (the paper's `table:experiment_acc_newdata`, the suite's \"Table I\")",
-        "The paper ran it on the Active Clothing Perception data set (yuan2018active), 8 random "
-        "fabrics, 32 trials, budget 25; the suite on its synthetic fabrics (no replay of that data "
-        "set is available here). The paper's ± are SDs over single trials (46–51 points), so "
-        "its percentages carry no interval; the suite's interval is Wilson's over the cell's "
-        "trials. Effects are one cell minus another over the trials both ran (trial t is the "
-        "same layout and seeds in every cell), with Newcombe's interval, which ignores that "
-        "pairing (with positively correlated outcomes it errs wide, not narrow).")
+    return counts, outcome
+
+
+TABLE1_NOTE = (
+    "The paper ran it on the Active Clothing Perception data set (yuan2018active), 8 random "
+    "fabrics, 32 trials, budget 25; the suite on its synthetic fabrics (no replay of that data "
+    "set is available here). The paper's ± are SDs over single trials (46–51 points), so "
+    "its percentages carry no interval; the suite's interval is Wilson's over the cell's "
+    "trials. Effects are one cell minus another over the trials both ran (trial t is the "
+    "same layout and seeds in every cell), with Newcombe's interval, which ignores that "
+    "pairing (with positively correlated outcomes it errs wide, not narrow). What is "
+    "independent: every trial of a cell is its own random layout with its own seeds (the "
+    "paper's 320 are 32 layouts played ten times), so trials are independent given the "
+    "set's 8 fabrics; all trials share those fabrics, so no interval here says how another "
+    "set of fabrics would do. A row whose paper claim is an effect is reproduced when its "
+    "interval excludes 0 in the paper's direction and reversed when it excludes 0 the other "
+    "way; a row whose claim is no effect (YOTO and DA, the DR values ≤ 0.25) is reproduced "
+    "only when its interval includes 0, both levels lie off the ceiling (at or below the "
+    "paper's highest cell, 86.56 %) and its smallest detectable difference is below the "
+    "largest cell difference of the paper's own row.")
+
+
+def _table1_rows(page: Page, data: dict, key: str = "table1", suffix: str = "",
+                 title: str = "The ablation (the paper's `table:experiment_acc_newdata`, the "
+                              "suite's \"Table I\")",
+                 note: str = TABLE1_NOTE, conditions: str = SWEEP_CONDITIONS,
+                 command: str = "", preface: str = "") -> tuple[dict, dict]:
+    """Table I's levels and effects from the trials file ``key``; row names end in
+    ``suffix`` (so two fabric sets' rows stay apart in the summary)."""
+    counts, outcome = _table1_counts(data[key] or [])
+    command = command or FULL_TABLE1
+    rows = page.group(title, note, preface)
     for cell, label in TABLE1_CELLS.items():
         for s in STRATEGIES:
             paper = f"{PAPER_TABLE1[cell][s]:.2f} %"
-            what = f"{label}, {TITLE[s]}"
+            what = f"{label}, {TITLE[s]}{suffix}"
             if (cell, s) not in counts:
                 rows.append([what, paper + f" ± {PAPER_TABLE1_SD[cell][s]:.2f} %", NOT_RUN,
-                             f"`{FULL_TABLE1}`", "—", "—"])
+                             f"`{command}`", "—", "—"])
                 continue
             k, n = counts[cell, s]
             lo, hi = wilson(k, n)
@@ -521,17 +658,19 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
             rows.append([what, paper + f" ± {PAPER_TABLE1_SD[cell][s]:.2f} % (SD over trials)",
                          f"{_pct(k / n)} ± {_pct(sd)} (SD over trials) {_interval_pct(lo, hi)} "
                          f"(n = {n})",
-                         SWEEP_CONDITIONS, "— (a level, not a comparison: the data sets differ)",
+                         conditions, "— (a level, not a comparison: the data sets differ)",
                          "—"])
     effects: dict[str, tuple[float, float, float, int, int]] = {}
     paper_da = {s: PAPER_TABLE1["da025"][s] - PAPER_TABLE1["noda"][s] for s in STRATEGIES}
 
     def effect_row(what: str, paper: str, names: tuple[str, ...], claim: str,
                    cells: tuple[str, str] = ("da025", "noda"), missing: str = "—") -> None:
-        """Cell ``cells[0]`` minus cell ``cells[1]``, the strategies ``names`` pooled."""
+        """Cell ``cells[0]`` minus cell ``cells[1]``, the strategies ``names`` pooled;
+        ``claim`` "up" (the paper: an effect, ``cells[0]`` higher) or "none"."""
+        what += suffix
         have = all((c, s) in counts for c in cells for s in names)
         if not have:
-            rows.append([what, paper, NOT_RUN, f"`{FULL_TABLE1}`", missing, "—"])
+            rows.append([what, paper, NOT_RUN, f"`{command}`", missing, "—"])
             return
         # the trials both cells ran, strategy by strategy: trial t is the same layout and
         # seeds in every cell, so a cell that has run more of its trials weighs no more
@@ -542,26 +681,29 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
         n1 = n2 = sum(len(common[s]) for s in names)
         d, lo, hi = newcombe(k1, n1, k2, n2)
         effects[what] = (d, lo, hi, n1, n2)
+        mde = mde_proportions(k2 / n2, n2, n1)
         if claim == "up":
             verdict = _verdict_greater(lo, hi)
-        else:  # "about none"
-            verdict = ("yes (no effect detected)" if lo <= 0 <= hi
-                       else "no (the interval excludes 0)")
-        mde = mde_proportions(k2 / n2, n2, n1)
+        else:
+            largest = max(abs(PAPER_TABLE1[cells[0]][s] - PAPER_TABLE1[cells[1]][s])
+                          for s in names) / 100
+            verdict = _verdict_no_effect(lo, hi, [k1 / n1, k2 / n2], mde, largest)
         rows.append([what, paper, f"{_pts(d)} points [{_pts(lo)}, {_pts(hi)}] "
-                     f"(n = {n1} vs {n2})", SWEEP_CONDITIONS, verdict,
-                     _mde_pts(mde)])
+                     f"(n = {n1} vs {n2}; levels {_pct(k1 / n1)} and {_pct(k2 / n2)})",
+                     conditions, verdict, _mde_pts(mde)])
 
     for s in ("variance", "entropy", "random"):
         effect_row(f"DA effect, {TITLE[s]}", f"{paper_da[s]:+.2f} points", (s,), "up")
     effect_row("DA effect, the three active strategies pooled",
                f"{sum(paper_da[s] for s in ('variance', 'entropy', 'random')) / 3:+.2f} points "
                "(mean; \"about 20 %\")", ("variance", "entropy", "random"), "up")
-    effect_row("DA effect, YOTO", f"{paper_da['yoto']:+.2f} points (none)", ("yoto",), "none")
+    effect_row("DA effect, YOTO", f"{paper_da['yoto']:+.2f} points (none: \"for all methods "
+               "except YOTO\")", ("yoto",), "none")
     # The paper on DR: "the smaller DR results in a higher average accuracy, though the
-    # improvement is minor in the range DR <= 0.25"; "a relatively smaller influence, well
-    # within the standard error range". Each DR cell against DR=0.25, the three active
-    # strategies pooled (claim: no effect), and the trend's two ends (claim: 0.05 above 0.5).
+    # improvement is minor in the range DR <= 0.25". So DR=0.15 and DR=0.05 against DR=0.25
+    # are "minor" (claim: no effect), DR=0.25 against DR=0.5 and the trend's two ends
+    # (DR=0.05 against DR=0.5) are the trend (claim: the smaller DR higher); the three
+    # active strategies pooled.
     active = ("variance", "entropy", "random")
     not_run = "not testable here (the DR cells were not run)"
 
@@ -570,10 +712,13 @@ def _table1_rows(page: Page, data: dict) -> tuple[dict, dict]:
         each = "; ".join(f"{TITLE[s]} {g:+.2f}" for s, g in zip(active, gaps, strict=True))
         return f"{each} points (mean {sum(gaps) / len(gaps):+.2f})"
 
-    for cell, label in {"dr05": "DR=0.5", "dr015": "DR=0.15", "dr005": "DR=0.05"}.items():
+    effect_row("DR trend, DR=0.25 above DR=0.5, the three active strategies pooled",
+               paper_gap("da025", "dr05") + "; \"the smaller DR results in a higher average "
+               "accuracy\"", active, "up", cells=("da025", "dr05"), missing=not_run)
+    for cell, label in {"dr015": "DR=0.15", "dr005": "DR=0.05"}.items():
         effect_row(f"DR effect, {label} vs DR=0.25, the three active strategies pooled",
-                   paper_gap(cell, "da025") + "; \"minor\"", active, "none",
-                   cells=(cell, "da025"), missing=not_run)
+                   paper_gap(cell, "da025") + "; \"minor in the range DR ≤ 0.25\"", active,
+                   "none", cells=(cell, "da025"), missing=not_run)
     effect_row("DR trend, DR=0.05 above DR=0.5, the three active strategies pooled",
                paper_gap("dr005", "dr05") + "; \"the smaller DR results in a higher average "
                "accuracy\"", active, "up", cells=("dr005", "dr05"), missing=not_run)
@@ -715,8 +860,8 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
                      f"largest gap {TITLE[a]} − {TITLE[b]}: {_pts(d)} points "
                      f"[{_pts(lo)}, {_pts(hi)}] (Welch over participants; n = "
                      f"{unit[a][2]} vs {unit[b][2]} participants)", cond,
-                     ("yes (no difference detected)" if lo <= 0 <= hi else
-                      "no (the interval excludes 0)"), _mde_pts(mde)])
+                     _verdict_no_effect(lo, hi, [unit[a][0], unit[b][0]], mde, 0.0187,
+                                        ceiling=None), _mde_pts(mde)])
     js = data["js"] or []
     ss = {(r["row"], r["col"]): r for r in js if r["kind"] == "strategy-strategy"}
     for (a, b), paper in PAPER_JS.items():
@@ -786,58 +931,130 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
                      _verdict_greater(lo, hi), _mde_pts(mde_vt)])
 
 
+def fig2_runs(record: list[dict[str, str]], patience: int = FIG2_SETTINGS["patience"]
+              ) -> dict[str, list[dict]]:
+    """Per model, each run's validation curve, where it stopped and whether the plateau
+    rule (:func:`robot.training.plateau.plateau_reached`) stopped it; its accuracy at the
+    plateau is the mean of its last ``patience`` evaluations (none rose above the best)."""
+    from robot.training.plateau import plateau_reached
+
+    curves: dict[tuple[str, int], dict[int, float]] = {}
+    for r in record:
+        if r["split"] == "val":
+            curves.setdefault((r["model"], int(r["run"])), {})[int(r["step"])] = float(
+                r["accuracy"])
+    out: dict[str, list[dict]] = {}
+    for (model, run), curve in sorted(curves.items()):
+        steps = sorted(curve)
+        values = [curve[t] for t in steps]
+        stop = plateau_reached(values, patience)
+        out.setdefault(model, []).append({
+            "run": run, "steps": steps, "values": values, "last": steps[-1],
+            "plateau": stop is not None and stop == len(values) - 1,
+            "accuracy": sum(values[-patience:]) / len(values[-patience:])})
+    return out
+
+
+def _learning_curves(runs: dict[str, list[dict]], every: int = 100) -> str:
+    """The validation curves, mean ± SD over the runs that reached each step (every
+    ``every`` steps and each run's last), as a Markdown table."""
+    models = [m for m in ("inception-s", "inception-ri") if m in runs]
+    if not models:
+        return ""
+    steps = sorted({t for m in models for r in runs[m] for t in r["steps"]
+                    if t % every == 0} | {r["last"] for m in models for r in runs[m]})
+    out = ["Validation accuracy during training (mean ± SD over the runs still training at "
+           "that step; a run stops at its plateau):", "",
+           "| Step | " + " | ".join(TITLE[m] for m in models) + " |",
+           "| --- |" + " --- |" * len(models)]
+    for t in steps:
+        cells = []
+        for m in models:
+            vals = [r["values"][r["steps"].index(t)] for r in runs[m] if t in r["steps"]]
+            if not vals:
+                cells.append("—")
+                continue
+            mean = sum(vals) / len(vals)
+            sd = (math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1))
+                  if len(vals) > 1 else math.nan)
+            cells.append(f"{_pct(mean)}" + ("" if math.isnan(sd) else f" ± {100 * sd:.1f}")
+                         + f" ({len(vals)} run{'s' * (len(vals) != 1)})")
+        out.append(f"| {t} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def _classify_rows(page: Page, results: Path) -> None:
+    path = results / FILES["classify"]
+    record = read_tsv(path) if path.exists() else []
+    runs = fig2_runs(record)
+    rule = (f"a run stops at the first evaluation that ends {FIG2_SETTINGS['patience']} "
+            f"evaluations in a row ({FIG2_SETTINGS['eval_every']} steps apart) none of which "
+            "rose above its best so far, at most "
+            f"{FIG2_SETTINGS['steps']:,} steps")
     rows = page.group(
         "The supervised experiment (the paper's Fig. 2, `fig:imgclass_perf`) and the models in "
         "the active task (Fig. 3, `fig:active_perf_models`)",
-        "The paper: 25 fabrics, 10 training and 20 validation images each, dropout 0, five runs; "
-        "final validation accuracy. The suite's records: the 25-fabric run of "
-        "docs/robot-pretraining.md (benchmarks/results/classify-25-fabrics.tsv, 3 runs) and "
-        "the 8-fabric experiment made for this page (benchmarks/results/repro-classify.tsv, "
-        "five runs a model as in the paper); Inception-PT needs ImageNet weights as a local "
-        "file, which this machine does not have. Intervals: t over runs; the runs of one model "
-        "differ in their initial weights and batches and share one set of touches (pose seed "
-        "0), as the paper's five runs share one data set, so an interval says how far the "
-        "figure moves with training, not with other touches of the fabrics.")
-    final: dict[tuple[str, str], list[float]] = {}
-    conds = {"classify-25-fabrics.tsv": "25 synthetic woven fabrics, 72×96 input, 300 steps",
-             FILES["classify"]: FIG2_CONDITIONS}
-    for name in conds:
-        path = results / name
-        if not path.exists():
-            continue
-        data = read_tsv(path)
-        last = max(int(r["step"]) for r in data)
-        for r in data:
-            if r["split"] == "val" and int(r["step"]) == last:
-                final.setdefault((name, r["model"]), []).append(float(r["accuracy"]))
+        "The paper: 25 fabrics, 10 training and 20 validation images each, dropout 0, five runs, "
+        "\"each model is trained until the validation accuracy converges\"; final validation "
+        "accuracy. The suite: 8 synthetic fabrics, 10 training and 20 validation touches each, "
+        "every layer trained, five runs a model (benchmarks/results/repro-classify.tsv), each "
+        f"trained to its plateau by a stated rule: {rule}. A run's accuracy at its plateau is "
+        f"the mean of its last {FIG2_SETTINGS['patience']} evaluations; a run that reaches "
+        "the step limit, or has not finished, has none, and a model without runs at their "
+        "plateau gets its learning curve instead of a verdict. (The 25-fabric record of "
+        "docs/robot-pretraining.md trained a fixed 300 steps and is not used here.) "
+        "Inception-PT needs ImageNet weights as a local file, which this machine does not "
+        "have. Intervals: t over runs; the runs of one model differ in their initial weights "
+        "and batches and share one set of touches (pose seed 0), as the paper's five runs "
+        "share one data set, so an interval says how far the figure moves with training, "
+        "not with other touches of the fabrics.",
+        _learning_curves(runs))
+    at_plateau: dict[str, list[float]] = {}
     for model, paper in PAPER_FIG2.items():
-        found = [(name, v) for (name, m), v in final.items() if m == model]
-        if not found:
+        if model not in runs:
             rows.append([f"{model} final validation accuracy", f"{paper:.1f} %", NOT_RUN,
                          f"`{FULL_FIG2}`", "—", "—"])
             continue
-        for name, vals in found:
+        done = [r for r in runs[model] if r["plateau"]]
+        at_plateau[model] = [r["accuracy"] for r in done]
+        others = [r for r in runs[model] if not r["plateau"]]
+        stops = (f"; stopped at steps {min(r['last'] for r in done)}–"
+                 f"{max(r['last'] for r in done)}" if done else "")
+        left = (f"; {len(others)} run{'s' * (len(others) != 1)} not at a plateau (last "
+                f"evaluation at step {', '.join(str(r['last']) for r in others)})"
+                if others else "")
+        if done:
+            vals = at_plateau[model]
             n = len(vals)
             m = sum(vals) / n
             sd = math.sqrt(sum((v - m) ** 2 for v in vals) / (n - 1)) if n > 1 else math.nan
             lo, hi = t_ci(m, sd, n)
-            rows.append([f"{model} final validation accuracy", f"{paper:.1f} % (5 runs)",
-                         f"{_pct(m)} {_interval_pct(lo, hi)} (n = {n} runs)", conds[name],
-                         "— (a level; other fabrics and input)", "—"])
-    key = FILES["classify"]
-    if (key, "inception-ri") in final and (key, "inception-s") in final:
-        ri, s = final[key, "inception-ri"], final[key, "inception-s"]
-        mr, ms_ = sum(ri) / len(ri), sum(s) / len(s)
+            suite = (f"{_pct(m)} " + (_interval_pct(lo, hi) if n > 1 else "[n/a]")
+                     + f" (n = {n} run{'s' * (n != 1)} at the plateau{stops}{left})")
+        else:
+            suite = (f"no run at its plateau (n = 0 of {len(runs[model])}{left}): see the "
+                     "learning curve above")
+        rows.append([f"{model} final validation accuracy", f"{paper:.1f} % (5 runs)", suite,
+                     FIG2_CONDITIONS, "— (a level; other fabrics and input)", "—"])
+    ri, sm = at_plateau.get("inception-ri", []), at_plateau.get("inception-s", [])
+    if len(ri) >= 2 and len(sm) >= 2:
+        mr, ms_ = sum(ri) / len(ri), sum(sm) / len(sm)
         sr = math.sqrt(sum((v - mr) ** 2 for v in ri) / (len(ri) - 1))
-        ss_ = math.sqrt(sum((v - ms_) ** 2 for v in s) / (len(s) - 1))
-        d, lo, hi = welch(mr, sr, len(ri), ms_, ss_, len(s))
+        ss_ = math.sqrt(sum((v - ms_) ** 2 for v in sm) / (len(sm) - 1))
+        d, lo, hi = welch(mr, sr, len(ri), ms_, ss_, len(sm))
         rows.append(["Inception-RI above Inception-S (supervised)", "94.2 % vs 92.6 % (+1.6)",
-                     f"{_pts(d)} points [{_pts(lo)}, {_pts(hi)}] (n = {len(ri)} vs {len(s)} runs)",
-                     conds[key], _verdict_greater(lo, hi) + "; at 96×128 and 150 steps",
-                     f"{100 * mde_means(sr, len(ri), ss_, len(s)):.1f} points (normal "
-                     f"approximation; with {min(len(ri), len(s))} runs a t-based one is "
+                     f"{_pts(d)} points [{_pts(lo)}, {_pts(hi)}] (n = {len(ri)} vs {len(sm)} "
+                     "runs at their plateau)", FIG2_CONDITIONS, _verdict_greater(lo, hi),
+                     f"{100 * mde_means(sr, len(ri), ss_, len(sm)):.1f} points (normal "
+                     f"approximation; with {min(len(ri), len(sm))} runs a t-based one is "
                      "larger)"])
+    else:
+        short = [TITLE[m] for m, v in (("inception-ri", ri), ("inception-s", sm)) if len(v) < 2]
+        rows.append(["Inception-RI above Inception-S (supervised)", "94.2 % vs 92.6 % (+1.6)",
+                     f"{NOT_RUN}: {' and '.join(short)} with fewer than 2 runs at their "
+                     "plateau; the learning curves above show how far they went",
+                     f"`{FIG2_COMMAND}` (resumes a run from its last checkpoint)",
+                     "not judged (no plateau to judge from)", "—"])
     rows.append(["Inception-PT learns fastest (supervised)", "yes", NOT_RUN + "; no ImageNet "
                  "weights file here", f"`{FULL_FIG2}`", "not testable here", "—"])
     rows.append(["The three models perform alike in the active task (Fig. 3)",
@@ -872,6 +1089,93 @@ def _runs_table(runs: dict) -> str:
     return "\n".join(out)
 
 
+def _selection_preface(data: dict) -> str:
+    """How the hard set was chosen: the rule and every rung's figures, from the selection
+    results of benchmarks/select_hard_fabrics.py."""
+    rows = data["hard_selection"] or []
+    if not rows:
+        return ""
+    out = ["The rungs of the selection (`" + SELECT_COMMAND + "`, written to "
+           "`benchmarks/results/hard-fabrics-selection.tsv`); accuracy of the nearest-centroid "
+           "observer on fresh touches (12 a fabric, 2,000 random layouts; ± its SE, a jackknife "
+           "over the set's fabrics), chance 25 %:", "",
+           "| Rung | Pool (fabrics) | The hardest 8 | Structures | 1 touch a comparison "
+           "(learner-free YOTO) | 6 touches a comparison | Chosen |",
+           "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        one = f"{_pct(_f(r['shots1']))} ± {100 * _f(r['shots1_se']):.1f}"
+        six = f"{_pct(_f(r['shots6']))} ± {100 * _f(r['shots6_se']):.1f}"
+        name = ("the default set (F01–F06, F08, F09)" if r["rung"] == "easy"
+                else r["rung"])
+        out.append(f"| {name} | {r['pool_fabrics']} | {r['fabrics'].replace(',', ' ')} | "
+                   f"{r['structures'].replace(',', ', ')} | {one} | {six} | "
+                   f"{'**yes**' if r['chosen'] == 'yes' else ''} |")
+    chosen = next((r for r in rows if r["chosen"] == "yes"), None)
+    easy = next((r for r in rows if r["rung"] == "easy"), None)
+    if chosen is not None and easy is not None and chosen["texture_afc"]:
+        out += ["", f"With the texture features of `tart robot difficulty` (LBP and Gabor "
+                f"energies, no learning) the one-touch 4AFC accuracy is "
+                f"{_pct(_f(chosen['texture_afc']))} on the chosen set and "
+                f"{_pct(_f(easy['texture_afc']))} on the default one (1-NN over all touches: "
+                f"{_pct(_f(chosen['texture_nn']))} and {_pct(_f(easy['texture_nn']))})."]
+    return "\n".join(out)
+
+
+def _levels_side_by_side(data: dict) -> str:
+    """Table I's levels, the paper's beside the two fabric sets' (n under each)."""
+    easy, _ = _table1_counts(data["table1"] or [])
+    hard, _ = _table1_counts(data["table1_hard"] or [])
+    if not hard:
+        return ""
+    out = ["Table I's levels side by side (accuracy at budget 25; n trials a cell):", "",
+           "| Cell | Strategy | Paper | Default set (F01–F06, F08, F09) | Hard set (H01–H08) |",
+           "| --- | --- | --- | --- | --- |"]
+
+    def level(counts: dict, key: tuple[str, str]) -> str:
+        if key not in counts:
+            return "not run"
+        k, n = counts[key]
+        return f"{_pct(k / n)} (n = {n})"
+
+    for cell, label in TABLE1_CELLS.items():
+        for st in STRATEGIES:
+            out.append(f"| {label} | {TITLE[st]} | {PAPER_TABLE1[cell][st]:.2f} % | "
+                       f"{level(easy, (cell, st))} | {level(hard, (cell, st))} |")
+
+    def spread(counts: dict, yoto: bool) -> str:
+        got = [k / n for (_, st), (k, n) in counts.items() if (st == "yoto") == yoto]
+        return f"{_pct(min(got))}–{_pct(max(got))}" if got else "not run"
+
+    paper = {yoto: [v for cells in PAPER_TABLE1.values() for st, v in cells.items()
+                    if (st == "yoto") == yoto] for yoto in (True, False)}
+    out += ["", "Where the levels lie: the active strategies (Variance, Entropy, Random) "
+            f"{min(paper[False]):.2f}–{max(paper[False]):.2f} % in the paper, "
+            f"{spread(easy, False)} on the default set, {spread(hard, False)} on the hard set; "
+            f"YOTO {min(paper[True]):.2f}–{max(paper[True]):.2f} %, {spread(easy, True)} and "
+            f"{spread(hard, True)}. The hard set's cells have the fewest trials (their "
+            "Wilson intervals are in the table below)."]
+    return "\n".join(out)
+
+
+HARD_NOTE = (
+    "The same grid on fabrics as hard as the paper's ablation data "
+    "(`protocols/robot-sweep-ablation-hard.yaml`, the packaged catalogue `ablation-hard`). "
+    "The set was chosen before any of its trials ran, by a rule blind to them "
+    "(`benchmarks/select_hard_fabrics.py`, `robot/survey/hard_set.py`): a ladder of pools of "
+    "random fabrics (rung p: the first p random fabrics of each of the 9 structures, "
+    "`random_catalogue(seed 3)`, a seed no earlier measurement used); on each pool, the "
+    "greedy hardest 8 by pairwise 2AFC confusion of the trial learner's own frozen trunk "
+    "features (tactile-v1, the mean of 5 rotated copies, on 8 selection touches a fabric); "
+    "each rung's set measured on fresh touches by a nearest-centroid observer with one touch "
+    "of each comparison and of the reference (the learner-free YOTO) and with six touches of "
+    "each comparison (about what Random gives a comparison at budget 25); the rung whose "
+    "one-touch accuracy is nearest the paper's YOTO level (the mean of its YOTO column, "
+    "48.47 %), among the rungs whose six-touch accuracy lies in the paper's active range "
+    "(50.00–86.56 %). The learner is pinned in the protocol (the MC-dropout Inception-S head "
+    "on the frozen tactile-v1 trunk), so a new default learner does not move these cells. "
+    "Intervals, effects and verdicts as above.")
+
+
 def render(results: Path = RESULTS) -> tuple[str, str]:
     """The page and the README paragraph, from the results files alone.
 
@@ -884,13 +1188,25 @@ def render(results: Path = RESULTS) -> tuple[str, str]:
     runs = _runs(data)
     page = Page()
     counts, effects = _table1_rows(page, data)
+    if data["table1_hard"] or data["hard_selection"]:
+        preface = "\n\n".join(x for x in (_selection_preface(data), _levels_side_by_side(data))
+                               if x)
+        _, hard_effects = _table1_rows(
+            page, data, key="table1_hard", suffix=" (hard set)",
+            title="The ablation on the hard fabric set (Table I, "
+                  "`table:experiment_acc_newdata`)",
+            note=HARD_NOTE, conditions=HARD_CONDITIONS, command=TABLE1_HARD_COMMAND,
+            preface=preface)
+        effects.update(hard_effects)
     _entropy_rows(page, data, counts)
     _matched_rows(page, data, runs)
     _classify_rows(page, results)
     verdicts = [(title, r[0], r[4]) for title, _, rows in page.groups for r in rows]
-    yes = [w for _, w, v in verdicts if v.startswith("yes")]
-    no = [w for _, w, v in verdicts if v == "no" or v.startswith("no ")]
+    yes = [w for _, w, v in verdicts if v.startswith(("yes", "reproduced"))]
+    no = [w for _, w, v in verdicts
+          if v == "no" or v.startswith(("no (", "reversed", "not reproduced"))]
     unshown = [w for _, w, v in verdicts if v.startswith("not shown")]
+    undetected = [w for _, w, v in verdicts if v.startswith("no difference detected")]
     not_run = sorted({title.split(" (")[0] for title, _, rows in page.groups for r in rows
                       if r[2].startswith(NOT_RUN)})
     text = [
@@ -920,9 +1236,9 @@ def render(results: Path = RESULTS) -> tuple[str, str]:
         "",
         "## How the records were made",
         "",
-        "On the development machine (2 CPU cores shared with other work): nothing here is at "
-        "the issue's full size (≥ 100 trials a cell); every n is stated, and rows marked \""
-        + NOT_RUN + "\" give the command that would run them.",
+        "On the development machine (2 CPU cores shared with other work): every n is stated, "
+        "and rows marked \"" + NOT_RUN + "\" give the command that would run them (or "
+        "resume them: the sweeps and the supervised runs resume where they stopped).",
         "",
         _runs_table(runs),
         "",
@@ -931,28 +1247,39 @@ def render(results: Path = RESULTS) -> tuple[str, str]:
         page.markdown(),
         "## Summary",
         "",
-        readme_paragraph(yes, no, unshown, not_run, effects),
+        readme_paragraph(yes, no, unshown, not_run, effects, undetected=undetected),
         "",
     ]
     page_text = "\n".join(text)
-    return page_text, readme_paragraph(yes, no, unshown, not_run, effects, link=True)
+    return page_text, readme_paragraph(yes, no, unshown, not_run, effects, link=True,
+                                       undetected=undetected)
 
 
 def readme_paragraph(yes: list[str], no: list[str], unshown: list[str], not_run: list[str],
-                     effects: dict, link: bool = False) -> str:
+                     effects: dict, link: bool = False,
+                     undetected: list[str] | None = None) -> str:
     """One paragraph: what the suite reproduces, what it does not, what it could not test."""
     def join(items: list[str]) -> str:
         return "; ".join(items) if items else "none"
 
-    da = effects.get("DA effect, the three active strategies pooled")
-    da_text = ("" if da is None else
-               f" Data augmentation's gain for the active strategies (the paper: about +19 "
-               f"points) is {_pts(da[0])} points [{_pts(da[1])}, {_pts(da[2])}] here "
-               f"(n = {da[3]} vs {da[4]} trials).")
+    def da(name: str, where: str) -> str:
+        got = effects.get(name)
+        if got is None:
+            return ""
+        return (f" {where}: {_pts(got[0])} points [{_pts(got[1])}, {_pts(got[2])}] "
+                f"(n = {got[3]} vs {got[4]} trials).")
+
+    da_text = da("DA effect, the three active strategies pooled", "Data augmentation's gain "
+                 "for the active strategies (the paper: about +19 points) on the default "
+                 "fabrics")
+    da_text += da("DA effect, the three active strategies pooled (hard set)",
+                  "On the hard fabric set")
     where = ("[docs/reproduction.md](docs/reproduction.md)" if link else "the table above")
     return (f"On the synthetic fabrics with the fast default model, at the sample sizes of "
             f"{where}: **reproduced** — {join(yes)}. **Not reproduced** — {join(no)}. "
-            f"**Not shown at this n** (intervals include no difference) — {join(unshown)}."
+            f"**Not shown at this n** (intervals include no difference) — {join(unshown)}. "
+            f"**No difference detected, too coarse or at the ceiling to count as "
+            f"reproduced** — {join(undetected or [])}."
             f"{da_text} Not run here for CPU time: {join(not_run)}; the human side is not "
             f"testable with simulated participants.")
 
@@ -970,6 +1297,8 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command")
     c = sub.add_parser("collect", help="records -> benchmarks/results/repro-*.tsv")
     c.add_argument("--table1", type=Path, help="data folder of the Table I sweep")
+    c.add_argument("--table1-hard", type=Path,
+                   help="data folder of the Table I sweep on the hard fabric set")
     c.add_argument("--matched", type=Path, help="data folder of the matched design")
     c.add_argument("--classify", type=Path, action="append", default=[], metavar="DIR",
                    help="data folder of tart robot classify runs (repeat for each)")
@@ -978,12 +1307,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="exit 1 when docs/reproduction.md or the README block is stale")
     args = parser.parse_args(argv)
     if args.command == "collect":
-        for folder in (args.table1, args.matched, *args.classify):
+        for folder in (args.table1, args.matched, args.table1_hard, *args.classify):
             if folder is not None and not folder.is_dir():
                 print(f"{folder}: no such data folder", file=sys.stderr)
                 return 2
         for path in collect(args.table1, args.matched, where=args.where,
-                            classify=args.classify):
+                            classify=args.classify, table1_hard=args.table1_hard):
             print(f"wrote {path.relative_to(ROOT)}")
         return 0
     page, block = render()

@@ -47,8 +47,9 @@ def _add_catalogue_args(parser: argparse.ArgumentParser, *, typed: bool = True) 
     text, for a command whose options model converts and checks it."""
     parser.add_argument("--catalogue", metavar="YAML",
                         help="fabric catalogue: a YAML file or a packaged name, wovens "
-                        "(default: the 25 woven fabrics) or families (knits, piles, "
-                        "felts, leno)")
+                        "(default: the 25 woven fabrics), families (knits, piles, "
+                        "felts, leno) or ablation-hard (the hard set of the paper's "
+                        "ablation)")
     parser.add_argument("--fabrics", metavar="IDS", help="comma-separated subset, e.g. F01,F02")
     parser.add_argument("--seed", type=int if typed else str, default=0,
                         help="seed of the poses (default: 0)")

@@ -87,6 +87,25 @@ def test_shipped_hard_sweep_is_the_ablation_on_the_hard_set_with_its_learner_pin
     assert catalogue_path("ablation-hard").is_file()
 
 
+def test_the_hard_sweep_at_fewer_trials_is_the_first_trials_of_the_full_one():
+    # the sweep is run in stages (25, 50, ... trials a cell, each resuming the last): that
+    # is one sweep only if a cell's trial t has the same layout and seeds whatever the
+    # number of trials, and the same in every cell (the effects pair trials across cells)
+    from robot.runs.plan import plan_protocol
+
+    def planned(trials: int) -> dict[str, list[tuple]]:
+        sweep = load_sweep("robot-sweep-ablation-hard", [f"layouts.random.trials={trials}"])
+        return {c.label: [(t.strategy.name, t.layout, t.seeds)
+                          for t in plan_protocol(c.protocol).trials] for c in sweep.cells}
+
+    few, full = planned(3), planned(100)
+    for label, trials in few.items():
+        kept = [t for t in full[label] if t[1].trial <= 3]
+        assert trials == kept and len(trials) == 4 * 3
+    layouts = {label: [(t[1], t[2]) for t in trials] for label, trials in few.items()}
+    assert len({repr(v) for v in layouts.values()}) == 1  # every cell: the same trials
+
+
 def test_grid_and_cells_cross_and_name_the_cells(folder):
     path = write_sweep(folder, TWO_CELLS + "grid:\n  seed: [0, 5]\n  model.dropout: [0.15]\n")
     sweep = load_sweep(path)
