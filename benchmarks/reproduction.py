@@ -837,8 +837,8 @@ def _matched_rows(page: Page, data: dict, runs: dict) -> None:
         n = int(r["n_trials"])
         units, mean, sd = int(r["n_units"]), _f(r["mean_units"]), _f(r["sd_units"])
         lo, hi = t_ci(mean, sd, units)
-        verdict = ("yes (above the paper's 66.88 %)" if lo > 0.6688 else
-                   "no (below the paper's 66.88 %)" if hi < 0.6688 else
+        verdict = ("reproduced (above the paper's 66.88 %)" if lo > 0.6688 else
+                   "reversed (below the paper's 66.88 %)" if hi < 0.6688 else
                    "not shown at this n (the interval includes 66.88 %)")
         mde = (Z_ALPHA + Z_POWER) * sd / math.sqrt(units)  # one mean against a fixed 66.88 %
         rows.append([f"{TITLE[s]} matched, above the participants", paper,
@@ -1176,6 +1176,27 @@ HARD_NOTE = (
     "Intervals, effects and verdicts as above.")
 
 
+HARD_TRIALS = 100
+"""Trials a cell and strategy of ``robot-sweep-ablation-hard``."""
+
+
+def _short_of(trials: list[dict[str, str]]) -> str:
+    """Where the hard sweep stopped short of its trials: how far it went, how to go on."""
+    counts, _ = _table1_counts(trials)
+    if not counts:
+        return ""
+    cells = len(TABLE1_CELLS) * len(STRATEGIES)
+    ns = [n for _, n in counts.values()] + [0] * (cells - len(counts))
+    if min(ns) >= HARD_TRIALS:
+        return ""
+    reached = f"{min(ns)}" if min(ns) == max(ns) else f"{min(ns)}–{max(ns)}"
+    return (f" **This sweep stopped at {reached} trials a cell and strategy**, short of the "
+            f"protocol's {HARD_TRIALS} (the CPU time of this session ran out; "
+            f"`{TABLE1_HARD_COMMAND}` resumes it where it stopped): every interval, "
+            "smallest detectable difference and verdict below is at that n, and an effect "
+            "\"not shown at this n\" is not evidence against the paper.")
+
+
 def render(results: Path = RESULTS) -> tuple[str, str]:
     """The page and the README paragraph, from the results files alone.
 
@@ -1195,8 +1216,8 @@ def render(results: Path = RESULTS) -> tuple[str, str]:
             page, data, key="table1_hard", suffix=" (hard set)",
             title="The ablation on the hard fabric set (Table I, "
                   "`table:experiment_acc_newdata`)",
-            note=HARD_NOTE, conditions=HARD_CONDITIONS, command=TABLE1_HARD_COMMAND,
-            preface=preface)
+            note=HARD_NOTE + _short_of(data["table1_hard"] or []),
+            conditions=HARD_CONDITIONS, command=TABLE1_HARD_COMMAND, preface=preface)
         effects.update(hard_effects)
     _entropy_rows(page, data, counts)
     _matched_rows(page, data, runs)

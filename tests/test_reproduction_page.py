@@ -179,6 +179,9 @@ def test_the_hard_set_stands_beside_the_default_one_with_how_it_was_chosen(tmp_p
         "\n".join("\t".join(r) for r in [fields, *rows]) + "\n", encoding="utf-8")
     page, block = repro.render(tmp_path)
     assert "### The ablation on the hard fabric set" in page
+    # 8 of its 20 cells and strategies have 100 trials, the others none: said, with the n
+    assert "**This sweep stopped at 0–100 trials a cell and strategy**, short of the " \
+           "protocol's 100" in page
     # the levels side by side: the paper's, the default set's and the hard set's
     assert "| DA, DR=0.25 | Variance | 68.13 % | 95.0 % (n = 100) | 70.0 % (n = 100) |" in page
     assert "| No DA | YOTO | 49.22 % | not run | 47.0 % (n = 100) |" in page
@@ -350,3 +353,10 @@ def test_fig2_judges_ri_against_s_only_from_runs_at_their_plateau(tmp_path):
     # df = 1.08 (Welch-Satterthwaite), so the interval is wide and includes 0
     assert "+16.0 points" in ri and "(n = 2 vs 2 runs at their plateau)" in ri
     assert "not shown at this n" in ri
+
+
+def test_the_page_measures_the_hard_sweep_against_the_trials_its_protocol_asks_for():
+    from robot.execution.sweep import load_sweep
+
+    sweep = load_sweep("robot-sweep-ablation-hard")
+    assert {c.protocol.layouts.random.trials for c in sweep.cells} == {repro.HARD_TRIALS}
