@@ -605,11 +605,14 @@ def _measure_suite(results: Path) -> None:
     own_check = ("tests/test_readme_figures.py::"
                  "test_each_readme_block_is_what_the_script_renders_from_its_results[suite]")
     walls, passed, skips = [], 0, {}
+    # with Python's bytecode cache, as .ci/run and a user's machine run it
+    environment = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     for phase in SUITE_PHASES:
         started = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "pytest", "-q", *phase, "-p",
                                "no:cacheprovider", "--deselect", own_check], cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env=environment)
         walls.append(time.perf_counter() - started)
         summary = done.stdout.strip().splitlines()[-1] if done.stdout.strip() else ""
         if done.returncode != 0:

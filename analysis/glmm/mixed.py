@@ -136,7 +136,8 @@ def logistic_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group"
         over units and layouts like these), ``difference`` (group − versus), ``se``,
         ``ci_low``/``ci_high`` (clipped to [−1, 1]), ``T`` (difference / se),
         ``dof`` (units − 1: the difference's variance is the units' spread),
-        ``p_val`` (two-sided, t with ``dof``), ``odds_ratio`` (the group's against a
+        ``p_val`` (two-sided, t with ``dof``; the test's columns NaN where a group is
+        right or wrong on every trial: no finite log odds), ``odds_ratio`` (the group's against a
         typical unit of ``versus``: ``exp(β)``) with ``or_ci_low``/``or_ci_high`` (t with ``dof``),
         ``sd_units_versus``, ``sd_units_group`` (the units' SDs in log-odds),
         ``sd_shared`` (the shared groupings' SDs, ``;``-separated in their order),
@@ -156,14 +157,29 @@ def logistic_mixed(data: pd.DataFrame, dv: str = "correct", group: str = "group"
     fit, versus, other, n_units = fit_mixed(data, dv, group, versus, unit, shared)
     test = difference_test(fit, n_units, confidence)
     log_or, se_or, quantile = float(fit.beta[1]), float(fit.se[1]), test.pop("quantile")
+    observed = data.groupby(group)[dv].mean()
+    if observed.isin([0.0, 1.0]).any():
+        # separation: a group right (or wrong) on every trial has no finite log odds, and the
+        # Wald test of its estimate is no test at all (two participants of one trial each,
+        # all the robot's right: "p = 3e-5"); the levels stand, the test is not given
+        test.update(se=math.nan, ci_low=math.nan, ci_high=math.nan, T=math.nan,
+                    p_val=math.nan)
+        se_or = math.nan
     row = {"versus": versus, "group": other, "n_units": n_units, "n_trials": fit.n_obs,
-           **test, "odds_ratio": math.exp(log_or),
-           "or_ci_low": math.exp(log_or - quantile * se_or),
-           "or_ci_high": math.exp(log_or + quantile * se_or),
+           **test, "odds_ratio": _exp(log_or),
+           "or_ci_low": _exp(log_or - quantile * se_or),
+           "or_ci_high": _exp(log_or + quantile * se_or),
            "sd_units_versus": float(fit.sd[0]), "sd_units_group": float(fit.sd[1]),
            "sd_shared": ";".join(f"{v:.6g}" for v in fit.sd[2:]),
            "singular": ";".join(fit.singular), "loglik": fit.loglik}
     return pd.DataFrame([row], columns=MIXED_COLUMNS)
+
+
+def _exp(x: float) -> float:
+    """``exp(x)``, infinite past a float's range: with two participants of one trial each
+    (``tart demo --trials 1``) every answer can be right on one side, and a log odds ratio's
+    interval reaches hundreds."""
+    return math.exp(x) if x < 709.0 or math.isnan(x) else math.inf
 
 
 def mixed_terms(is_other: np.ndarray, unit_codes: np.ndarray, n_units: int,

@@ -9,6 +9,18 @@ fits each participant and writes the fit file (schema: :mod:`protocols.explorati
 :mod:`~study.exploration.command` the command line.
 """
 
-from study.exploration.fit import fit_folder, fit_visits, write_fit
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __all__ = ["fit_folder", "fit_visits", "write_fit"]
+
+
+def __getattr__(name: str) -> Any:
+    # lazily, as analysis/ does: `tart`'s parser imports the command module of this
+    # package, and the fit's scipy.stats is no part of building it (nor of the session
+    # window's environment)
+    if name in __all__:
+        return getattr(importlib.import_module("study.exploration.fit"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -168,3 +168,18 @@ def test_bad_input_is_refused_by_name():
         logistic_mixed(frame)
     with pytest.raises(ValueError, match="no column 'site'"):
         logistic_mixed(frame, shared=["site"])
+
+
+def test_a_group_right_on_every_trial_gets_no_test():
+    # complete separation: the robot right on all its trials, the participants on none. The
+    # Wald test's se goes to 0 with the log odds to infinity (it printed p = 3e-5 for two
+    # participants of one trial each); the model gives its levels and no test
+    from analysis.glmm.mixed import logistic_mixed
+
+    rows = [{"participant": p, "design_trial": t, "group": g, "correct": int(g == "robot")}
+            for p in range(2) for t in (1, 2) for g in ("humans", "robot")]
+    row = logistic_mixed(pd.DataFrame(rows)).iloc[0]
+    assert row["accuracy_versus"] == pytest.approx(0.0, abs=1e-3)
+    assert row["accuracy_group"] == pytest.approx(1.0, abs=1e-3)
+    for column in ("se", "ci_low", "ci_high", "T", "p_val", "or_ci_low", "or_ci_high"):
+        assert math.isnan(row[column]), column

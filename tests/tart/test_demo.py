@@ -26,17 +26,17 @@ def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monk
                                                               **{**kw, "touches": 3}))
     out = tmp_path / "demo"
     # the robot trials in this process: their worker processes are tests/robot/test_same_seed.py's
-    args = ["demo", "--out", str(out), "--participants", "2", "--trials", "2", "--no-progress",
+    args = ["demo", "--out", str(out), "--participants", "2", "--trials", "1", "--no-progress",
             "--workers", "1"]
     assert main(args) == 0
     runs = sorted(p.name for p in (out / "data" / "derivatives" / "tart-robot").glob("sub-*"))
     assert runs == sorted(f"sub-{s}msim{p}s7" for s in ("variance", "random", "yoto")
                           for p in ("01", "02"))
     people = read_table(next(out.rglob("sub-sim01_ses-01_task-fabric4afc_beh.tsv")), TRIALS)
-    assert set(people["agent_kind"]) == {"simulated"} and len(people) == 2
+    assert set(people["agent_kind"]) == {"simulated"} and len(people) == 1
     robot = read_table(next(out.rglob("sub-variancemsim01s7_task-fabric4afc_beh.tsv")), TRIALS)
     # matched: the participant's layouts and touch budgets
-    assert robot["matched_to"].tolist() == ["sim01", "sim01"]
+    assert robot["matched_to"].tolist() == ["sim01"]
     assert robot["n_touches"].tolist() == people["n_touches"].clip(lower=5).tolist()
     html = (out / "report" / "report.html").read_text(encoding="utf-8")
     table2 = (out / "report" / "tables" / "table2_accuracy.md").read_text()
@@ -51,4 +51,4 @@ def test_demo_compares_simulated_participants_with_matched_robots(tmp_path, monk
     # a rerun skips the finished robot trials (its report is the first one's: not drawn again)
     monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)
     assert main(args) == 0
-    assert "0 trial(s) run, 12 already done" in capsys.readouterr().out
+    assert "0 trial(s) run, 6 already done" in capsys.readouterr().out
