@@ -79,7 +79,9 @@ def test_a_sweep_on_local_ray_gives_the_records_of_the_cells_run_alone(local_ray
     result = run_sweep(path, tmp_path / "out", workers=2, progress=False)
     assert [s.trials_run for s in result.summaries] == [6, 6]  # 2 strategies x 3 trials
     swept = record_files(tmp_path / "out")
-    assert len(swept) == 2 * 2 * 3 * 2  # cells x strategies x tables x (tsv, json)
+    # cells x (strategies x tables x (tsv, json), and the dataset_description.json of the
+    # cell's data folder and of its robot derivative)
+    assert len(swept) == 2 * (2 * 3 * 2 + 2)
     assert swept == alone
     assert len(result.placements) == 12
     assert os.getpid() not in {p.pid for _, p in result.placements}  # ran in Ray's workers
