@@ -43,13 +43,9 @@ def lane_order(items: list, workers: int) -> list:
     simply moved to the front, they all fell into worker 0's part: it ran them one
     after another (330 s) while the other did the rest, and the run lasted as long
     as they did. Here
-    part k is its share of the slow tests, then its slice of the others, so the
+    part k is every n-th slow test (n workers), then its slice of the others, so the
     slow ones run side by side from the start and the short ones fill in. The same
     order in every worker, as xdist requires.
-
-    A module's slow tests go to one worker together (modules largest first, each to the
-    worker with the fewest so far): they often share a module fixture (a small demo, a
-    rendered batch), which every worker that runs one of them builds anew.
 
     With three workers or more, the last one's part starts with every test marked
     ``franka`` instead (the extra worker :func:`pytest_xdist_auto_num_workers` adds), so
@@ -62,16 +58,10 @@ def lane_order(items: list, workers: int) -> list:
             and id(item) not in waits]
     rest = [item for item in items if item.get_closest_marker("slow") is None
             and id(item) not in waits]
-    modules: dict[str, list] = {}
-    for item in slow:
-        modules.setdefault(item.nodeid.split("::")[0], []).append(item)
-    shares: list[list] = [[] for _ in range(lanes)]
-    for tests in sorted(modules.values(), key=len, reverse=True):  # stable: collection order
-        min(shares, key=len).extend(tests)
     order = []
     for k in range(workers):
         part = slice(k * len(rest) // workers, (k + 1) * len(rest) // workers)
-        order += (shares[k] if k < lanes else waiting) + rest[part]
+        order += (slow[k::lanes] if k < lanes else waiting) + rest[part]
     return order
 
 

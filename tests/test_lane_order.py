@@ -6,9 +6,8 @@ from conftest import lane_order
 
 
 class Item:
-    def __init__(self, name: str, *markers: str, module: str | None = None):
+    def __init__(self, name: str, *markers: str):
         self.name, self.markers = name, set(markers)
-        self.nodeid = f"tests/{module or name}.py::{name}"
 
     def get_closest_marker(self, name: str):
         return name if name in self.markers else None
@@ -39,13 +38,3 @@ def test_with_a_third_worker_the_franka_tests_start_the_last_queue():
     # first two workers; every franka test (slow or not) opens the third
     assert order == ["S1", "S3", "a", "b", "S2", "c", "d", "F1", "F2", "e", "f"]
     assert sorted(order) == sorted(names(ITEMS))
-
-
-def test_a_modules_slow_tests_go_to_one_worker():
-    # M1 M2 M3 share a module (and so, often, a module fixture): one worker runs all three;
-    # the other slow tests go to the worker with fewer
-    items = [Item("a"), Item("M1", "slow", module="m"), Item("S1", "slow"),
-             Item("M2", "slow", module="m"), Item("b"), Item("M3", "slow", module="m"),
-             Item("S2", "slow"), Item("c"), Item("d")]
-    order = names(lane_order(items, 2))
-    assert order == ["M1", "M2", "M3", "a", "b", "S1", "S2", "c", "d"]
