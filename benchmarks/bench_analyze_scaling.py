@@ -50,6 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from benchmarks._doc_block import read_block, write_block  # noqa: E402
 from benchmarks._tsv import append_rows, read_rows, write_rows  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results" / "analyze-scaling.tsv"
@@ -266,21 +267,11 @@ DOC_MARKERS = ("<!-- bench_analyze_scaling:limits:start -->",
 
 def doc_block(text: str | None = None) -> str:
     """What docs/analysis.md holds between the limits markers."""
-    text = DOC.read_text(encoding="utf-8") if text is None else text
-    start, end = DOC_MARKERS
-    return text[text.index(start) + len(start):text.index(end)].strip("\n")
+    return read_block(DOC, DOC_MARKERS, text)
 
 
 def write_doc(block: str) -> bool:
-    from protocols import atomic_write_text
-
-    text = DOC.read_text(encoding="utf-8")
-    start, end = DOC_MARKERS
-    a, b = text.index(start) + len(start), text.index(end)
-    new = text[:a] + "\n" + block.strip("\n") + "\n" + text[b:]
-    if new != text:
-        atomic_write_text(DOC, new)
-    return new != text
+    return write_block(DOC, DOC_MARKERS, block)
 
 
 # --- where the time goes --------------------------------------------------------------

@@ -399,6 +399,18 @@ def _load() -> str:
     return f"{os.getloadavg()[0]:.1f}"
 
 
+DEMO_STEPS = {
+    "design_s": r"^\[1/5\] design: .*\(([0-9.]+) s\)$",
+    "similarity_s": r"^\[2/5\] fabric similarity.*\(([0-9.]+) s\)$",
+    "participants_s": r"^\[3/5\] .*\(([0-9.]+) s\)$",
+    "exploration_s": r"^ +their way of exploring fitted.*\(([0-9.]+) s\)$",
+    "robot_s": r"^ +[0-9]+ trial\(s\) run, .*\(([0-9.]+) s\)$",
+    "analysis_s": r"^ +report: .*\(([0-9.]+) s\)$",
+}
+"""Each step's line of ``tart demo``'s output, its seconds the group: found by what the line
+says, not by its place (a step added to the demo no longer shifts the others' figures)."""
+
+
 def _timed_demo(out: Path, cache: Path) -> dict[str, str]:
     """Run ``tart demo --out OUT`` in a child process; its wall and CPU seconds, and the load."""
     import os
@@ -416,8 +428,8 @@ def _timed_demo(out: Path, cache: Path) -> dict[str, str]:
     wall = time.perf_counter() - started
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    steps = dict(zip(("design_s", "similarity_s", "participants_s", "robot_s", "analysis_s"),
-                     re.findall(r"\(([0-9.]+) s\)$", printed, flags=re.MULTILINE), strict=False))
+    steps = {name: found.group(1) for name, pattern in DEMO_STEPS.items()
+             if (found := re.search(pattern, printed, flags=re.MULTILINE))}
     return {"wall_s": f"{wall:.1f}", "cpu_s": f"{cpu:.1f}",
             "load_before": load_before, "load_after": _load(), **steps}
 
@@ -455,8 +467,8 @@ def _measure_demo(results: Path) -> None:
     rows = [dict(run="cold", **cold), dict(run="warm", **warm, **analyze)]
     lines = [line for line in table.splitlines() if line.startswith("|")]
     fields = ["run", "wall_s", "cpu_s", "load_before", "load_after", "design_s", "similarity_s",
-              "participants_s", "robot_s", "analysis_s", "analyze_s", "analyze_no_figures_s",
-              "analyze_load", "table2"]
+              "participants_s", "exploration_s", "robot_s", "analysis_s", "analyze_s",
+              "analyze_no_figures_s", "analyze_load", "table2"]
     for row in rows:
         row["table2"] = " // ".join(lines)
         for name in fields:
@@ -476,6 +488,8 @@ def _render_demo(rows: list[dict[str, str]]) -> str:
              f"folder with the touch cache warm, {float(warm['wall_s']) / 60:.1f} minutes "
              f"({warm['wall_s']} s; {warm['cpu_s']} s of CPU). Its steps, cold / warm: the "
              f"fabrics' similarity {cold['similarity_s']} / {warm['similarity_s']} s, the "
+             f"participants' exploration fitted {cold['exploration_s']} / "
+             f"{warm['exploration_s']} s, the "
              f"robot trials {cold['robot_s']} / {warm['robot_s']} s, the analysis "
              f"{cold['analysis_s']} / {warm['analysis_s']} s. The robot trials run in 2 worker "
              f"processes (`--workers`, default: up to 2; the records are the same with 1). "

@@ -208,6 +208,23 @@ def resolve_device(name: str) -> torch.device:
     return torch.device(name)
 
 
+def trunk_background(built: Any, background: Callable[[], np.ndarray | None] | None,
+                     weights: Any) -> Tensor | None:
+    """The sensor's no-contact frame as a tensor, for a trunk trained on background-
+    subtracted touches (``built.background``); None for any other trunk.
+
+    Raises :class:`ModelError` where such a trunk meets a sensor without the frame.
+    """
+    if not built.background:
+        return None
+    frame = background() if background is not None else None
+    if frame is None:
+        raise ModelError(f"{weights}: this trunk was trained on background-subtracted "
+                         "touches, and the sensor has no no-contact frame (its "
+                         "no_contact_frame() returned None)")
+    return to_tensor(frame)
+
+
 def to_tensor(image: np.ndarray) -> Tensor:
     """``uint8 [H, W, 3]`` → ``float32 [3, H, W]`` in ``[-1, 1]``."""
     t = torch.from_numpy(np.array(image, dtype=np.uint8, copy=True)).permute(2, 0, 1).float()
@@ -279,14 +296,9 @@ class Learner:
                                dropout_after=settings.dropout_after, weights=settings.weights)
         self.net = built.net
         self.trunk_card = built.card
-        self.background: Tensor | None = None
-        if built.background:
-            frame = background() if background is not None else None
-            if frame is None:
-                raise ModelError(f"{settings.weights}: this trunk was trained on background-"
-                                 "subtracted touches, and the sensor has no no-contact "
-                                 "frame (its no_contact_frame() returned None)")
-            self.background = to_tensor(frame).to(self.device)
+        self.background = trunk_background(built, background, settings.weights)
+        if self.background is not None:
+            self.background = self.background.to(self.device)
         # channels-last convolutions: oneDNN then needs no layout reorders (measured on one
         # CPU thread, 50 copies at 72x96 through the tactile-v1 trunk: 0.29 s against 0.45 s)
         self.net.to(self.device, memory_format=torch.channels_last)

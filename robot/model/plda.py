@@ -545,16 +545,9 @@ class PldaLearner:
         self.net = built.net.eval()
         self.net.to(self.device, memory_format=torch.channels_last)
         self.trunk_card = built.card
-        self.background: Tensor | None = None
-        if built.background:
-            frame = background() if background is not None else None
-            if frame is None:
-                raise ModelError(f"{settings.weights}: this trunk was trained on background-"
-                                 "subtracted touches, and the sensor has no no-contact "
-                                 "frame (its no_contact_frame() returned None)")
-            from robot.model.learner import to_tensor
+        from robot.model.learner import trunk_background
 
-            self.background = to_tensor(frame)
+        self.background: Tensor | None = trunk_background(built, background, settings.weights)
         self.prior = FabricPrior.load(prior_path(settings.weights))
         self._check_recipe(built.background)
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x9D1A]))
