@@ -20,6 +20,24 @@ if _WORKERS > 1:
         os.environ.setdefault(_name, _share)
 
 
+@pytest.fixture(scope="session")
+def _session_touch_cache(tmp_path_factory):
+    """One touch cache for the whole run, shared by its xdist workers: a touch is one image
+    whoever renders it (tests/robot/test_same_seed.py) and the cache writes atomically, so
+    sharing it changes no record, only saves renders. Tests that need an empty cache name
+    their own folder."""
+    base = tmp_path_factory.getbasetemp()
+    folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "touch-cache"
+    folder.mkdir(exist_ok=True)
+    return str(folder)
+
+
+@pytest.fixture(autouse=True)
+def _private_cache(_session_touch_cache, monkeypatch):
+    """Never read or write the user's touch cache from a test."""
+    monkeypatch.setenv("TART_CACHE_DIR", _session_touch_cache)
+
+
 @pytest.hookimpl(optionalhook=True)  # xdist's hook: the GUI venv runs without xdist
 def pytest_xdist_auto_num_workers(config):
     """``-n auto``: one worker per core, and one more for the tests that wait on the clock.

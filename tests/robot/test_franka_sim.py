@@ -9,8 +9,8 @@ own ``Reaction``.
 
 Calibration is done the way an operator does it: the arm is brought onto each
 platform (here by a "hand" that drives it down until it feels contact) and the
-pose read on Enter, both through :func:`robot.arm.calibration.calibrate_interactive`
-and through the ``tart robot calibrate`` command itself (Enter typed on stdin).
+pose read on Enter, through the ``tart robot calibrate`` command itself (Enter
+typed on stdin).
 The trial is run with ``tart robot run PROTOCOL.yaml``, the command a lab uses
 on the real robot.
 """
@@ -29,7 +29,6 @@ pytest.importorskip("franky_sim")
 from protocols import TOUCHES, TRIALS, read_table, robot_path  # noqa: E402
 from robot.arm.calibration import (  # noqa: E402
     calibrate_from_poses,
-    calibrate_interactive,
     load_calibration,
     write_calibration,
 )
@@ -72,28 +71,6 @@ def guide_onto(robot, platform: int, down) -> None:
     robot.move(press)
 
 
-def guide_and_calibrate(robot, hostname: str, hover_height: float = 0.02):
-    """Bring the arm onto each platform until it feels contact; read the pose on 'Enter'."""
-    down = robot.current_cartesian_state.pose.end_effector_pose.quaternion
-    platform = iter(range(5))
-
-    def hand(_prompt: str) -> str:
-        guide_onto(robot, next(platform), down)
-        return ""
-
-    def read_pose():
-        pose = robot.current_cartesian_state.pose.end_effector_pose
-        x, y, z = pose.translation
-        return [x, y, z], list(pose.quaternion)
-
-    cal = calibrate_interactive(read_pose, ask=hand, echo=lambda _l: None,
-                                hover_height=hover_height, robot=hostname)
-    pose = robot.current_cartesian_state.pose.end_effector_pose
-    robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, PLATFORM_YS[4],
-                                                     cal.safe_height], pose.quaternion)))
-    return cal
-
-
 def replay_data(root, per_fabric: int = 6):
     """A tiny replay data set: one stripe frequency per fabric."""
     from PIL import Image
@@ -123,10 +100,87 @@ def protocol(tmp_path, budget: int = 7, arm: str = ARM) -> str:
 
 
 @pytest.mark.slow
-def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
+def test_calibrate_with_the_command_then_run_a_trial_with_the_lab_command(
+        tmp_path, monkeypatch, capsys):
+    """A lab's first session: ``tart robot calibrate`` as an operator runs it, then
+    ``tart robot run PROTOCOL.yaml`` on the calibration it wrote (one guided calibration
+    serves both: the simulator keeps real time, so each guided press costs seconds).
+
+    The calibrate command connects to the robot and reads its pose on each Enter typed on
+    stdin; before each Enter a "hand" (here the command's own connection, standing in for
+    hand guiding) brings the arm onto the platform. The command's contract is to record
+    where the arm is when Enter is pressed, so that is checked exactly (to 0.1 mm), against
+    the pose the hand left the arm at. Where the hand leaves it is checked only loosely
+    (within 2 cm of the platform's centre; they are 60 mm apart): on a loaded machine the
+    stand-in hand's pose after its press was 2.2-5.6 mm off the centre (the simulator falls
+    behind real time), which is the hand's precision under load, not the command's; the
+    run is checked against the recorded contacts, not the centres."""
+    import io
+    import sys
+
     from tart.cli import main
 
+    connected = []
+
+    class RecordingRobot(franky.Robot):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.relative_dynamics_factor = 0.3
+            connected.append(self)
+
+    platform = iter(range(5))
+    prompts = []
+    left_at = []  # where the hand left the arm before each Enter
+
+    def hand() -> str:
+        robot = connected[0]
+        guide_onto(robot, next(platform),
+                   robot.current_cartesian_state.pose.end_effector_pose.quaternion)
+        left_at.append(robot.current_cartesian_state.pose.end_effector_pose.translation)
+        prompts.append(capsys.readouterr().out)
+        return "\n"
+
+    class Operator:  # stdin: guides the arm, then presses Enter
+        def readline(self) -> str:
+            return hand()
+
+    out = tmp_path / "cal.yaml"
     with simulated_franka() as sim:
+        with monkeypatch.context() as patch:
+            patch.setattr(franky, "Robot", RecordingRobot)
+            patch.setattr(sys, "stdin", Operator())
+            status = main(["robot", "calibrate", "--host", sim.hostname, "--out", str(out),
+                           "--hover", "0.02"])
+            printed = capsys.readouterr().out
+            connected.clear()
+            gc.collect()
+            # typing q at a prompt cancels: one error line, nothing written
+            patch.setattr(sys, "stdin", io.StringIO("\nq\n"))
+            cancelled = main(["robot", "calibrate", "--host", sim.hostname, "--out",
+                              str(tmp_path / "cancelled.yaml")])
+            connected.clear()
+            gc.collect()  # hang up; the run connects by itself, as in the lab
+        assert cancelled == 2 and not (tmp_path / "cancelled.yaml").exists()
+        assert "calibration cancelled; nothing written" in capsys.readouterr().err
+        assert status == 0 and len(prompts) == 5
+        assert "hand guiding" in prompts[0] and "platform 0, reference" in prompts[0]
+        assert "platform 4, comparison 4" in prompts[4] and "platform 3: x=+0.5" in prompts[4]
+        assert f"calibration -> {out}" in printed
+        cal = load_calibration(out)
+        assert cal.robot == sim.hostname and cal.hover_height == pytest.approx(0.02)
+        for p in range(5):
+            x, y, z = cal.surface(p)
+            assert (x, y, z) == pytest.approx(tuple(left_at[p]), abs=1e-4), (p, left_at[p])
+            assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=0.02), (p, x, y)
+            assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
+        # the operator lifts the arm off the last platform before the run, as in the lab
+        robot = connect(sim.hostname)
+        pose = robot.current_cartesian_state.pose.end_effector_pose
+        robot.move(franky.CartesianMotion(franky.Affine([PLATFORM_X, PLATFORM_YS[4],
+                                                         cal.safe_height], pose.quaternion)))
+        del robot
+        gc.collect()
+
         # time each touch two ways, outside the code under test: the simulator's own clock
         # (franky-sim steps at 1 kHz at most, so its time never runs ahead of the wall clock)
         # and the wall time of the whole touch call
@@ -141,26 +195,14 @@ def test_calibrate_then_run_a_trial_with_the_lab_command(tmp_path, monkeypatch):
             return result
 
         monkeypatch.setattr(FrankaArm, "touch", timed_touch)
-        robot = connect(sim.hostname)
-        cal = guide_and_calibrate(robot, sim.hostname)
-        write_calibration(tmp_path / "cal.yaml", cal)
-        del robot
-        gc.collect()  # hang up; the run connects by itself, as in the lab
-        cal = load_calibration(tmp_path / "cal.yaml")
-        # the guided contacts are on the platform tops (the TCP sits a little above them);
-        # on the right platform (they are 60 mm apart): the stand-in hand stops 2-7 mm off
-        # the centre when the machine is loaded (the simulator falls behind real time; see
-        # test_tart_robot_calibrate_command_drives_the_simulated_arm), and the run below
-        # is checked against the recorded contacts, not the centres
-        for p in range(5):
-            x, y, z = cal.surface(p)
-            assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=0.02), (p, x, y)
-            assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
         start = len(sim.trajectory)
         status = main(["robot", "run", protocol(tmp_path), "--out", str(tmp_path / "out"),
                        "--no-progress"])
         assert status == 0
         path = sim.positions()[start:]
+    # a second calibration refuses to overwrite the first
+    assert main(["robot", "calibrate", "--host", "127.0.0.1", "--out", str(out)]) == 2
+    assert "exists; pass --force" in capsys.readouterr().err
 
     trials = read_table(robot_path(tmp_path / "out", "variance07s0", TRIALS.suffix), TRIALS)
     touches = read_table(robot_path(tmp_path / "out", "variance07s0", TOUCHES.suffix), TOUCHES)
@@ -312,83 +354,6 @@ def test_missed_contact_is_retried_once_then_the_trial_is_marked_aborted(tmp_pat
     # the arm checks its own lifts (a short one is tried again), so it ends at the safe height
     assert path[-1, 2] > cal.safe_height - 0.002, (path[-1], err[0])
     assert path[:, 2].min() > PLATFORM_TOP  # never touched: 3 cm of lie, 8 mm of press
-
-
-@pytest.mark.slow
-def test_tart_robot_calibrate_command_drives_the_simulated_arm(tmp_path, monkeypatch, capsys):
-    """``tart robot calibrate`` as an operator runs it: the command connects to the robot and
-    reads its pose on each Enter typed on stdin; before each Enter a "hand" (here the
-    command's own connection, standing in for hand guiding) brings the arm onto the platform.
-
-    The command's contract is to record where the arm is when Enter is pressed, so that is
-    checked exactly (to 0.1 mm), against the pose the hand left the arm at. Where the hand
-    leaves it is checked only loosely (within 5 mm of the platform's centre): on a loaded
-    machine the stand-in hand's pose after its press was 2.2-4.3 mm off the centre in y
-    (3 of 20 runs with two busy processes failed an earlier 2 mm check against the centre),
-    which is the hand's precision under load, not the command's."""
-    import io
-    import sys
-
-    from tart.cli import main
-
-    connected = []
-
-    class RecordingRobot(franky.Robot):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            self.relative_dynamics_factor = 0.3
-            connected.append(self)
-
-    monkeypatch.setattr(franky, "Robot", RecordingRobot)
-    platform = iter(range(5))
-    prompts = []
-
-    left_at = []  # where the hand left the arm before each Enter
-
-    def hand() -> str:
-        robot = connected[0]
-        guide_onto(robot, next(platform),
-                   robot.current_cartesian_state.pose.end_effector_pose.quaternion)
-        left_at.append(robot.current_cartesian_state.pose.end_effector_pose.translation)
-        prompts.append(capsys.readouterr().out)
-        return "\n"
-
-    class Operator:  # stdin: guides the arm, then presses Enter
-        def readline(self) -> str:
-            return hand()
-
-    out = tmp_path / "cal.yaml"
-    with simulated_franka() as sim:
-        monkeypatch.setattr(sys, "stdin", Operator())
-        status = main(["robot", "calibrate", "--host", sim.hostname, "--out", str(out),
-                       "--hover", "0.02"])
-        printed = capsys.readouterr().out
-        connected.clear()
-        gc.collect()
-        # typing q at a prompt cancels: one error line, nothing written
-        monkeypatch.setattr(sys, "stdin", io.StringIO("\nq\n"))
-        cancelled = main(["robot", "calibrate", "--host", sim.hostname, "--out",
-                          str(tmp_path / "cancelled.yaml")])
-        connected.clear()
-        gc.collect()
-    assert cancelled == 2 and not (tmp_path / "cancelled.yaml").exists()
-    assert "calibration cancelled; nothing written" in capsys.readouterr().err
-    assert status == 0 and len(prompts) == 5
-    assert "hand guiding" in prompts[0] and "platform 0, reference" in prompts[0]
-    assert "platform 4, comparison 4" in prompts[4] and "platform 3: x=+0.5" in prompts[4]
-    cal = load_calibration(out)
-    assert cal.robot == sim.hostname and cal.hover_height == pytest.approx(0.02)
-    for p in range(5):
-        x, y, z = cal.surface(p)
-        assert (x, y, z) == pytest.approx(tuple(left_at[p]), abs=1e-4), (p, left_at[p])
-        # the hand itself only has to be on the right platform (60 mm apart): under CI load
-        # (load average 10) it stopped 5.6 mm off the centre; the line above is the contract
-        assert (x, y) == pytest.approx((PLATFORM_X, PLATFORM_YS[p]), abs=0.02), (p, x, y, z)
-        assert PLATFORM_TOP - 0.003 < z < PLATFORM_TOP + 0.015, (p, z)
-    assert f"calibration -> {out}" in printed
-    # a second run refuses to overwrite it
-    assert main(["robot", "calibrate", "--host", "127.0.0.1", "--out", str(out)]) == 2
-    assert "exists; pass --force" in capsys.readouterr().err
 
 
 def test_the_simulated_arm_holds_its_pose_when_the_client_hangs_up():
