@@ -17,6 +17,7 @@ figure is a reliability diagram per family, the representations side by side.
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,76 @@ def calibration_cells(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
                      "ece": expected_calibration_error(g["confidence"], g["answer_right"], bins),
                      "ece_calibrated": calibrated_ece(g["confidence"], bins, draws=500),
                      "log_score": float(np.log(np.maximum(g["p_match"], 1e-12)).mean())})
+    return pd.DataFrame(rows)
+
+
+ROUNDING_FLOOR = 5e-7
+"""The trials tables keep ``p_*`` to 6 decimals: a recorded 0 is a posterior below half a
+unit of the last decimal, and is read as that (its logarithm would otherwise be -inf, and
+one confident wrong answer would decide a fitted temperature)."""
+
+
+def temper(posteriors: np.ndarray, temperature: float) -> np.ndarray:
+    """Temperature scaling (Guo et al. 2017): ``p_i^(1/T) / sum_j p_j^(1/T)``, rows of
+    ``posteriors`` (each at least :data:`ROUNDING_FLOOR`). ``T > 1`` widens, ``T < 1``
+    sharpens; the argmax, so the accuracy, stays.
+
+    >>> temper(np.array([[0.8, 0.2]]), 2.0).round(3).tolist()   # sqrt(.8), sqrt(.2), normed
+    [[0.667, 0.333]]
+    """
+    logs = np.log(np.maximum(np.asarray(posteriors, dtype=np.float64),
+                             ROUNDING_FLOOR)) / temperature
+    logs -= logs.max(axis=1, keepdims=True)
+    z = np.exp(logs)
+    return z / z.sum(axis=1, keepdims=True)
+
+
+def fit_temperature(posteriors: np.ndarray, match: np.ndarray) -> float:
+    """The ``T`` in [0.1, 50] that maximises the mean log posterior of the match after
+    :func:`temper` (a proper score: it fits calibration, not accuracy)."""
+    from scipy.optimize import minimize_scalar
+
+    rows = np.arange(len(match))
+
+    def loss(log_t: float) -> float:
+        tempered = temper(posteriors, math.exp(log_t))
+        return -float(np.log(tempered[rows, match]).mean())
+
+    return math.exp(minimize_scalar(loss, bounds=(math.log(0.1), math.log(50.0)),
+                                    method="bounded", options={"xatol": 1e-4}).x)
+
+
+def cross_fitted_temperature(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
+    """Temperature scaling as a learner could use it on a family it has never seen: per
+    representation, strategy and budget, each family's ``T`` fitted on the *other*
+    families' trials (:func:`fit_temperature`), then its ECE before and after.
+
+    Returns one row per family and cell: ``temperature``, ``trials``, ``accuracy``
+    (unchanged by ``T``), ``ece`` (``T = 1``), ``ece_tempered`` and ``confidence_tempered``.
+    """
+    trials = with_confidence(trials)
+    rows = []
+    for (rep, strategy, budget), cell in trials.groupby(
+            ["representation", "strategy", "budget"], sort=False):
+        p = cell[P].to_numpy(dtype=np.float64)
+        p = p / p.sum(axis=1, keepdims=True)
+        match = np.array([c.split(",").index(r) for c, r in
+                          zip(cell["comparisons"], cell["reference"], strict=True)])
+        families = cell["family"].to_numpy()
+        for family in dict.fromkeys(families.tolist()):
+            own, others = families == family, families != family
+            if not others.any():
+                continue
+            t = fit_temperature(p[others], match[others])
+            tempered = temper(p[own], t)
+            right = (tempered.argmax(axis=1) == match[own]).astype(float)
+            rows.append({"family": family, "representation": rep, "strategy": strategy,
+                         "budget": int(budget), "trials": int(own.sum()), "temperature": t,
+                         "accuracy": float(right.mean()),
+                         "ece": expected_calibration_error(p[own].max(axis=1), right, bins),
+                         "ece_tempered": expected_calibration_error(tempered.max(axis=1),
+                                                                    right, bins),
+                         "confidence_tempered": float(tempered.max(axis=1).mean())})
     return pd.DataFrame(rows)
 
 

@@ -16,6 +16,7 @@ page equal to what this renders.
 - ``learners``: ``plda`` against MC dropout on the same layouts
   (``lofo-active-calibration-trials.tsv``: MC dropout's Random with its posteriors);
 - ``calibration``: both, through ``calibration.py``;
+- ``temperature``: both, temperature-scaled with ``T`` fitted on the other families;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -30,7 +31,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmarks.calibration import calibration_cells, calibration_table
+from benchmarks.calibration import (
+    calibration_cells,
+    calibration_table,
+    cross_fitted_temperature,
+)
 from benchmarks.lofo_table import (
     FAMILY_ORDER,
     cells,
@@ -213,6 +218,34 @@ def calibration() -> str:
     return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
 
 
+def temperature() -> str:
+    """ECE of Random's answers at ``T = 1`` and after temperature scaling with ``T`` fitted on
+    the other four families (:func:`benchmarks.calibration.cross_fitted_temperature`), per
+    family, both learners; the last row the mean over the families."""
+    fits = cross_fitted_temperature(_random_trials())
+    reps, budgets = ["plda", "tactile"], [9, 15]
+    index = fits.set_index(["family", "representation", "budget"])
+    header = ["held-out family"] + [f"{'MC dropout' if r == 'tactile' else r} @{b}"
+                                    for r in reps for b in budgets]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for family in _families(fits["family"]):
+        row = []
+        for r in reps:
+            for b in budgets:
+                if (family, r, b) not in index.index:
+                    row.append("–")
+                    continue
+                c = index.loc[(family, r, b)]
+                row.append(f"{c['ece']:.3f} → {c['ece_tempered']:.3f} "
+                           f"(T {c['temperature']:.2f})")
+        lines.append(f"| {family} | " + " | ".join(row) + " |")
+    means = fits.groupby(["representation", "budget"])[["ece", "ece_tempered"]].mean()
+    lines.append("| mean of the families | " + " | ".join(
+        f"{means.loc[(r, b), 'ece']:.3f} → {means.loc[(r, b), 'ece_tempered']:.3f}"
+        if (r, b) in means.index else "–" for r in reps for b in budgets) + " |")
+    return "\n".join(lines)
+
+
 TARGETS = {9: 0.90, 15: 0.93}
 """Issue 35's targets for the best strategy (mean of the families) at 9 and 15 touches."""
 
@@ -323,7 +356,8 @@ def verdict() -> str:
 
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
-    "paired": paired, "learners": learners, "calibration": calibration, "verdict": verdict}
+    "paired": paired, "learners": learners, "calibration": calibration,
+    "temperature": temperature, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -56,3 +56,48 @@ def test_the_ceiling_file_holds_every_family_rule_and_count():
             part = g[g["rule"] == rule]
             assert sorted(part["comparison_touches"].astype(int)) == [1, 2, 4, 8], family
         assert (g["layouts"] >= 2000).all() and (g["fabrics"] == 8).all()
+
+
+def _simulated(sharpness: float, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Trials whose match is drawn from softmax(z), while the learner reports
+    softmax(sharpness * z): over-confident by a temperature of ``sharpness``."""
+    rng = np.random.default_rng(seed)
+    z = rng.normal(0.0, 1.5, (n, 4))
+    truth = np.exp(z) / np.exp(z).sum(axis=1, keepdims=True)
+    match = np.array([rng.choice(4, p=row) for row in truth])
+    reported = np.exp(sharpness * z)
+    return reported / reported.sum(axis=1, keepdims=True), match
+
+
+def test_the_fitted_temperature_undoes_a_known_over_confidence():
+    from benchmarks.calibration import fit_temperature, temper
+
+    reported, match = _simulated(2.0, 4000, seed=1)
+    t = fit_temperature(reported, match)
+    assert t == pytest.approx(2.0, rel=0.1)  # softmax(2z)^(1/2) is softmax(z), the truth
+    # a calibrated learner keeps T = 1, and tempering keeps every answer
+    calibrated, match1 = _simulated(1.0, 4000, seed=2)
+    assert fit_temperature(calibrated, match1) == pytest.approx(1.0, rel=0.1)
+    assert (temper(reported, t).argmax(axis=1) == reported.argmax(axis=1)).all()
+
+
+def test_a_familys_temperature_is_fitted_on_the_other_families_only():
+    from benchmarks.calibration import P, cross_fitted_temperature, fit_temperature
+
+    frames, fitted = [], {}
+    for family, sharpness, seed in (("a", 3.0, 3), ("b", 1.0, 4), ("c", 1.0, 5)):
+        reported, match = _simulated(sharpness, 600, seed)
+        frame = pd.DataFrame(reported, columns=P)
+        frame["comparisons"] = "f0,f1,f2,f3"
+        frame["reference"] = [f"f{m}" for m in match]
+        frames.append(frame.assign(family=family, representation="plda", strategy="random",
+                                   budget=9))
+        fitted[family] = (reported, match)
+    cells = cross_fitted_temperature(pd.concat(frames, ignore_index=True)).set_index("family")
+    # a's T comes from b and c (calibrated: about 1), never from a's own over-confidence
+    others = (np.concatenate([fitted["b"][0], fitted["c"][0]]),
+              np.concatenate([fitted["b"][1], fitted["c"][1]]))
+    assert cells.loc["a", "temperature"] == pytest.approx(fit_temperature(*others), rel=1e-3)
+    assert cells.loc["a", "temperature"] == pytest.approx(1.0, rel=0.15)
+    assert cells.loc["a", "ece_tempered"] > 0.1  # so a stays over-confident
+    assert cells.loc["b", "temperature"] > 1.2  # b's fit sees a's over-confidence
