@@ -13,6 +13,15 @@ DEMO_ARGS = ["--participants", "2", "--trials", "1", "--no-progress", "--workers
 worker processes are tests/robot/test_same_seed.py's)."""
 
 
+def three_touch_similarity(patch: pytest.MonkeyPatch) -> None:
+    """The demo's step 2 (the fabrics' similarity) from 3 touches of each fabric, not 12."""
+    from robot.survey import difficulty
+
+    measure = difficulty.measure_difficulty
+    patch.setattr(difficulty, "measure_difficulty",
+                  lambda sensor, fabrics, **kw: measure(sensor, fabrics, **{**kw, "touches": 3}))
+
+
 def make_demo(folder: Path) -> None:
     """``tart demo`` into ``folder/demo`` from an empty touch cache (``folder/cache``), as on a
     user's first run; step 2's similarity from 3 touches of each fabric, not 12 (its 96
@@ -20,15 +29,11 @@ def make_demo(folder: Path) -> None:
     tests/robot/test_catalogue_difficulty.py's)."""
     import contextlib
 
-    from robot.survey import difficulty
     from tart.cli import main
 
-    measure = difficulty.measure_difficulty
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("TART_CACHE_DIR", str(folder / "cache"))
-        patch.setattr(difficulty, "measure_difficulty",
-                      lambda sensor, fabrics, **kw: measure(sensor, fabrics,
-                                                            **{**kw, "touches": 3}))
+        three_touch_similarity(patch)
         folder.mkdir(parents=True)
         with open(folder / "stdout.txt", "w", encoding="utf-8") as printed, \
                 contextlib.redirect_stdout(printed):

@@ -11,7 +11,7 @@ pytest.importorskip("taxim")
 from protocols import TRIALS, read_table
 from tart import pipeline
 from tart.cli import main
-from tests.tart.conftest import DEMO_ARGS
+from tests.tart.conftest import DEMO_ARGS, three_touch_similarity
 
 pytestmark = [pytest.mark.slow, pytest.mark.sim]
 
@@ -40,8 +40,10 @@ def test_demo_compares_simulated_participants_with_matched_robots(demo):
 
 def test_a_demo_rerun_skips_the_finished_robot_trials(demo, tmp_path, monkeypatch, capsys):
     out = tmp_path / "demo"
-    shutil.copytree(demo, out)  # the shared demo is only read
+    shutil.copytree(demo, out)  # the shared demo and its cache are only read
+    shutil.copytree(demo.parent / "cache", tmp_path / "cache")
     monkeypatch.setenv("TART_CACHE_DIR", str(tmp_path / "cache"))
+    three_touch_similarity(monkeypatch)  # as the first run, whose touches are cached
     # its report is the first run's: not drawn again
     monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)
     assert main(["demo", "--out", str(out), *DEMO_ARGS]) == 0
