@@ -338,19 +338,20 @@ def verdict() -> str:
                                                           keep="last")
     cpu, wall = last[last["strategy"] == "cpu"], last[last["strategy"] != "cpu"]
     if len(cpu):
-        lines.append("- A round's learner work at round 20 (`bench_robot.py --cpu`: one new "
-                     "touch observed, update, predict; CPU seconds on one torch thread, "
-                     "which the machine's load does not change): " + "; ".join(
-                         f"{r.configuration} {r.max_s:.3f} s" for r in cpu.itertuples())
-                     + ".")
+        lines.append("- A round's learner work (`bench_robot.py --cpu`: one new touch "
+                     "observed, update, predict; CPU seconds on one torch thread, which the "
+                     "machine's load does not change; median over rounds 1-20, and the "
+                     "slowest round): " + "; ".join(
+                         f"{r.configuration} {r.median_s:.3f} s (slowest {r.max_s:.3f} s)"
+                         for r in cpu.itertuples()) + ".")
     if len(wall):
         lines.append("- Round latency at round 20, wall clock (`bench_robot.py`, median over "
-                     f"{int(wall['trials'].min())} synthetic trials of 25 touches, "
-                     f"{int(wall['threads'].iloc[0])} torch threads, on a shared machine at "
-                     f"load average {wall['load_1min'].max():.1f}, so the ratio is what "
-                     "carries): " + "; ".join(
-                         f"{r.configuration} with {r.strategy} {r.median_s:.3f} s"
-                         for r in wall.itertuples()) + ".")
+                     f"{int(wall['trials'].min())} synthetic trials of 25 touches, and the "
+                     f"slowest trial's; {int(wall['threads'].iloc[0])} torch threads, load "
+                     f"average {wall['load_1min'].max():.1f} on the machine's cores; where the "
+                     "load exceeds the cores only the ratio carries): " + "; ".join(
+                         f"{r.configuration} with {r.strategy} {r.median_s:.3f} s "
+                         f"(slowest {r.max_s:.3f} s)" for r in wall.itertuples()) + ".")
     return "\n".join(lines)
 
 
