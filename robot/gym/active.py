@@ -59,9 +59,9 @@ from gymnasium import spaces
 from protocols.errors import TartError
 from robot.core.budget import INITIAL_TOUCHES
 from robot.gym.registration import ACTIVE_ENV_ID
-from robot.gym.task import FabricMatchTask
+from robot.gym.task import FabricMatchTask, TaskViews
 from robot.model.learner import LearnerSettings
-from robot.runs.loop import Layout, TrialLoop
+from robot.runs.loop import Layout
 from robot.runs.trial import TrialOutcome
 from robot.sensors.interface import Sensor
 
@@ -81,7 +81,27 @@ def _observation_space(space: spaces.Dict) -> spaces.Dict:
     return spaces.Dict(fields)
 
 
-class FabricMatchActiveEnv(ap_gym.ActiveClassificationEnv):
+class _SpecWithSteps:
+    """``spec``: the registry's spec with the env's ``max_episode_steps`` filled in (ap_gym
+    tooling reads it to size its buffers)."""
+
+    _spec: Any = None
+    max_episode_steps: int
+
+    @property
+    def spec(self) -> Any:
+        """The registry's spec, with :attr:`max_episode_steps` filled in."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, spec: Any) -> None:
+        if spec is not None:
+            spec = copy.copy(spec)
+            spec.max_episode_steps = self.max_episode_steps
+        self._spec = spec
+
+
+class FabricMatchActiveEnv(TaskViews, _SpecWithSteps, ap_gym.ActiveClassificationEnv):
     """The four-comparison task as an ap_gym active classification (see the module).
 
     Parameters
@@ -128,38 +148,15 @@ class FabricMatchActiveEnv(ap_gym.ActiveClassificationEnv):
         self.touch_cost = float(touch_cost)
         self.answer: int | None = None
         self.done = False
-        self._spec: Any = None
         self._info: dict[str, Any] = {}
 
     # ---------------------------------------------------------------- the task's state
-
-    @property
-    def layouts(self) -> list[Layout]:
-        """The layouts episodes draw from (``options={"trial": t}`` picks one)."""
-        return self.task.layouts
-
-    @property
-    def trial(self) -> TrialLoop:
-        """The episode's trial loop (after :meth:`reset`)."""
-        return self.task.trial
 
     @property
     def max_episode_steps(self) -> int:
         """Steps of the longest episode: the largest budget's touches after the reset, and
         the answer's step (ap_gym tooling reads it to size its buffers)."""
         return self.task.budgets[1] - INITIAL_TOUCHES + 1
-
-    @property
-    def spec(self) -> Any:
-        """The registry's spec, with :attr:`max_episode_steps` filled in."""
-        return self._spec
-
-    @spec.setter
-    def spec(self, spec: Any) -> None:
-        if spec is not None:
-            spec = copy.copy(spec)
-            spec.max_episode_steps = self.max_episode_steps
-        self._spec = spec
 
     # ---------------------------------------------------------------- episodes
 
@@ -273,7 +270,7 @@ class _Copy(gym.Env):
         self.env.close()
 
 
-class FabricMatchActiveVectorEnv(ap_gym.ActiveClassificationVectorEnv):
+class FabricMatchActiveVectorEnv(_SpecWithSteps, ap_gym.ActiveClassificationVectorEnv):
     """``num_envs`` copies of :class:`FabricMatchActiveEnv` as one ap_gym vector env.
 
     The copies run in Gymnasium's ``SyncVectorEnv`` (this process, one after another) or,
@@ -318,24 +315,11 @@ class FabricMatchActiveVectorEnv(ap_gym.ActiveClassificationVectorEnv):
         budget = kwargs.get("budget", 15)  # the task's default; a protocol sets no budget
         self._max_steps = (budget if isinstance(budget, int) else int(budget[1])) \
             - INITIAL_TOUCHES + 1
-        self._spec: Any = None
 
     @property
     def max_episode_steps(self) -> int:
         """Steps of the longest episode (as :attr:`FabricMatchActiveEnv.max_episode_steps`)."""
         return self._max_steps
-
-    @property
-    def spec(self) -> Any:
-        """The registry's spec, with :attr:`max_episode_steps` filled in."""
-        return self._spec
-
-    @spec.setter
-    def spec(self, spec: Any) -> None:
-        if spec is not None:
-            spec = copy.copy(spec)
-            spec.max_episode_steps = self.max_episode_steps
-        self._spec = spec
 
     @staticmethod
     def _targets(info: dict[str, Any]) -> np.ndarray:

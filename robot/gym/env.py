@@ -43,9 +43,9 @@ from gymnasium import spaces
 
 from protocols.errors import TartError
 from robot.gym.registration import ENV_ID
-from robot.gym.task import OBSERVATIONS, FabricMatchTask
+from robot.gym.task import OBSERVATIONS, FabricMatchTask, TaskViews
 from robot.model.learner import LearnerSettings
-from robot.runs.loop import Layout, TrialLoop
+from robot.runs.loop import Layout
 from robot.runs.trial import TrialOutcome
 from robot.sensors.interface import Sensor
 
@@ -56,7 +56,7 @@ ANSWER_OFFSET = 5
 """Action ``ANSWER_OFFSET + i - 1`` answers comparison ``i`` (1-4)."""
 
 
-class FabricMatchEnv(gym.Env):
+class FabricMatchEnv(TaskViews, gym.Env):
     """The four-comparison fabric task: touch platforms, then answer (see the module).
 
     Parameters
@@ -108,16 +108,6 @@ class FabricMatchEnv(gym.Env):
         self.done = False
 
     # ---------------------------------------------------------------- the task's state
-
-    @property
-    def layouts(self) -> list[Layout]:
-        """The layouts episodes draw from (``options={"trial": t}`` picks one)."""
-        return self.task.layouts
-
-    @property
-    def trial(self) -> TrialLoop:
-        """The episode's trial loop (after :meth:`reset`)."""
-        return self.task.trial
 
     @property
     def budget(self) -> int:

@@ -50,7 +50,7 @@ from robot.runs.trial import TrialOutcome, trial_outcome
 from robot.sensors.interface import IMAGE_SHAPE, Sensor, sensor_settings
 from robot.strategies.policy import OBSERVATION_SIZE, policy_observation
 
-__all__ = ["OBSERVATIONS", "FabricMatchTask"]
+__all__ = ["OBSERVATIONS", "FabricMatchTask", "TaskViews"]
 
 OBSERVATIONS = ("image", "features", "posterior")
 """What an observation may carry besides ``platform`` and ``touches``."""
@@ -89,6 +89,22 @@ def _layouts(layouts: Sequence[Layout] | Mapping[str, Any] | None, sensor: Senso
     if not chosen:
         raise TartError("the environment needs at least one layout")
     return chosen
+
+
+class TaskViews:
+    """What an environment built on a :class:`FabricMatchTask` (its ``task``) shows of it."""
+
+    task: FabricMatchTask
+
+    @property
+    def layouts(self) -> list[Layout]:
+        """The layouts episodes draw from (``options={"trial": t}`` picks one)."""
+        return self.task.layouts
+
+    @property
+    def trial(self) -> TrialLoop:
+        """The episode's trial loop (after :meth:`reset`)."""
+        return self.task.trial
 
 
 class FabricMatchTask:
