@@ -33,9 +33,12 @@ def _session_touch_cache(tmp_path_factory):
 
 
 @pytest.fixture(autouse=True)
-def _private_cache(_session_touch_cache, monkeypatch):
-    """Never read or write the user's touch cache from a test."""
+def _private_cache(_session_touch_cache, monkeypatch, tmp_path_factory):
+    """Never read or write the user's touch cache from a test, nor litter the system's
+    temporary folder: stable-baselines3's ``learn`` makes a folder ``SB3-<date>`` there
+    for its logger unless ``SB3_LOGDIR`` names one (eleven a run of the policy tests)."""
     monkeypatch.setenv("TART_CACHE_DIR", _session_touch_cache)
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path_factory.getbasetemp() / "sb3-logs"))
 
 
 @pytest.hookimpl(optionalhook=True)  # xdist's hook: the GUI venv runs without xdist

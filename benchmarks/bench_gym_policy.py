@@ -81,6 +81,7 @@ def train(minutes: float, seed: int) -> None:
     """PPO on the training set until ``minutes`` of wall time; saves the model."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -91,6 +92,7 @@ def train(minutes: float, seed: int) -> None:
     model = PPO("MultiInputPolicy", env, n_steps=128, batch_size=64, n_epochs=10,
                 gamma=1.0, gae_lambda=0.95, ent_coef=0.01, learning_rate=3e-4,
                 policy_kwargs={"net_arch": [64, 64]}, seed=seed, device="cpu", verbose=0)
+    model.set_logger(Logger(folder=None, output_formats=[]))  # no SB3-<date> folder in /tmp
     started = time.perf_counter()
     rows: list[dict] = []
 
