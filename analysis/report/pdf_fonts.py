@@ -61,7 +61,7 @@ def lean_copy(path: str) -> str | None:
     from fontTools.ttLib import TTFont, TTLibError
 
     try:
-        font = TTFont(path, lazy=True)
+        font = TTFont(path, lazy=True, recalcTimestamp=False)  # keep head.modified: same bytes
         present = [tag for tag in LAYOUT_TABLES if tag in font]
         if not present:
             return None

@@ -64,6 +64,18 @@ def test_the_lean_subset_has_the_same_glyphs_without_the_layout_tables():
             c: n for c, n in plain["cmap"].getBestCmap().items() if n in kept}
 
 
+def test_the_lean_copy_keeps_the_fonts_timestamp_so_a_pdf_is_the_same_bytes_every_run():
+    # fontTools stamps a saved font's head.modified with the time of saving unless told
+    # not to; the subset in every PDF carries that table, so each process's report had
+    # other PDF bytes than the last one's (same records, same figures)
+    from fontTools.ttLib import TTFont
+
+    full = str(font_manager.findfont("DejaVu Sans"))
+    lean = lean_copy(full)
+    assert lean is not None
+    assert TTFont(lean)["head"].modified == TTFont(full)["head"].modified
+
+
 def test_a_collection_or_a_font_without_layout_tables_is_left_alone(tmp_path):
     path = lean_copy(str(font_manager.findfont("DejaVu Sans")))
     assert path is not None
