@@ -39,11 +39,23 @@ def _workers(n_plots: int) -> int:
     import multiprocessing
     import os
 
-    if "fork" not in multiprocessing.get_all_start_methods():
+    if "fork" not in multiprocessing.get_all_start_methods() or _jax_started():
         return 1
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     idle = round((cpus or 1) + 1 - _running_tasks())
     return max(1, min(4, cpus or 1, n_plots, idle))
+
+
+def _jax_started() -> bool:
+    """Whether JAX has started its runtime in this process (``tart demo`` renders touches
+    before its report): XLA's thread pools do not survive a fork, and JAX warns on every
+    fork after its start ("os.fork() ... will likely lead to a deadlock"), so the figures
+    are then drawn here. OpenBLAS's threads, in every process that imports numpy, fork
+    safely (they register their own fork handlers)."""
+    import sys
+
+    bridge = sys.modules.get("jax._src.xla_bridge")
+    return bool(getattr(bridge, "_backends", None)) if bridge is not None else False
 
 
 def _running_tasks(reads: int = 5) -> float:
