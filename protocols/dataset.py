@@ -31,10 +31,10 @@ from typing import Any
 import pandas as pd
 
 from protocols.atomic import atomic_write_text
-from protocols.errors import RecordError, TartError, located
+from protocols.errors import TartError
 from protocols.paths import TASK, check_label, robot_derivative
 from protocols.records import PARTICIPANTS
-from protocols.tsv import MISSING, parse_table, read_sidecar
+from protocols.tsv import MISSING, parse_table, read_sidecar, read_text_table
 
 __all__ = [
     "BIDS_VERSION",
@@ -284,25 +284,7 @@ def read_participants(root: str | Path) -> pd.DataFrame:
     path = Path(root) / PARTICIPANTS_TSV
     if not path.exists():
         return pd.DataFrame(columns=PARTICIPANTS.column_names, dtype=object)
-    try:
-        lines = path.read_bytes().decode("utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise RecordError([f"{path}: not UTF-8 text (byte {exc.start})"]) from None
-    if not lines or not lines[0].strip():
-        raise RecordError([f"{located(path, 1)}: empty file; expected a header row"])
-    header = lines[0].split("\t")
-    if "participant_id" not in header:
-        raise RecordError([f"{located(path, 1)}: no participant_id column (BIDS)"])
-    rows = []
-    for number, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        cells = line.split("\t")
-        if len(cells) != len(header):
-            raise RecordError([f"{located(path, number)}: {len(cells)} cells, but the header "
-                               f"has {len(header)} columns"])
-        rows.append(cells)
-    frame = pd.DataFrame(rows, columns=header, dtype=object)
+    frame = read_text_table(path, required="participant_id")
     ours = frame.reindex(columns=PARTICIPANTS.column_names, fill_value=MISSING)
     parse_table(ours, PARTICIPANTS, path)
     return frame

@@ -37,6 +37,7 @@ __all__ = [
     "parse_table",
     "read_sidecar",
     "read_table",
+    "read_text_table",
     "schema_for_path",
     "sidecar_extras",
     "sidecar_path",
@@ -228,14 +229,22 @@ def read_table(path: str | Path, schema: TableSchema | None = None) -> pd.DataFr
     schema = schema or schema_for_path(path)
     if not path.is_file():
         raise RecordError([f"{path}: no such file"])
+    return parse_table(read_text_table(path), schema, path)
+
+
+def read_text_table(path: Path, required: str | None = None) -> pd.DataFrame:
+    """A TSV's cells as text (``object`` columns, nothing parsed), every row checked for its
+    cell count; a one-line :class:`RecordError` naming the file and row otherwise.
+    ``required``: a column the header must have."""
     try:
-        raw = path.read_bytes().decode("utf-8")
+        lines = path.read_bytes().decode("utf-8").splitlines()
     except UnicodeDecodeError as exc:
         raise RecordError([f"{path}: not UTF-8 text (byte {exc.start})"]) from None
-    lines = raw.splitlines()
     if not lines or not lines[0].strip():
         raise RecordError([f"{located(path, 1)}: empty file; expected a header row"])
     header = lines[0].split("\t")
+    if required is not None and required not in header:
+        raise RecordError([f"{located(path, 1)}: no {required} column (BIDS)"])
     rows = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
@@ -245,8 +254,7 @@ def read_table(path: str | Path, schema: TableSchema | None = None) -> pd.DataFr
             raise RecordError([f"{located(path, number)}: {len(cells)} cells, but the header "
                                f"has {len(header)} columns"])
         rows.append(cells)
-    text = pd.DataFrame(rows, columns=header, dtype=object)
-    return parse_table(text, schema, path)
+    return pd.DataFrame(rows, columns=header, dtype=object)
 
 
 MAX_SIDECAR_BYTES = 16 * 2**20
