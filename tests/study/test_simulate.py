@@ -138,11 +138,22 @@ def _confusion(path, fabrics):
     return path
 
 
+@pytest.fixture(scope="module")
+def _three_order_design(tmp_path_factory):
+    """The 3-participant design, made once for the module (a design search: about 1 s)."""
+    folder = tmp_path_factory.mktemp("three-orders") / "design"
+    write_study_design(FABRICS, 3, 7, folder)
+    return folder
+
+
 @pytest.fixture
-def three_orders(tmp_path, monkeypatch):
-    """A 3-participant design in tmp_path/design, a file and a partial matrix beside it."""
+def three_orders(_three_order_design, tmp_path, monkeypatch):
+    """A 3-participant design in tmp_path/design (a copy of the module's: each test may
+    check that nothing in its folder changed), a file and a partial matrix beside it."""
+    import shutil
+
     monkeypatch.chdir(tmp_path)
-    write_study_design(FABRICS, 3, 7, tmp_path / "design")
+    shutil.copytree(_three_order_design, tmp_path / "design")
     (tmp_path / "FILE").write_text("not a folder")
     _confusion(tmp_path / "seven.csv", FABRICS[:7])  # F09 has no row
     return tmp_path
