@@ -55,7 +55,10 @@ def _jax_started() -> bool:
     import sys
 
     bridge = sys.modules.get("jax._src.xla_bridge")
-    return bool(getattr(bridge, "_backends", None)) if bridge is not None else False
+    if bridge is None:  # JAX not imported: nothing of it runs
+        return False
+    # a private name: should a JAX release drop it, draw here (safe, slower), not fork
+    return bool(getattr(bridge, "_backends", True))
 
 
 def _running_tasks(reads: int = 5) -> float:

@@ -74,3 +74,6 @@ def test_after_jax_has_started_the_figures_are_drawn_in_this_process(monkeypatch
     assert drawing._workers(10) == 2  # imported only: no runtime threads yet
     _jax(monkeypatch, {"cpu": object()})
     assert drawing._workers(10) == 1
+    # a JAX whose internals read otherwise than this one's: treated as started
+    monkeypatch.setitem(sys.modules, "jax._src.xla_bridge", types.SimpleNamespace())
+    assert drawing._workers(10) == 1
