@@ -83,8 +83,8 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
         if len(found) != 1:
             raise SystemExit(f"--trunks {trunks}: {len(found)} files {pattern}, not one")
         return base.model_copy(update={"weights": str(found[0])})
-    if representation == "plda":
-        return LearnerSettings(name="plda", weights=str(
+    if representation in ("plda", "plda-adaptive"):
+        return LearnerSettings(name=representation, weights=str(
             trunks / f"simclr-bg-without-{family}-300-s0.pt"))
     if representation == "filterbank":
         return base.model_copy(update={"name": "filterbank"})

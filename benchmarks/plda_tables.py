@@ -15,7 +15,8 @@ page equal to what this renders.
 - ``strategies``, ``paired``: the ``plda`` trials, as ``lofo_table.py`` renders them;
 - ``learners``: ``plda`` against MC dropout on the same layouts
   (``lofo-active-calibration-trials.tsv``: MC dropout's Random with its posteriors);
-- ``calibration``: both, through ``calibration.py``;
+- ``calibration``: both, and ``plda-adaptive``'s Random trials
+  (``lofo-active-plda-adaptive-trials.tsv``), through ``calibration.py``;
 - ``temperature``: both, temperature-scaled with ``T`` fitted on the other families;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
@@ -51,6 +52,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 PAGE = ROOT / "docs" / "robot-plda.md"
 PLDA_TRIALS = RESULTS / "lofo-active-plda-trials.tsv"
 MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
+ADAPTIVE_TRIALS = RESULTS / "lofo-active-plda-adaptive-trials.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -207,15 +209,16 @@ def learners() -> str:
 def _random_trials() -> pd.DataFrame:
     """Every Random trial of both learners (calibration is each learner's own: all its
     layouts count, the cells say how many)."""
-    trials = read_trials([PLDA_TRIALS, MC_TRIALS])
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS, ADAPTIVE_TRIALS])
     return trials[trials["strategy"] == "random"]
 
 
 def calibration() -> str:
-    """ECE (accuracy / mean confidence, layouts) of Random's answers, both learners, per
+    """ECE (accuracy / mean confidence, layouts) of Random's answers, each learner, per
     family."""
     trials = _random_trials()
-    return calibration_table(calibration_cells(trials), ["tactile", "plda"], "random", [9, 15])
+    return calibration_table(calibration_cells(trials), ["tactile", "plda", "plda-adaptive"],
+                             "random", [9, 15])
 
 
 def temperature() -> str:
@@ -321,7 +324,8 @@ def verdict() -> str:
                      + ". The default learner stays MC dropout; `plda` is opt-in.")
     ece = calibration_cells(_random_trials())
     ece = ece[ece["family"] != "all"]
-    for rep, label in (("plda", "plda"), ("tactile", "MC dropout")):
+    for rep, label in (("plda", "plda"), ("plda-adaptive", "plda-adaptive"),
+                       ("tactile", "MC dropout")):
         mine = ece[ece["representation"] == rep]
         if len(mine):
             worst = mine.loc[mine["ece"].idxmax()]

@@ -268,3 +268,9 @@ register_model(ModelSpec(
     weights="trunk", weights_required=True, head_weights=DEFAULT_TRUNK,
     uses=frozenset({"learner"}), builder="robot.model.trunk_file:build_with_trunk",
     learner="robot.model.plda:PldaLearner"))
+register_model(ModelSpec(
+    "plda-adaptive", summary="plda, its within-fabric spread set in each trial by how well "
+    "it predicts the platforms of the trial's own comparison touches", family="Inception-S",
+    weights="trunk", weights_required=True, head_weights=DEFAULT_TRUNK,
+    uses=frozenset({"learner"}), builder="robot.model.trunk_file:build_with_trunk",
+    learner="robot.model.plda_adaptive:AdaptivePldaLearner"))
