@@ -5,7 +5,8 @@ Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3] [--strategy var
 
 Head-mode configurations (the protocol default, whose trunk is the packaged
 ``tactile-v1``; the ``plda`` learner on the same trunk, whose round is one touch's trunk
-features and the posterior draws; the random trunk it replaced; the filter bank): full trials to
+features and the posterior draws, and ``plda-adaptive``, which also weighs its spread scales
+by the trial's sub-trials; the random trunk it replaced; the filter bank): full trials to
 budget 25 (20 rounds) on the synthetic hard fabrics (touches cached after the
 first run), timing every round's decision (``compute_s``: acquisition, update,
 MC prediction), all in one run so their ratios are comparable. Paper configuration (Inception-S,
@@ -48,6 +49,7 @@ def peak_mib() -> float:
 CONFIGURATIONS = {
     "default": LearnerSettings(),
     "plda": LearnerSettings(name="plda"),
+    "plda-adaptive": LearnerSettings(name="plda-adaptive"),
     "random trunk": LearnerSettings(weights=None),
     "filterbank": LearnerSettings(name="filterbank", weights=None),
 }
@@ -58,12 +60,21 @@ LATENCY_FIELDS = ["configuration", "model", "strategy", "round", "trials", "medi
                   "threads", "load_1min"]
 
 
+def cold_features() -> None:
+    """Forget the trunk features plda's learners keep per process (:mod:`robot.model.plda`),
+    so that a configuration timed after another embeds its touches itself, as the first did."""
+    from robot.model import plda
+
+    plda._FEATURES.clear()
+
+
 def default_rounds(trials: int, name: str = "default",
                    strategy: str = "variance", out: Path | None = None) -> dict[int, float]:
     """Median decision latency (``compute_s``) at rounds 0, 10, 15 and 20 of full trials
     (appended to ``out``, with the torch threads and the load average, when given)."""
     sensor = make_sensor("synthetic")
     settings = CONFIGURATIONS[name]
+    cold_features()
     rows: dict[int, list[float]] = {0: [], 10: [], 15: [], 20: []}
     reference_touches = []
     walls = []
@@ -109,6 +120,7 @@ def round_cpu(name: str, touches: int = 25, threads: int = 1) -> list[float]:
     rng = np.random.default_rng(0)
     image = lambda: rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)  # noqa: E731
     settings = CONFIGURATIONS[name]
+    cold_features()
     learner = make_learner(settings, 0, background=lambda: image())
     for platform in range(5):
         learner.observe(platform, image())
