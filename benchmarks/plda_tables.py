@@ -18,6 +18,8 @@ page equal to what this renders.
 - ``calibration``: both, and ``plda-adaptive``'s Random trials
   (``lofo-active-plda-adaptive-trials.tsv``), through ``calibration.py``;
 - ``temperature``: both, temperature-scaled with ``T`` fitted on the other families;
+- ``adaptive``: ``plda-adaptive``'s trials (``lofo-active-plda-adaptive-trials.tsv``): its
+  strategies, each against Random, and its Random against ``plda``'s;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -178,7 +180,10 @@ def strategies() -> str:
 
 def paired() -> str:
     """Every strategy on ``plda`` against Random, as ``lofo_table.py --paired-with random``."""
-    trials = _plda_trials()
+    return _paired_with_random(_plda_trials())
+
+
+def _paired_with_random(trials: pd.DataFrame) -> str:
     tests = paired_tests(trials, cells(trials), "random")
     lines = ["| budget | strategy | layouts | accuracy | random | difference (SE) | df | "
              "p (fabrics) | p Holm | wins / losses | p McNemar |",
@@ -291,28 +296,17 @@ def verdict() -> str:
                  + " at n = 1 / 2 / 4 / 8. Nine touches are about two of each comparison: "
                  "the loss is in learning four unseen fabrics from about two touches each "
                  "(a strategy only moves those touches between the comparisons).")
-    tests = paired_tests(trials, summary, "random")
-    nine = tests[tests["budget"] == 9].sort_values("difference", ascending=False)
-    if len(nine):
-        top = nine.iloc[0]
-        big = top["difference"] >= 0.03
-        fabrics = len({(f, c) for f, cs in zip(trials["family"], trials["comparisons"],
-                                               strict=True) for c in cs.split(",")})
-
-        def verdict_for(p: float) -> str:
-            return "shown" if big and p < 0.05 else "not shown"
-
-        lines.append(f"- Against Random at 9 touches the largest gain is {top['strategy']}'s, "
-                     f"{top['difference']:+.3f} (mean of the families' paired differences, "
-                     f"SE {top['se']:.3f}). A gain of 3 points at p < 0.05 is "
-                     f"{verdict_for(top['p_mcnemar'])} with the layout as the unit (exact "
-                     f"McNemar over the {int(top['layouts'])} paired layouts, "
-                     f"{int(top['wins'])} wins / {int(top['losses'])} losses, "
-                     f"p {top['p_mcnemar']:.3g}: a claim about these {fabrics} fabrics) and "
-                     f"{verdict_for(top['p_fabrics'])} with the fabric as the unit "
-                     f"(p {top['p_fabrics']:.3g} on {top['df']:.1f} df, Holm over the "
-                     f"strategies {top['p_fabrics_holm']:.3g}: a claim about other fabrics of "
-                     "these families).")
+    lines.append(_gain_over_random(trials, "plda"))
+    adaptive_trials = common_layouts(read_trials([ADAPTIVE_TRIALS]), "strategy")
+    adaptive_means = cells(adaptive_trials).groupby(["strategy", "budget"])["accuracy"].mean()
+    for budget, target in TARGETS.items():
+        at = adaptive_means.xs(budget, level="budget")
+        best = at.idxmax()
+        lines.append(f"- On `plda-adaptive` ({', '.join(sorted(set(at.index)))} run) the best "
+                     f"strategy at {budget} touches is {best}, {at[best]:.3f} (the target "
+                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
+                     f"{at.get('random', np.nan):.3f}.")
+    lines.append(_gain_over_random(adaptive_trials, "plda-adaptive"))
     paired_learners = paired_representations(_both(), "tactile")
     paired_learners = paired_learners[paired_learners["representation"] == "plda"]
     if len(paired_learners):
@@ -359,10 +353,44 @@ def verdict() -> str:
     return "\n".join(lines)
 
 
+def _gain_over_random(trials: pd.DataFrame, learner: str) -> str:
+    """The verdict's line on the largest gain over Random at 9 touches on ``learner``."""
+    tests = paired_tests(trials, cells(trials), "random")
+    top = tests[tests["budget"] == 9].sort_values("difference", ascending=False).iloc[0]
+    big = top["difference"] >= 0.03
+    fabrics = len({(f, c) for f, cs in zip(trials["family"], trials["comparisons"],
+                                           strict=True) for c in cs.split(",")})
+
+    def verdict_for(p: float) -> str:
+        return "shown" if big and p < 0.05 else "not shown"
+
+    return (f"- On `{learner}`, against Random at 9 touches the largest gain is "
+            f"{top['strategy']}'s, {top['difference']:+.3f} (mean of the families' paired "
+            f"differences, SE {top['se']:.3f}). A gain of 3 points at p < 0.05 is "
+            f"{verdict_for(top['p_mcnemar'])} with the layout as the unit (exact McNemar over "
+            f"the {int(top['layouts'])} paired layouts, {int(top['wins'])} wins / "
+            f"{int(top['losses'])} losses, p {top['p_mcnemar']:.3g}: a claim about these "
+            f"{fabrics} fabrics) and {verdict_for(top['p_fabrics'])} with the fabric as the "
+            f"unit (p {top['p_fabrics']:.3g} on {top['df']:.1f} df, Holm over the strategies "
+            f"{top['p_fabrics_holm']:.3g}: a claim about other fabrics of these families).")
+
+
+def adaptive() -> str:
+    """``plda-adaptive``'s strategies (families by strategy @ budget), each against Random on
+    it, and its Random against ``plda``'s on the same layouts and seeds."""
+    trials = common_layouts(read_trials([ADAPTIVE_TRIALS]), "strategy")
+    summary = wide_table(cells(trials), ["plda-adaptive"])
+    both = read_trials([PLDA_TRIALS, ADAPTIVE_TRIALS])
+    both = common_layouts(both[both["strategy"] == "random"], "representation")
+    tests = paired_representations(both, "plda")
+    return (summary + "\n\n" + _paired_with_random(trials) + "\n\n"
+            + trunk_test_table(tests[tests["representation"] == "plda-adaptive"]))
+
+
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
-    "temperature": temperature, "verdict": verdict}
+    "temperature": temperature, "adaptive": adaptive, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -2,12 +2,9 @@
 (``model: plda-adaptive``).
 
 :mod:`robot.model.plda` learns how far touches of one fabric spread from the catalogue's
-families. A family the catalogue lacks spreads differently, and not in one direction:
-measured on the five leave-one-family-out families, knit, pile and mesh touches spread
-more than the prior says (their match posterior over-confident), nonwoven touches less
-(under-confident), woven as the prior says (docs/robot-plda.md, "calibration"). No
-setting learned from the other families suits all five; a temperature fitted on them
-helps some families and spoils the rest.
+families. A family the catalogue lacks spreads differently, and not all in one direction:
+on the five leave-one-family-out families, a temperature fitted on the other four helps
+some families and spoils the rest (docs/robot-plda.md, "calibration").
 
 A trial itself shows how this family spreads: every comparison touch has a known
 platform. This learner scales the prior's spread ``kappa`` by ``tau`` from a fixed grid,
