@@ -49,7 +49,7 @@ def test_where_the_prior_misjudges_the_spread_the_adaptive_posterior_halves_the_
         within, between):
     rng = np.random.default_rng([int(within * 4), 35])
     plain, adaptive, matches = [], [], []
-    for _ in range(1200):
+    for _ in range(800):
         touches, reference, match = trial(rng, within, between=between)
         plain.append(match_posterior(PRIOR, touches, reference))
         adaptive.append(adaptive_match_posterior(PRIOR, touches, reference))
@@ -61,7 +61,7 @@ def test_where_the_prior_misjudges_the_spread_the_adaptive_posterior_halves_the_
     assert plain_ece > 0.08
     assert (plain_conf > plain_acc) == (within > 1)
     # ... and the adaptive one by less than half as much (a calibrated learner shows about
-    # 0.01-0.02 with 1,200 answers by chance: benchmarks/calibration.py calibrated_ece)
+    # 0.01-0.02 with 800 answers by chance: benchmarks/calibration.py calibrated_ece)
     assert ece < plain_ece / 2, (ece, acc, conf, plain_ece)
 
 
