@@ -262,15 +262,16 @@ register_model(ModelSpec(
     "inception-tactile", summary="Inception-S from a pretrained tactile trunk",
     family="Inception-S", weights="trunk", weights_required=True,
     uses=frozenset({"classify"}), builder="robot.model.trunk_file:build_with_trunk"))
+# the few-shot learners on the packaged trunk's features: their own learner class, no layer
+# trained, the trunk's fabric prior beside it
+_ON_TRUNK_FEATURES = {"family": "Inception-S", "weights": "trunk", "weights_required": True,
+                      "head_weights": DEFAULT_TRUNK, "uses": frozenset({"learner"}),
+                      "builder": "robot.model.trunk_file:build_with_trunk"}
 register_model(ModelSpec(
     "plda", summary="the packaged trunk's features and a Bayesian few-shot model (PLDA with a "
-    "Student-t scale) whose fabric prior was learned from the catalogue", family="Inception-S",
-    weights="trunk", weights_required=True, head_weights=DEFAULT_TRUNK,
-    uses=frozenset({"learner"}), builder="robot.model.trunk_file:build_with_trunk",
-    learner="robot.model.plda:PldaLearner"))
+    "Student-t scale) whose fabric prior was learned from the catalogue",
+    learner="robot.model.plda:PldaLearner", **_ON_TRUNK_FEATURES))
 register_model(ModelSpec(
     "plda-adaptive", summary="plda, its within-fabric spread set in each trial by how well "
-    "it predicts the platforms of the trial's own comparison touches", family="Inception-S",
-    weights="trunk", weights_required=True, head_weights=DEFAULT_TRUNK,
-    uses=frozenset({"learner"}), builder="robot.model.trunk_file:build_with_trunk",
-    learner="robot.model.plda_adaptive:AdaptivePldaLearner"))
+    "it predicts the platforms of the trial's own comparison touches",
+    learner="robot.model.plda_adaptive:AdaptivePldaLearner", **_ON_TRUNK_FEATURES))
