@@ -315,7 +315,22 @@ def verdict() -> str:
                                  f" ({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} "
                                  f"with the fabric as the unit, {int(r.layouts)} layouts)"
                                  for r in paired_learners.itertuples())
-                     + ". The default learner stays MC dropout; `plda` is opt-in.")
+                     + ".")
+    adaptive_random = read_trials([MC_TRIALS, ADAPTIVE_TRIALS])
+    adaptive_random = common_layouts(adaptive_random[adaptive_random["strategy"] == "random"],
+                                     "representation")
+    against_mc = paired_representations(adaptive_random, "tactile")
+    against_mc = against_mc[against_mc["representation"] == "plda-adaptive"]
+    if len(against_mc):
+        lines.append("- `plda-adaptive` against MC dropout (Random's trials, the layouts both "
+                     "played): " + "; ".join(
+                         f"@{int(r.budget)} {r.accuracy:.3f} vs {r.accuracy_against:.3f} "
+                         f"({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} with the "
+                         f"fabric as the unit, {int(r.layouts)} layouts)"
+                         for r in against_mc.itertuples()) + ".")
+    lines.append("- The default learner stays MC dropout (a new learner becomes the default "
+                 "only if it wins on these families at both budgets); `plda` and "
+                 "`plda-adaptive` are opt-in.")
     ece = calibration_cells(_random_trials())
     ece = ece[ece["family"] != "all"]
     for rep, label in (("plda", "plda"), ("plda-adaptive", "plda-adaptive"),
