@@ -19,7 +19,9 @@ page equal to what this renders.
   (``lofo-active-plda-adaptive-trials.tsv``), through ``calibration.py``;
 - ``temperature``: both, temperature-scaled with ``T`` fitted on the other families;
 - ``adaptive``: ``plda-adaptive``'s trials (``lofo-active-plda-adaptive-trials.tsv``): its
-  strategies, each against Random, and its Random against ``plda``'s;
+  strategies, each against Random, its Random against ``plda``'s, and each strategy's gap
+  to its k-matched ceiling (``ceiling-gaps-adaptive.tsv``, ``bench_ceiling.py
+  --representation plda-adaptive``);
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -55,6 +57,7 @@ PAGE = ROOT / "docs" / "robot-plda.md"
 PLDA_TRIALS = RESULTS / "lofo-active-plda-trials.tsv"
 MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
 ADAPTIVE_TRIALS = RESULTS / "lofo-active-plda-adaptive-trials.tsv"
+ADAPTIVE_GAPS = RESULTS / "ceiling-gaps-adaptive.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -152,10 +155,10 @@ def ceiling() -> str:
     return "\n".join(lines)
 
 
-def gaps() -> str:
+def gaps(path: Path = RESULTS / "ceiling-gaps.tsv") -> str:
     """Per strategy and budget (mean of the families): accuracy, reference touches, the
-    k-matched ceiling of its own trials and the gap."""
-    table = pd.read_csv(RESULTS / "ceiling-gaps.tsv", sep="\t")
+    k-matched ceiling of its own trials and the gap (``bench_ceiling.py --gaps-out``)."""
+    table = pd.read_csv(path, sep="\t")
     per_family = table.groupby(["strategy", "budget", "family"]).agg(
         accuracy=("correct", "mean"), ceiling=("ceiling", "mean"),
         reference=("reference_touches", "mean"))
@@ -399,7 +402,8 @@ def adaptive() -> str:
     both = common_layouts(both[both["strategy"] == "random"], "representation")
     tests = paired_representations(both, "plda")
     return (summary + "\n\n" + _paired_with_random(trials) + "\n\n"
-            + trunk_test_table(tests[tests["representation"] == "plda-adaptive"]))
+            + trunk_test_table(tests[tests["representation"] == "plda-adaptive"]) + "\n\n"
+            + gaps(ADAPTIVE_GAPS))
 
 
 SECTIONS: dict[str, Callable[[], str]] = {
