@@ -36,7 +36,8 @@ def play(layout: Layout, strategy: str, budgets: list[int], settings: LearnerSet
 
     ``strategy`` is a name or ``name:key=value;...`` (:func:`strategy_spec`). Returns
     ``correct`` (one 0/1 per budget), ``reference_touches`` (touches of object 0 within
-    each budget, the initial one included), ``round0_s`` (round 0's decision latency),
+    each budget, the initial one included), ``comparison_touches`` (touches of objects 1-4
+    within each budget), ``round0_s`` (round 0's decision latency),
     ``later_s`` (every later round's), ``posteriors`` (the recorded match posterior
     ``p_1..p_4`` at each budget) and ``seconds`` (the trial's wall time).
     """
@@ -49,6 +50,8 @@ def play(layout: Layout, strategy: str, budgets: list[int], settings: LearnerSet
     rounds = outcomes[-1].rounds
     return {"correct": [int(o.trial.correct) for o in outcomes],
             "reference_touches": [sum(t.object == 0 for t in o.touches) for o in outcomes],
+            "comparison_touches": [[sum(t.object == i for t in o.touches) for i in range(1, 5)]
+                                   for o in outcomes],
             "round0_s": rounds[0].compute_s,
             "later_s": [r.compute_s for r in rounds[1:]],
             "posteriors": [[o.rounds[-1].p_1, o.rounds[-1].p_2, o.rounds[-1].p_3,

@@ -4,6 +4,7 @@ Run:  PYTHONPATH=. python benchmarks/bench_lofo_active.py --trunks DIR
           [--families woven,knit,pile,nonwoven,mesh] [--trials 100]
           [--representations random,tactile,filterbank] [--workers 2]
           [--work benchmarks/results/lofo-active] [--table TRIALS.tsv] [--posteriors]
+          [--touch-counts]
 
 For each held-out family X:
 
@@ -66,6 +67,7 @@ FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", 
 REFERENCE_FIELDS = [*FIELDS, "reference_touches"]
 """The fields with ``--reference-touches``: the touches of object 0 within each budget."""
 POSTERIOR_FIELDS = ["p_1", "p_2", "p_3", "p_4"]
+COUNT_FIELDS = ["t_1", "t_2", "t_3", "t_4"]
 """Added with ``--posteriors``: the recorded match posterior at each budget (calibration)."""
 
 
@@ -153,6 +155,9 @@ def main() -> None:
                         help="add a reference_touches column (a new table: its header differs)")
     parser.add_argument("--posteriors", action="store_true",
                         help="add p_1..p_4, the recorded match posterior (a new table)")
+    parser.add_argument("--touch-counts", action="store_true",
+                        help="add t_1..t_4, each comparison's touches within the budget "
+                             "(a new table)")
     parser.add_argument("--budgets", default="9,15", help="budgets of the active strategies")
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--block", type=int, default=10, help="trials per cell per round")
@@ -194,16 +199,19 @@ def main() -> None:
         fields = REFERENCE_FIELDS if args.reference_touches else FIELDS
         if args.posteriors:
             fields = [*fields, *POSTERIOR_FIELDS]
+        if args.touch_counts:
+            fields = [*fields, *COUNT_FIELDS]
         append_rows(table, fields, [{k: row[k] for k in fields} for row in [
             {"family": family, "representation": rep, "strategy": strategy,
              "trial": layout.trial, "budget": b, "correct": c, "reference": layout.reference,
              "comparisons": ",".join(layout.comparisons),
              "round0_s": round(result["round0_s"], 3), "round_s": round(result["round_s"], 3),
              "seconds": round(result["seconds"], 2), "reference_touches": n_ref,
-             **{f"p_{i + 1}": round(float(p), 6) for i, p in enumerate(posterior)}}
-            for b, c, n_ref, posterior in zip(trial_budgets, result["correct"],
-                                              result["reference_touches"],
-                                              result["posteriors"], strict=True)]])
+             **{f"p_{i + 1}": round(float(p), 6) for i, p in enumerate(posterior)},
+             **{f"t_{i + 1}": n for i, n in enumerate(counts)}}
+            for b, c, n_ref, posterior, counts in zip(
+                trial_budgets, result["correct"], result["reference_touches"],
+                result["posteriors"], result["comparison_touches"], strict=True)]])
 
     def submit_args(job: tuple) -> tuple:
         family, _, strategy, layout, settings = job

@@ -2,7 +2,7 @@
 
 Run:  PYTHONPATH=. python benchmarks/calibration.py TRIALS.tsv [TRIALS.tsv ...]
           [--representations tactile,plda] [--strategies random] [--bins 10]
-          [--figure docs/img/plda-reliability.png] [--out CELLS.tsv]
+          [--figure docs/img/plda-reliability.png] [--out CELLS.tsv] [--by-match-touches]
 
 The trials files are ``bench_lofo_active.py --posteriors`` tables: each row the recorded
 match posterior ``p_1..p_4`` of one trial at one budget. The answer is the posterior's
@@ -12,6 +12,9 @@ strategy and budget: the accuracy, the mean confidence, the expected calibration
 (:func:`expected_calibration_error`: ``bins`` equal-width bins of confidence, Naeini et al.
 2015; Guo et al. 2017) and the mean log posterior of the match (a proper score). The
 figure is a reliability diagram per family, the representations side by side.
+``--by-match-touches`` adds accuracy and confidence by how many touches the match's
+comparison had (:func:`by_match_touches`; trials with ``t_1..t_4``, ``bench_lofo_active.py
+--touch-counts``).
 """
 
 from __future__ import annotations
@@ -96,6 +99,80 @@ def calibration_cells(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
                      "ece_calibrated": calibrated_ece(g["confidence"], bins, draws=500),
                      "log_score": float(np.log(np.maximum(g["p_match"], 1e-12)).mean())})
     return pd.DataFrame(rows)
+
+
+COUNT_COLUMNS = ["t_1", "t_2", "t_3", "t_4"]
+TOUCH_BUCKETS = (1, 2, 3, 4)
+"""How many touches the match's comparison had: 1, 2, 3, and 4 or more (the last)."""
+
+
+def by_match_touches(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
+    """Per representation, strategy, budget and the number of touches the *match's*
+    comparison had (:data:`TOUCH_BUCKETS`, all families pooled): the trials, their share,
+    accuracy, mean confidence and ECE.
+
+    A learner cannot know which comparison is the match, so a calibrated one may be right
+    less often when the match was touched once, but then its confidence must fall with it.
+    The trials need the ``t_1..t_4`` columns (``bench_lofo_active.py --touch-counts``).
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"family": "f", "representation": "r", "strategy": "s",
+    ...     "budget": 9, "reference": ["a", "b"], "comparisons": ["a,b,c,d", "a,b,c,d"],
+    ...     "p_1": [.7, .1], "p_2": [.1, .1], "p_3": [.1, .7], "p_4": [.1, .1],
+    ...     "t_1": [1, 3], "t_2": [1, 3], "t_3": [3, 1], "t_4": [3, 1]})
+    >>> cells = by_match_touches(rows)
+    >>> cells["match_touches"].tolist(), cells["accuracy"].tolist()
+    ([1, 3], [1.0, 0.0])
+    >>> cells["confidence"].round(2).tolist()
+    [0.7, 0.7]
+    """
+    missing = [c for c in COUNT_COLUMNS if c not in trials]
+    if missing:
+        raise SystemExit("the trials have no touch-count columns (bench_lofo_active.py "
+                         "--touch-counts)")
+    trials = with_confidence(trials)
+    counts = trials[COUNT_COLUMNS].to_numpy(dtype=int)
+    match = np.array([c.split(",").index(r) for c, r in zip(trials["comparisons"],
+                                                            trials["reference"], strict=True)])
+    trials = trials.assign(match_touches=np.minimum(counts[np.arange(len(counts)), match],
+                                                    TOUCH_BUCKETS[-1]))
+    rows = []
+    for (rep, strategy, budget), cell in trials.groupby(
+            ["representation", "strategy", "budget"], sort=False):
+        for touches, g in cell.groupby("match_touches"):
+            rows.append({"representation": rep, "strategy": strategy, "budget": int(budget),
+                         "match_touches": int(touches), "trials": len(g),
+                         "share": len(g) / len(cell),
+                         "accuracy": float(g["answer_right"].mean()),
+                         "confidence": float(g["confidence"].mean()),
+                         "ece": expected_calibration_error(g["confidence"], g["answer_right"],
+                                                           bins)})
+    return pd.DataFrame(rows)
+
+
+def match_touches_table(cells: pd.DataFrame, representations: list[str], strategy: str,
+                        budgets: list[int]) -> str:
+    """Markdown: a row per touch count of the match's comparison, per budget and
+    representation its accuracy / mean confidence (trials)."""
+    index = cells.set_index(["representation", "strategy", "budget", "match_touches"])
+    header = ["match's comparison touched"] + [f"{LABELS.get(r, r)} @{b}" for b in budgets
+                                              for r in representations]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for touches in TOUCH_BUCKETS:
+        row = []
+        for b in budgets:
+            for r in representations:
+                if (r, strategy, b, touches) not in index.index:
+                    row.append("–")
+                    continue
+                c = index.loc[(r, strategy, b, touches)]
+                row.append(f"{c['accuracy']:.2f} / {c['confidence']:.2f} "
+                           f"(n={int(c['trials'])})")
+        label = f"{touches}+ times" if touches == TOUCH_BUCKETS[-1] else (
+            "once" if touches == 1 else f"{touches} times")
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
 
 
 ROUNDING_FLOOR = 5e-7
@@ -242,6 +319,8 @@ def main() -> None:
     parser.add_argument("--bins", type=int, default=10)
     parser.add_argument("--figure", type=Path)
     parser.add_argument("--out", type=Path)
+    parser.add_argument("--by-match-touches", action="store_true",
+                        help="accuracy and confidence by the match's touches (needs t_1..t_4)")
     args = parser.parse_args()
     trials = read_trials(args.trials_files)
     reps = args.representations.split(",")
@@ -249,6 +328,10 @@ def main() -> None:
     cells = calibration_cells(trials, args.bins)
     budgets = sorted(set(cells["budget"]))
     print(calibration_table(cells, reps, args.strategy, budgets))
+    if args.by_match_touches:
+        print()
+        print(match_touches_table(by_match_touches(trials, args.bins), reps, args.strategy,
+                                  budgets))
     if args.figure:
         reliability_figure(trials, reps, args.strategy, args.figure, args.bins)
         print(f"-> {args.figure}")

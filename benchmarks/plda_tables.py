@@ -22,6 +22,9 @@ page equal to what this renders.
   strategies, each against Random, its Random against ``plda``'s, and each strategy's gap
   to its k-matched ceiling (``ceiling-gaps-adaptive.tsv``, ``bench_ceiling.py
   --representation plda-adaptive``);
+- ``counts``: Random's trials of ``plda`` and ``plda-adaptive`` again, with each
+  comparison's touch count (``lofo-active-touch-counts-trials.tsv``, ``bench_lofo_active.py
+  --touch-counts``), by the touches of the match's comparison;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -37,9 +40,11 @@ import numpy as np
 import pandas as pd
 
 from benchmarks.calibration import (
+    by_match_touches,
     calibration_cells,
     calibration_table,
     cross_fitted_temperature,
+    match_touches_table,
 )
 from benchmarks.lofo_table import (
     FAMILY_ORDER,
@@ -58,6 +63,7 @@ PLDA_TRIALS = RESULTS / "lofo-active-plda-trials.tsv"
 MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
 ADAPTIVE_TRIALS = RESULTS / "lofo-active-plda-adaptive-trials.tsv"
 ADAPTIVE_GAPS = RESULTS / "ceiling-gaps-adaptive.tsv"
+COUNTS_TRIALS = RESULTS / "lofo-active-touch-counts-trials.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -406,10 +412,17 @@ def adaptive() -> str:
             + gaps(ADAPTIVE_GAPS))
 
 
+def counts() -> str:
+    """Random's answers by how many touches the match's comparison had (all families
+    pooled): accuracy / mean confidence (trials), ``plda`` and ``plda-adaptive``."""
+    return match_touches_table(by_match_touches(read_trials([COUNTS_TRIALS])),
+                               ["plda", "plda-adaptive"], "random", [9, 15])
+
+
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
-    "temperature": temperature, "adaptive": adaptive, "verdict": verdict}
+    "temperature": temperature, "adaptive": adaptive, "counts": counts, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:

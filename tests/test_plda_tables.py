@@ -101,3 +101,40 @@ def test_a_familys_temperature_is_fitted_on_the_other_families_only():
     assert cells.loc["a", "temperature"] == pytest.approx(1.0, rel=0.15)
     assert cells.loc["a", "ece_tempered"] > 0.1  # so a stays over-confident
     assert cells.loc["b", "temperature"] > 1.2  # b's fit sees a's over-confidence
+
+
+def test_the_touch_count_run_replayed_the_committed_trials():
+    # the counts table's trials are Random's committed trials played again (same layouts,
+    # seeds and learners) with each comparison's touch count recorded: same answers, same
+    # posteriors, so its table describes the trials of the calibration table
+    keys = ["family", "representation", "strategy", "trial", "budget"]
+    again = pd.read_csv(tables.COUNTS_TRIALS, sep="\t")
+    committed = pd.concat([pd.read_csv(path, sep="\t")
+                           for path in (tables.PLDA_TRIALS, tables.ADAPTIVE_TRIALS)])
+    both = again.merge(committed, on=keys, suffixes=("", "_committed"))
+    assert len(both) == len(again) == 2 * 5 * 200 * 2  # 2 learners, 5 families, 200, 9/15
+    for column in ("correct", "p_1", "p_2", "p_3", "p_4", "reference_touches"):
+        assert np.allclose(both[column], both[f"{column}_committed"], atol=2e-6), column
+    # each budget's touches: one of the reference, one of each comparison and the rest
+    touches = again[["t_1", "t_2", "t_3", "t_4"]]
+    assert (touches.min(axis=1) >= 1).all()
+    assert (touches.sum(axis=1) + again["reference_touches"] == again["budget"]).all()
+
+
+def test_answers_by_the_match_touches_by_hand():
+    from benchmarks.calibration import by_match_touches
+
+    # three trials of one cell: the match (the reference's position) touched 1, 5 and 1
+    # times; 5 counts as "4 or more"; the first is right at 0.6, the others wrong at 0.5, 0.9
+    rows = pd.DataFrame({
+        "family": "f", "representation": "r", "strategy": "s", "budget": 9,
+        "reference": ["a", "b", "c"], "comparisons": "a,b,c,d",
+        "p_1": [0.6, 0.5, 0.9], "p_2": [0.2, 0.3, 0.05], "p_3": [0.1, 0.1, 0.03],
+        "p_4": [0.1, 0.1, 0.02],
+        "t_1": [1, 1, 2], "t_2": [2, 5, 2], "t_3": [3, 1, 1], "t_4": [2, 1, 3]})
+    cells = by_match_touches(rows).set_index("match_touches")
+    assert cells.loc[1, "trials"] == 2 and cells.loc[1, "share"] == pytest.approx(2 / 3)
+    assert cells.loc[1, "accuracy"] == 0.5 and cells.loc[1, "confidence"] == pytest.approx(0.75)
+    assert cells.loc[4, "trials"] == 1 and cells.loc[4, "accuracy"] == 0.0
+    with pytest.raises(SystemExit, match="--touch-counts"):
+        by_match_touches(rows.drop(columns=["t_1"]))
