@@ -21,7 +21,9 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -67,8 +69,9 @@ def calibrated_ece(confidence: np.ndarray, bins: int = 10, draws: int = 2000,
 
 
 def with_confidence(trials: pd.DataFrame) -> pd.DataFrame:
-    """The trials with ``confidence`` (max posterior), ``answer_right`` (its argmax is the
-    match) and ``p_match`` (the posterior of the match)."""
+    """The trials with ``match`` (the match's position, 0-3), ``confidence`` (max
+    posterior), ``answer_right`` (its argmax is the match) and ``p_match`` (the posterior of
+    the match)."""
     missing = [c for c in P if c not in trials]
     if missing:
         raise SystemExit("the trials have no posterior columns (bench_lofo_active.py "
@@ -78,6 +81,7 @@ def with_confidence(trials: pd.DataFrame) -> pd.DataFrame:
     match = np.array([c.split(",").index(r) for c, r in zip(trials["comparisons"],
                                                             trials["reference"], strict=True)])
     out = trials.copy()
+    out["match"] = match
     out["confidence"] = p.max(axis=1)
     out["answer_right"] = (p.argmax(axis=1) == match).astype(float)
     out["p_match"] = p[np.arange(len(p)), match]
@@ -133,10 +137,8 @@ def by_match_touches(trials: pd.DataFrame, bins: int = 10) -> pd.DataFrame:
                          "--touch-counts)")
     trials = with_confidence(trials)
     counts = trials[COUNT_COLUMNS].to_numpy(dtype=int)
-    match = np.array([c.split(",").index(r) for c, r in zip(trials["comparisons"],
-                                                            trials["reference"], strict=True)])
-    trials = trials.assign(match_touches=np.minimum(counts[np.arange(len(counts)), match],
-                                                    TOUCH_BUCKETS[-1]))
+    own = counts[np.arange(len(counts)), trials["match"].to_numpy()]
+    trials = trials.assign(match_touches=np.minimum(own, TOUCH_BUCKETS[-1]))
     rows = []
     for (rep, strategy, budget), cell in trials.groupby(
             ["representation", "strategy", "budget"], sort=False):
@@ -156,22 +158,27 @@ def match_touches_table(cells: pd.DataFrame, representations: list[str], strateg
     """Markdown: a row per touch count of the match's comparison, per budget and
     representation its accuracy / mean confidence (trials)."""
     index = cells.set_index(["representation", "strategy", "budget", "match_touches"])
-    header = ["match's comparison touched"] + [f"{LABELS.get(r, r)} @{b}" for b in budgets
-                                              for r in representations]
+
+    def text(touches: int, r: str, b: int) -> str | None:
+        if (r, strategy, b, touches) not in index.index:
+            return None
+        c = index.loc[(r, strategy, b, touches)]
+        return f"{c['accuracy']:.2f} / {c['confidence']:.2f} (n={int(c['trials'])})"
+
+    rows = [(t, "once" if t == 1 else f"{t}+ times" if t == TOUCH_BUCKETS[-1] else f"{t} times")
+            for t in TOUCH_BUCKETS]
+    return _budget_grid("match's comparison touched", rows, representations, budgets, text)
+
+
+def _budget_grid(first: str, rows: list[tuple[Any, str]], representations: list[str],
+                 budgets: list[int], text: Callable[[Any, str, int], str | None]) -> str:
+    """A markdown table: a row per ``(key, label)`` of ``rows``, a column per budget and
+    representation, each cell ``text(key, representation, budget)`` (``–`` where None)."""
+    header = [first] + [f"{LABELS.get(r, r)} @{b}" for b in budgets for r in representations]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for touches in TOUCH_BUCKETS:
-        row = []
-        for b in budgets:
-            for r in representations:
-                if (r, strategy, b, touches) not in index.index:
-                    row.append("–")
-                    continue
-                c = index.loc[(r, strategy, b, touches)]
-                row.append(f"{c['accuracy']:.2f} / {c['confidence']:.2f} "
-                           f"(n={int(c['trials'])})")
-        label = f"{touches}+ times" if touches == TOUCH_BUCKETS[-1] else (
-            "once" if touches == 1 else f"{touches} times")
-        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    for key, label in rows:
+        cells = [text(key, r, b) or "–" for b in budgets for r in representations]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -225,8 +232,7 @@ def cross_fitted_temperature(trials: pd.DataFrame, bins: int = 10) -> pd.DataFra
             ["representation", "strategy", "budget"], sort=False):
         p = cell[P].to_numpy(dtype=np.float64)
         p = p / p.sum(axis=1, keepdims=True)
-        match = np.array([c.split(",").index(r) for c, r in
-                          zip(cell["comparisons"], cell["reference"], strict=True)])
+        match = cell["match"].to_numpy()
         families = cell["family"].to_numpy()
         for family in dict.fromkeys(families.tolist()):
             own, others = families == family, families != family
@@ -253,22 +259,17 @@ def calibration_table(cells: pd.DataFrame, representations: list[str], strategy:
     """Markdown: a row per family, per budget and representation its ECE (accuracy / mean
     confidence, trials)."""
     index = cells.set_index(["family", "representation", "strategy", "budget"])
-    header = ["held-out family"] + [f"{LABELS.get(r, r)} @{b}" for b in budgets
-                                    for r in representations]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for family in [f for f in FAMILY_ORDER if f in set(cells["family"])]:
-        row = []
-        for b in budgets:
-            for r in representations:
-                if (family, r, strategy, b) not in index.index:
-                    row.append("–")
-                    continue
-                c = index.loc[(family, r, strategy, b)]
-                row.append(f"{c['ece']:.3f} ({c['accuracy']:.2f} / {c['confidence']:.2f}, "
-                           f"n={int(c['trials'])})")
-        label = "all families pooled" if family == "all" else family
-        lines.append(f"| {label} | " + " | ".join(row) + " |")
-    return "\n".join(lines)
+
+    def text(family: str, r: str, b: int) -> str | None:
+        if (family, r, strategy, b) not in index.index:
+            return None
+        c = index.loc[(family, r, strategy, b)]
+        return (f"{c['ece']:.3f} ({c['accuracy']:.2f} / {c['confidence']:.2f}, "
+                f"n={int(c['trials'])})")
+
+    rows = [(f, "all families pooled" if f == "all" else f)
+            for f in FAMILY_ORDER if f in set(cells["family"])]
+    return _budget_grid("held-out family", rows, representations, budgets, text)
 
 
 def reliability_figure(trials: pd.DataFrame, representations: list[str], strategy: str,
