@@ -130,15 +130,25 @@ def test_the_filterbank_model_takes_no_weights_file():
 @pytest.mark.slow
 def test_running_batch_norm_statistics_collapse_in_all_mode():
     # The reason for the fix, kept as a regression check of the diagnosis: PyTorch's
-    # momentum-0.1 running statistics give the same platform whatever the match.
-    settings = LearnerSettings(train_layers="all", batch_norm="running", mc_samples=5)
-    answers = set()
-    for match in (1, 3):
-        rng = np.random.default_rng(match)
-        learner = Learner(settings, seed=match)
-        learner.observe(0, grating(FREQUENCIES[match - 1], rng))
-        for platform in range(1, 5):
-            learner.observe(platform, grating(FREQUENCIES[platform - 1], rng))
-        learner.update(settings.epochs_initial)
-        answers.add(int(np.argmax(learner.predict().mean(axis=(0, 1)))) + 1)
-    assert len(answers) == 1
+    # momentum-0.1 running statistics give the same platform whatever the match, where the
+    # fix (statistics recalibrated on the current weights) tells the two trials apart.
+    # Three epochs show it as the paper's ten do (measured: running [1, 1, 1, 1] and
+    # recalibrate [1, 2, 3, 4] over the four matches at both, one thread), at a third of the
+    # time.
+    def answers(batch_norm: str) -> list[int]:
+        settings = LearnerSettings(train_layers="all", batch_norm=batch_norm, mc_samples=5,
+                                   epochs_initial=3)
+        out = []
+        for match in (1, 3):
+            rng = np.random.default_rng(match)
+            learner = Learner(settings, seed=match)
+            learner.observe(0, grating(FREQUENCIES[match - 1], rng))
+            for platform in range(1, 5):
+                learner.observe(platform, grating(FREQUENCIES[platform - 1], rng))
+            learner.update(settings.epochs_initial)
+            out.append(int(np.argmax(learner.predict().mean(axis=(0, 1)))) + 1)
+        return out
+
+    collapsed = answers("running")
+    assert collapsed[0] == collapsed[1], collapsed
+    assert answers("recalibrate") == [1, 3]
