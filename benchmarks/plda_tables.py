@@ -25,6 +25,8 @@ page equal to what this renders.
 - ``counts``: Random's trials of ``plda`` and ``plda-adaptive`` again, with each
   comparison's touch count (``lofo-active-touch-counts-trials.tsv``, ``bench_lofo_active.py
   --touch-counts``), by the touches of the match's comparison;
+- ``spread``: ``touch-spread.tsv`` (``touch_spread.py``): how a held-out fabric's touches
+  spread in the prior's coordinates;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -64,6 +66,7 @@ MC_TRIALS = RESULTS / "lofo-active-calibration-trials.tsv"
 ADAPTIVE_TRIALS = RESULTS / "lofo-active-plda-adaptive-trials.tsv"
 ADAPTIVE_GAPS = RESULTS / "ceiling-gaps-adaptive.tsv"
 COUNTS_TRIALS = RESULTS / "lofo-active-touch-counts-trials.tsv"
+SPREAD = RESULTS / "touch-spread.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -419,10 +422,33 @@ def counts() -> str:
                                ["plda", "plda-adaptive"], "random", [9, 15])
 
 
+def spread() -> str:
+    """Per family: how many directions a fabric's touches vary along, how much the squared
+    distance to a fabric's mean varies and how its mean falls with ``n``, each beside what
+    independent prior coordinates would give (``touch_spread.py``)."""
+    rows = pd.read_csv(SPREAD, sep="\t")
+    lines = ["| held-out family | d | directions a fabric varies along (min-max) | "
+             "independent coordinates | CV of the squared distance, within a fabric / over "
+             "the family | independent coordinates | mean at n = 2 / 4 / 8, one touch = 1 | "
+             "independent coordinates |", "|" + " --- |" * 8]
+    for family in [f for f in FAMILY_ORDER if f in set(rows["family"])]:
+        r = rows[rows["family"] == family].set_index("n")
+        one = r.loc[1]
+        means = " / ".join(f"{r.loc[n, 'mean_vs_one']:.2f}" for n in (2, 4, 8))
+        model = " / ".join(f"{r.loc[n, 'model_mean_vs_one']:.2f}" for n in (2, 4, 8))
+        lines.append(f"| {family} | {int(one['dims'])} | {one['participation_ratio']:.1f} "
+                     f"({one['participation_ratio_min']:.1f}-{one['participation_ratio_max']:.1f})"
+                     f" | {one['model_participation_ratio']:.1f} | "
+                     f"{one['cv_within_fabric']:.2f} / {one['cv']:.2f} | {one['model_cv']:.2f} | "
+                     f"{means} | {model} |")
+    return "\n".join(lines)
+
+
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
-    "temperature": temperature, "adaptive": adaptive, "counts": counts, "verdict": verdict}
+    "temperature": temperature, "adaptive": adaptive, "counts": counts, "spread": spread,
+    "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:
