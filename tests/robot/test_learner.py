@@ -88,6 +88,19 @@ def grating(frequency, rng):
 FINE = (0.25, 0.35, 0.5, 0.7)
 
 
+def grating_trial(settings: LearnerSettings, match: int,
+                  frequencies: tuple[float, ...] = FREQUENCIES) -> np.ndarray:
+    """The match posterior after the initial touches: four gratings on platforms 1-4, the
+    reference the ``match``-th (seeded by ``match``)."""
+    rng = np.random.default_rng(match)
+    learner = Learner(settings, seed=match)
+    learner.observe(0, grating(frequencies[match - 1], rng))
+    for platform in range(1, 5):
+        learner.observe(platform, grating(frequencies[platform - 1], rng))
+    learner.update(settings.epochs_initial)
+    return learner.predict().mean(axis=(0, 1))
+
+
 @pytest.mark.parametrize(("train_layers", "name", "frequencies"),
                          [("head", "inception-s", FREQUENCIES),
                           pytest.param("all", "inception-s", FREQUENCIES, marks=pytest.mark.slow),
@@ -98,28 +111,19 @@ def test_both_regimes_learn_a_separable_trial_after_the_initial_touches(train_la
     # the match moves over all four platforms, so a constant answer fails three of them.
     # Before the batch-norm fix, 'all' answered platform 1 with p = 1.00 on every trial.
     settings = LearnerSettings(name=name, train_layers=train_layers, mc_samples=20, weights=None)
-    answers, posteriors = [], []
-    for match in (1, 2, 3, 4):
-        rng = np.random.default_rng(match)
-        learner = Learner(settings, seed=match)
-        learner.observe(0, grating(frequencies[match - 1], rng))
-        for platform in range(1, 5):
-            learner.observe(platform, grating(frequencies[platform - 1], rng))
-        learner.update(settings.epochs_initial)
-        p = learner.predict().mean(axis=(0, 1))
-        answers.append(int(np.argmax(p)) + 1)
-        posteriors.append(p.round(2))
+    posteriors = [grating_trial(settings, match, frequencies) for match in (1, 2, 3, 4)]
+    answers = [int(np.argmax(p)) + 1 for p in posteriors]
+    shown = np.round(posteriors, 2).tolist()
     right = sum(a == m for a, m in zip(answers, (1, 2, 3, 4), strict=True))
     if train_layers == "all":
         # every layer trained on five images: one of the four trials lands within a few
         # points of its neighbour grating, and which side depends on the summation order
         # (platform 3 at 0.51 against the match's 0.47 with two torch threads, the match
         # with one), so three of four and no single answer for all
-        assert right >= 3 and len(set(answers)) >= 3, (answers, posteriors)
+        assert right >= 3 and len(set(answers)) >= 3, (answers, shown)
     else:
-        assert right == 4, (answers, posteriors)
-        assert all(p[m - 1] > 0.5 for p, m in zip(posteriors, (1, 2, 3, 4), strict=True)), \
-            posteriors
+        assert right == 4, (answers, shown)
+        assert all(p[m - 1] > 0.5 for p, m in zip(posteriors, (1, 2, 3, 4), strict=True)), shown
 
 
 def test_the_filterbank_model_takes_no_weights_file():
@@ -138,16 +142,7 @@ def test_running_batch_norm_statistics_collapse_in_all_mode():
     def answers(batch_norm: str) -> list[int]:
         settings = LearnerSettings(train_layers="all", batch_norm=batch_norm, mc_samples=5,
                                    epochs_initial=3)
-        out = []
-        for match in (1, 3):
-            rng = np.random.default_rng(match)
-            learner = Learner(settings, seed=match)
-            learner.observe(0, grating(FREQUENCIES[match - 1], rng))
-            for platform in range(1, 5):
-                learner.observe(platform, grating(FREQUENCIES[platform - 1], rng))
-            learner.update(settings.epochs_initial)
-            out.append(int(np.argmax(learner.predict().mean(axis=(0, 1)))) + 1)
-        return out
+        return [int(np.argmax(grating_trial(settings, match))) + 1 for match in (1, 3)]
 
     collapsed = answers("running")
     assert collapsed[0] == collapsed[1], collapsed
