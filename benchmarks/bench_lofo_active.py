@@ -67,8 +67,9 @@ FIELDS = ["family", "representation", "strategy", "trial", "budget", "correct", 
 REFERENCE_FIELDS = [*FIELDS, "reference_touches"]
 """The fields with ``--reference-touches``: the touches of object 0 within each budget."""
 POSTERIOR_FIELDS = ["p_1", "p_2", "p_3", "p_4"]
-COUNT_FIELDS = ["t_1", "t_2", "t_3", "t_4"]
 """Added with ``--posteriors``: the recorded match posterior at each budget (calibration)."""
+COUNT_FIELDS = ["t_1", "t_2", "t_3", "t_4"]
+"""Added with ``--touch-counts``: each comparison's touches within each budget."""
 
 
 def settings_for(representation: str, family: str, trunks: Path) -> LearnerSettings:
