@@ -27,6 +27,9 @@ page equal to what this renders.
   --touch-counts``), by the touches of the match's comparison;
 - ``spread``: ``touch-spread.tsv`` (``touch_spread.py``): how a held-out fabric's touches
   spread in the prior's coordinates;
+- ``balanced``: ``plda-adaptive`` with the ``balanced`` strategy
+  (``lofo-active-plda-adaptive-balanced-trials.tsv``), its ECE and its paired test against
+  Random;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -67,6 +70,7 @@ ADAPTIVE_TRIALS = RESULTS / "lofo-active-plda-adaptive-trials.tsv"
 ADAPTIVE_GAPS = RESULTS / "ceiling-gaps-adaptive.tsv"
 COUNTS_TRIALS = RESULTS / "lofo-active-touch-counts-trials.tsv"
 SPREAD = RESULTS / "touch-spread.tsv"
+BALANCED_TRIALS = RESULTS / "lofo-active-plda-adaptive-balanced-trials.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -422,6 +426,18 @@ def counts() -> str:
                                ["plda", "plda-adaptive"], "random", [9, 15])
 
 
+def balanced() -> str:
+    """``plda-adaptive`` with the ``balanced`` strategy (the least-touched comparison next):
+    the ECE of its answers per family, and its accuracy against Random's on the same
+    layouts."""
+    trials = read_trials([ADAPTIVE_TRIALS, BALANCED_TRIALS])
+    trials = common_layouts(trials[trials["strategy"].isin(["random", "balanced"])],
+                            "strategy")
+    ece = calibration_cells(trials[trials["strategy"] == "balanced"])
+    return (calibration_table(ece, ["plda-adaptive"], "balanced", [9, 15]) + "\n\n"
+            + _paired_with_random(trials))
+
+
 def spread() -> str:
     """Per family: how many directions a fabric's touches vary along, how much the squared
     distance to a fabric's mean varies and how its mean falls with ``n``, each beside what
@@ -448,7 +464,7 @@ SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
     "temperature": temperature, "adaptive": adaptive, "counts": counts, "spread": spread,
-    "verdict": verdict}
+    "balanced": balanced, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -8,7 +8,7 @@ package is imported; a strategy defined elsewhere registers with
 Examples
 --------
 >>> strategy_names()
-('variance', 'entropy', 'random', 'yoto', 'toptwo', 'eig', 'policy', 'human')
+('variance', 'entropy', 'random', 'yoto', 'toptwo', 'eig', 'balanced', 'policy', 'human')
 >>> default_strategies()
 ['variance', 'entropy', 'random', 'yoto']
 >>> make_strategy({"name": "toptwo", "beta": 0.6}).beta

@@ -165,3 +165,23 @@ def test_register_strategy_refuses_bad_and_taken_names():
     with pytest.raises(TartError, match="registered twice"):
         register_strategy(Impostor)
     assert STRATEGIES["variance"] is Variance
+
+
+def test_balanced_keeps_the_comparisons_touch_counts_within_one_and_ties_at_random():
+    from robot.strategies.balanced import Balanced
+
+    rng = np.random.default_rng(0)
+    sequences = []
+    for seed in (1, 1, 2):
+        strategy = Balanced()
+        strategy.reset(seed=seed)
+        chosen = []
+        for _ in range(11):  # a budget of 15: the reference, one of each, then 10 more
+            chosen.append(strategy.select(rng.dirichlet(np.ones(4), size=(3, 1))))
+            counts = [1 + chosen.count(j) for j in (1, 2, 3, 4)]
+            assert max(counts) - min(counts) <= 1, chosen
+        assert strategy.counts() == counts
+        sequences.append(chosen)
+    assert sequences[0] == sequences[1] and sequences[0] != sequences[2]
+    strategy.reset(seed=1)  # a new trial starts from the initial touches again
+    assert strategy.counts() == [1, 1, 1, 1]
