@@ -428,14 +428,26 @@ def counts() -> str:
 
 def balanced() -> str:
     """``plda-adaptive`` with the ``balanced`` strategy (the least-touched comparison next):
-    the ECE of its answers per family, and its accuracy against Random's on the same
-    layouts."""
+    the ECE of its answers per family beside the mean ECE a perfectly calibrated learner
+    with the same confidences shows by chance (``calibrated_ece``), and its accuracy against
+    Random's on the same layouts."""
     trials = read_trials([ADAPTIVE_TRIALS, BALANCED_TRIALS])
     trials = common_layouts(trials[trials["strategy"].isin(["random", "balanced"])],
                             "strategy")
-    ece = calibration_cells(trials[trials["strategy"] == "balanced"])
-    return (calibration_table(ece, ["plda-adaptive"], "balanced", [9, 15]) + "\n\n"
-            + _paired_with_random(trials))
+    ece = calibration_cells(trials[trials["strategy"] == "balanced"]).set_index(
+        ["family", "budget"])
+    lines = ["| held-out family | ECE @9 (a calibrated learner's) | accuracy / confidence @9 | "
+             "ECE @15 (a calibrated learner's) | accuracy / confidence @15 |",
+             "| --- | --- | --- | --- | --- |"]
+    for family in [f for f in FAMILY_ORDER if f in set(ece.index.get_level_values(0))]:
+        row = []
+        for budget in (9, 15):
+            c = ece.loc[(family, budget)]
+            row += [f"{c['ece']:.3f} ({c['ece_calibrated']:.3f})",
+                    f"{c['accuracy']:.2f} / {c['confidence']:.2f} (n={int(c['trials'])})"]
+        label = "all families pooled" if family == "all" else family
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n\n" + _paired_with_random(trials)
 
 
 def spread() -> str:
