@@ -121,6 +121,7 @@ def main() -> None:
     from benchmarks.bench_ceiling import embedded, trunk_file
     from benchmarks.bench_lofo_active import held_out_set
     from robot.model.plda import FabricPrior, prior_path
+    from robot.model.registry import ModelError
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trunks", type=Path, required=True)
@@ -130,19 +131,26 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/touch-spread.tsv"))
     args = parser.parse_args()
-    args.out.unlink(missing_ok=True)
+    rows = []
     for family in args.families.split(","):
         trunk = trunk_file(args.trunks, family)
-        x, fabrics, _ = embedded(held_out_set(args.work, family, 8, 24, args.seed + 2), trunk)
-        y = FabricPrior.load(prior_path(trunk)).coordinates(x)
-        rows = family_rows(family, y, fabrics, args.draws, args.seed)
-        append_rows(args.out, FIELDS, rows)
-        for r in rows:
-            print(f"{family:9s} d {r['dims']} PR {r['participation_ratio']:.2f} (model "
-                  f"{r['model_participation_ratio']:.2f}) n {r['n']}: "
-                  f"mean x{r['mean_vs_one']:.2f} (model x{r['model_mean_vs_one']:.2f}), "
-                  f"CV {r['cv']:.2f}, within a fabric {r['cv_within_fabric']:.2f} (model "
-                  f"{r['model_cv']:.2f})", flush=True)
+        try:
+            x, fabrics, _ = embedded(held_out_set(args.work, family, 8, 24, args.seed + 2),
+                                     trunk)
+            y = FabricPrior.load(prior_path(trunk)).coordinates(x)
+        except ModelError as exc:  # a missing trunk or prior: one line, the table kept
+            raise SystemExit(f"touch_spread.py: {exc}") from None
+        rows += family_rows(family, y, fabrics, args.draws, args.seed)
+    # the old table is replaced only once every family is measured: a run that stops on a
+    # missing trunk or prior leaves it as it was
+    args.out.unlink(missing_ok=True)
+    append_rows(args.out, FIELDS, rows)
+    for r in rows:
+        print(f"{r['family']:9s} d {r['dims']} PR {r['participation_ratio']:.2f} (model "
+              f"{r['model_participation_ratio']:.2f}) n {r['n']}: "
+              f"mean x{r['mean_vs_one']:.2f} (model x{r['model_mean_vs_one']:.2f}), "
+              f"CV {r['cv']:.2f}, within a fabric {r['cv_within_fabric']:.2f} (model "
+              f"{r['model_cv']:.2f})", flush=True)
 
 
 if __name__ == "__main__":
