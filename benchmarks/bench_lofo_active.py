@@ -28,7 +28,8 @@ For each held-out family X:
    - ``plda``: the ``tactile`` trunk with the ``plda`` learner (``model.name: plda``: exact
      Bayesian few-shot inference under the trunk's fabric prior,
      ``--trunks``/``simclr-bg-without-X-300-s0.prior.npz``, which
-     ``bench_plda_priors.py`` learns without X);
+     ``bench_plda_priors.py`` learns without X); ``plda-adaptive`` and ``plda-tempered``
+     the same trunk and prior with those learners;
    - ``filterbank``: the fixed Gabor-energy statistics (``model.name: filterbank``);
    - ``paper``: the paper's algorithm (every layer trained), about 30x the compute.
 
@@ -86,7 +87,7 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
         if len(found) != 1:
             raise SystemExit(f"--trunks {trunks}: {len(found)} files {pattern}, not one")
         return base.model_copy(update={"weights": str(found[0])})
-    if representation in ("plda", "plda-adaptive"):
+    if representation in ("plda", "plda-adaptive", "plda-tempered"):
         return LearnerSettings(name=representation, weights=str(
             trunks / f"simclr-bg-without-{family}-300-s0.pt"))
     if representation == "filterbank":
@@ -94,7 +95,8 @@ def settings_for(representation: str, family: str, trunks: Path) -> LearnerSetti
     if representation == "paper":
         return base.model_copy(update={"train_layers": "all"})
     raise SystemExit(f"--representations: unknown {representation!r} "
-                     "(random, tactile, tactile-<name>, plda, filterbank, paper)")
+                     "(random, tactile, tactile-<name>, plda, plda-adaptive, plda-tempered, "
+                     "filterbank, paper)")
 
 
 _SENSORS: dict[str, ReplaySensor] = {}

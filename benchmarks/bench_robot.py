@@ -5,8 +5,9 @@ Run:  PYTHONPATH=. python benchmarks/bench_robot.py [--trials 3] [--strategy var
 
 Head-mode configurations (the protocol default, whose trunk is the packaged
 ``tactile-v1``; the ``plda`` learner on the same trunk, whose round is one touch's trunk
-features and the posterior draws, and ``plda-adaptive``, which also weighs its spread scales
-by the trial's sub-trials; the random trunk it replaced; the filter bank): full trials to
+features and the posterior draws, ``plda-adaptive``, which also weighs its spread scales
+by the trial's sub-trials, and ``plda-tempered``, which fits its spreads on a grid and
+weighs its learning rates by them; the random trunk it replaced; the filter bank): full trials to
 budget 25 (20 rounds) on the synthetic hard fabrics (touches cached after the
 first run), timing every round's decision (``compute_s``: acquisition, update,
 MC prediction), all in one run so their ratios are comparable. Paper configuration (Inception-S,
@@ -50,6 +51,7 @@ CONFIGURATIONS = {
     "default": LearnerSettings(),
     "plda": LearnerSettings(name="plda"),
     "plda-adaptive": LearnerSettings(name="plda-adaptive"),
+    "plda-tempered": LearnerSettings(name="plda-tempered"),
     "random trunk": LearnerSettings(weights=None),
     "filterbank": LearnerSettings(name="filterbank", weights=None),
 }

@@ -55,7 +55,7 @@ from robot.model.plda import (
 )
 
 __all__ = ["SPREAD_SCALES", "AdaptivePldaLearner", "adaptive_match_posterior",
-           "adaptive_posterior_draws", "spread_weights"]
+           "adaptive_posterior_draws", "spread_weights", "sub_trials"]
 
 SPREAD_SCALES = np.exp(np.linspace(np.log(1 / 16), np.log(64), 19))
 """``tau``: the prior's spread times 1/16 to 64, evenly in log (a factor of 1.41 apart): wide
@@ -64,6 +64,33 @@ enough that no family measured sits at its end."""
 
 def _scaled(prior: FabricPrior, tau: float) -> FabricPrior:
     return replace(prior, spread=float(prior.spread * tau))
+
+
+def sub_trials(groups: Sequence[np.ndarray], dims: int
+               ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray, np.ndarray] | None:
+    """The module docstring's sub-trials of comparison touches ``groups`` (``[n_i, d]`` each):
+    per sub-trial ``(i, t)`` the groups' statistics with one touch fewer (count ``[S, C]``,
+    mean and scatter ``[S, C, d]``), the reference ``groups[i][t]`` (``[S, d]``) and the
+    truth ``i`` (``[S]``); ``None`` where no comparison was touched twice.
+
+    >>> (n, _, _), references, truth = sub_trials([np.zeros((2, 1)), np.ones((1, 1))], 1)
+    >>> n.tolist(), truth.tolist()
+    ([[1.0, 1.0], [1.0, 1.0]], [0, 0])
+    """
+    if max((len(g) for g in groups), default=0) < 2:
+        return None
+    stats, references, truth = [], [], []
+    for t in range(max(len(g) for g in groups)):
+        kept = [_stats(np.delete(g, t % len(g), axis=0) if len(g) >= 2 else g, dims)
+                for g in groups]
+        for i, g in enumerate(groups):
+            if len(g) >= 2 and t < len(g):
+                stats.append(kept)
+                references.append(g[t])
+                truth.append(i)
+    n, mean, scatter = (np.array([[group[part] for group in kept] for kept in stats])
+                        for part in range(3))                       # [S, C], [S, C, d]
+    return (n, mean, scatter), np.array(references), np.array(truth)
 
 
 def spread_weights(prior: FabricPrior, comparisons: Sequence[np.ndarray],
@@ -87,21 +114,10 @@ def spread_weights(prior: FabricPrior, comparisons: Sequence[np.ndarray],
     [0.5, 0.5]
     """
     d = prior.dims
-    groups = [np.asarray(c, dtype=np.float64).reshape(-1, d) for c in comparisons]
-    if max((len(g) for g in groups), default=0) < 2:
+    subs = sub_trials([np.asarray(c, dtype=np.float64).reshape(-1, d) for c in comparisons], d)
+    if subs is None:
         return np.full(len(scales), 1.0 / len(scales))
-    stats, references, truth = [], [], []
-    for t in range(max(len(g) for g in groups)):
-        kept = [_stats(np.delete(g, t % len(g), axis=0) if len(g) >= 2 else g, d)
-                for g in groups]
-        for i, g in enumerate(groups):
-            if len(g) >= 2 and t < len(g):
-                stats.append(kept)
-                references.append(g[t])
-                truth.append(i)
-    n, mean, scatter = (np.array([[group[part] for group in kept] for kept in stats])
-                        for part in range(3))                       # [S, C], [S, C, d]
-    references = np.array(references)
+    (n, mean, scatter), references, truth = subs
     rows = np.arange(len(truth))
     score = np.empty(len(scales))
     for k, tau in enumerate(scales):

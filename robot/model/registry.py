@@ -275,3 +275,8 @@ register_model(ModelSpec(
     "plda-adaptive", summary="plda, its within-fabric spread set in each trial by how well "
     "it predicts the platforms of the trial's own comparison touches",
     learner="robot.model.plda_adaptive:AdaptivePldaLearner", **_ON_TRUNK_FEATURES))
+register_model(ModelSpec(
+    "plda-tempered", summary="plda, Gaussian, its within- and between-fabric spreads set in "
+    "each trial by their likelihood and its evidence tempered by a learning rate the trial's "
+    "own comparison touches choose",
+    learner="robot.model.plda_tempered:TemperedPldaLearner", **_ON_TRUNK_FEATURES))

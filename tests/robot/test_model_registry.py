@@ -137,7 +137,7 @@ def test_the_built_in_kinds_and_what_they_need():
     # the learner's models and the experiment's, in registration order (the experiment's
     # seeds use a model's place in its list, so the built-ins keep theirs)
     assert model_names("learner") == ("inception-s", "inception-ri", "inception-pt",
-                                      "filterbank", "plda", "plda-adaptive")
+                                      "filterbank", "plda", "plda-adaptive", "plda-tempered")
     assert model_names("classify") == ("inception-s", "inception-ri", "inception-pt",
                                        "inception-tactile")
     pt, tactile, ri = (model_spec(n) for n in ("inception-pt", "inception-tactile",
