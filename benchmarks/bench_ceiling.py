@@ -22,7 +22,10 @@ both a comparison and a reference touch):
   comparison's centroid) with ``n`` = 1, 2, 4, 8 touches of each comparison, one
   reference touch;
 - ``plda``: the ``plda`` learner's match posterior (:func:`robot.model.plda.match_posterior`)
-  under the trunk's prior, the same ``n`` and one reference touch.
+  under the trunk's prior, the same ``n`` and one reference touch; ``plda-tempered`` the
+  ``plda-tempered`` learner's (:func:`robot.model.plda_tempered.tempered_match_posterior`)
+  on the same touches. Neither draws from the rules' generators, so adding one leaves the
+  others' draws as they were.
 
 The SE is the jackknife over the family's fabrics
 (:func:`robot.training.probe.fabric_jackknife_se`).
@@ -48,6 +51,7 @@ from benchmarks._tsv import append_rows
 from robot.fabrics.catalogue import FAMILIES
 from robot.model.learner import LearnerSettings
 from robot.model.plda import PldaLearner, match_posterior
+from robot.model.plda_tempered import tempered_match_posterior
 from robot.sensors.replay import ReplaySensor
 from robot.training.probe import fabric_jackknife_se
 
@@ -167,17 +171,21 @@ def evaluate(family: str, x: np.ndarray, fabrics: np.ndarray, learner: PldaLearn
         results.append(row("oracle", "all", k, hits))
     for n in FEW_SHOT_N:
         rng = np.random.default_rng([seed, n, 0xF5])
-        near, plda = [], []
+        near, plda, tempered = [], [], []
         for lay, match in plan:
             comparison, reference = draw_touches(rows, lay, match, n, 1, rng)
             centroids = np.stack([z[c].mean(axis=0) for c in comparison])
             centroids /= np.linalg.norm(centroids, axis=1, keepdims=True) + 1e-12
             ref = z[reference[0]] / (np.linalg.norm(z[reference[0]]) + 1e-12)
             near.append(float(np.argmax(centroids @ ref) == match))
-            posterior = match_posterior(learner.prior, [y[c] for c in comparison], y[reference])
+            groups = [y[c] for c in comparison]
+            posterior = match_posterior(learner.prior, groups, y[reference])
             plda.append(float(np.argmax(posterior) == match))
+            posterior = tempered_match_posterior(learner.prior, groups, y[reference])
+            tempered.append(float(np.argmax(posterior) == match))
         results.append(row("nearest-centroid", n, 1, near))
         results.append(row("plda", n, 1, plda))
+        results.append(row("plda-tempered", n, 1, tempered))
     return results
 
 

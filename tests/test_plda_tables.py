@@ -52,7 +52,7 @@ def test_the_ceiling_file_holds_every_family_rule_and_count():
     for family, g in ceiling.groupby("family"):
         oracle = g[g["rule"] == "oracle"]
         assert sorted(oracle["reference_touches"]) == [1, 2, 3, 5], family
-        for rule in ("nearest-centroid", "plda"):
+        for rule in ("nearest-centroid", "plda", "plda-tempered"):
             part = g[g["rule"] == rule]
             assert sorted(part["comparison_touches"].astype(int)) == [1, 2, 4, 8], family
         assert (g["layouts"] >= 2000).all() and (g["fabrics"] == 8).all()
