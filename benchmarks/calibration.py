@@ -20,6 +20,7 @@ comparison had (:func:`by_match_touches`; trials with ``t_1..t_4``, ``bench_lofo
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -288,7 +289,7 @@ def reliability_figure(trials: pd.DataFrame, representations: list[str], strateg
     for ax, family in zip(axes, families, strict=True):
         part = trials if family == "all" else trials[trials["family"] == family]
         ax.plot([0.25, 1], [0.25, 1], color="0.7", lw=0.8)
-        for rep, marker in zip(representations, "os^", strict=False):
+        for rep, marker in zip(representations, itertools.cycle("os^Dv"), strict=False):
             g = part[part["representation"] == rep]
             index = np.minimum((g["confidence"] * bins).astype(int), bins - 1)
             table = g.groupby(index).agg(c=("confidence", "mean"), a=("answer_right", "mean"),
