@@ -30,6 +30,12 @@ page equal to what this renders.
 - ``balanced``: ``plda-adaptive`` with the ``balanced`` strategy
   (``lofo-active-plda-adaptive-balanced-trials.tsv``), its ECE and its paired test against
   Random;
+- ``tempered``: ``plda-tempered``'s trials (``lofo-active-plda-tempered-trials.tsv``): its
+  strategies, each against Random on it and against the same strategy on
+  ``plda-adaptive``, and each strategy's gap to its k-matched ceiling
+  (``ceiling-gaps-tempered.tsv``);
+- ``tempered_calibration``: the ECE of ``plda-tempered``'s answers per family and strategy,
+  each beside the mean ECE a calibrated learner with the same confidences shows by chance;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -71,6 +77,8 @@ ADAPTIVE_GAPS = RESULTS / "ceiling-gaps-adaptive.tsv"
 COUNTS_TRIALS = RESULTS / "lofo-active-touch-counts-trials.tsv"
 SPREAD = RESULTS / "touch-spread.tsv"
 BALANCED_TRIALS = RESULTS / "lofo-active-plda-adaptive-balanced-trials.tsv"
+TEMPERED_TRIALS = RESULTS / "lofo-active-plda-tempered-trials.tsv"
+TEMPERED_GAPS = RESULTS / "ceiling-gaps-tempered.tsv"
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -131,8 +139,9 @@ def _plda_cells() -> pd.DataFrame:
 
 
 def ceiling() -> str:
-    """Per family: the oracle at k reference touches, nearest centroid and ``plda`` at n
-    touches a comparison, and ``plda``'s Random and best strategy at 9 and 15 touches."""
+    """Per family: the oracle at k reference touches, nearest centroid, ``plda`` and
+    ``plda-tempered`` at n touches a comparison, and ``plda``'s Random and best strategy at 9
+    and 15 touches."""
     table = pd.read_csv(RESULTS / "ceiling.tsv", sep="\t")
     table = table.drop_duplicates(["family", "rule", "comparison_touches",
                                    "reference_touches"], keep="last")
@@ -142,9 +151,9 @@ def ceiling() -> str:
     best = {b: means.xs(b, level="budget").drop("random", errors="ignore").idxmax()
             for b in (9, 15)}
     lines = ["| held-out family | oracle, k = 1 / 2 / 3 / 5 | nearest centroid, n = 1 / 2 / 4 / 8 "
-             "| plda, n = 1 / 2 / 4 / 8 | plda: yoto @5 | plda: random @9 / @15 | "
-             f"plda: {best[9]} @9 / {best[15]} @15 |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+             "| plda, n = 1 / 2 / 4 / 8 | plda-tempered, n = 1 / 2 / 4 / 8 | plda: yoto @5 | "
+             f"plda: random @9 / @15 | plda: {best[9]} @9 / {best[15]} @15 |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     rows = {}
     for family in _families(table["family"]):
         t = table[table["family"] == family]
@@ -158,10 +167,11 @@ def ceiling() -> str:
         rows[family] = [rule("oracle", "reference_touches"),
                         rule("nearest-centroid", "comparison_touches"),
                         rule("plda", "comparison_touches"),
+                        rule("plda-tempered", "comparison_touches"),
                         [a.get(("yoto", 5), np.nan)],
                         [a.get(("random", 9), np.nan), a.get(("random", 15), np.nan)],
                         [a.get((best[9], 9), np.nan), a.get((best[15], 15), np.nan)]]
-    mean = [list(np.mean([rows[f][i] for f in rows], axis=0)) for i in range(6)]
+    mean = [list(np.mean([rows[f][i] for f in rows], axis=0)) for i in range(7)]
     for label, values in [*rows.items(), ("mean of the families", mean)]:
         lines.append(f"| {label} | " + " | ".join(
             " / ".join(f"{v:.2f}" for v in part) for part in values) + " |")
@@ -230,7 +240,7 @@ def learners() -> str:
 def _random_trials() -> pd.DataFrame:
     """Every Random trial of both learners (calibration is each learner's own: all its
     layouts count, the cells say how many)."""
-    trials = read_trials([PLDA_TRIALS, MC_TRIALS, ADAPTIVE_TRIALS])
+    trials = read_trials([PLDA_TRIALS, MC_TRIALS, ADAPTIVE_TRIALS, TEMPERED_TRIALS])
     return trials[trials["strategy"] == "random"]
 
 
@@ -238,8 +248,9 @@ def calibration() -> str:
     """ECE (accuracy / mean confidence, layouts) of Random's answers, each learner, per
     family."""
     trials = _random_trials()
-    return calibration_table(calibration_cells(trials), ["tactile", "plda", "plda-adaptive"],
-                             "random", [9, 15])
+    return calibration_table(calibration_cells(trials),
+                             ["tactile", "plda", "plda-adaptive", "plda-tempered"], "random",
+                             [9, 15])
 
 
 def temperature() -> str:
@@ -307,6 +318,8 @@ def verdict() -> str:
                  f"touch gives {oracle.get(1, np.nan):.3f}; seeing only n touches of each "
                  "comparison and one reference touch, `plda` gives " + " / ".join(
                      f"{few.get(('plda', n), np.nan):.3f}" for n in (1, 2, 4, 8))
+                 + ", `plda-tempered` " + " / ".join(
+                     f"{few.get(('plda-tempered', n), np.nan):.3f}" for n in (1, 2, 4, 8))
                  + " and nearest centroid " + " / ".join(
                      f"{few.get(('nearest-centroid', n), np.nan):.3f}" for n in (1, 2, 4, 8))
                  + " at n = 1 / 2 / 4 / 8. Nine touches are about two of each comparison: "
@@ -323,6 +336,16 @@ def verdict() -> str:
                      f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
                      f"{at.get('random', np.nan):.3f}.")
     lines.append(_gain_over_random(adaptive_trials, "plda-adaptive"))
+    tempered_trials = _tempered_trials()
+    tempered_means = cells(tempered_trials).groupby(["strategy", "budget"])["accuracy"].mean()
+    for budget, target in TARGETS.items():
+        at = tempered_means.xs(budget, level="budget")
+        best = at.idxmax()
+        lines.append(f"- On `plda-tempered` ({', '.join(sorted(set(at.index)))} run) the best "
+                     f"strategy at {budget} touches is {best}, {at[best]:.3f} (the target "
+                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
+                     f"{at.get('random', np.nan):.3f}.")
+    lines.append(_gain_over_random(tempered_trials, "plda-tempered"))
     paired_learners = paired_representations(_both(), "tactile")
     paired_learners = paired_learners[paired_learners["representation"] == "plda"]
     if len(paired_learners):
@@ -344,13 +367,31 @@ def verdict() -> str:
                          f"({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} with the "
                          f"fabric as the unit, {int(r.layouts)} layouts)"
                          for r in against_mc.itertuples()) + ".")
-    lines.append("- The default learner stays MC dropout (a new learner becomes the default "
-                 "only if it wins on these families at both budgets); `plda` and "
-                 "`plda-adaptive` are opt-in.")
+    tempered_random = read_trials([MC_TRIALS, TEMPERED_TRIALS])
+    tempered_random = common_layouts(tempered_random[tempered_random["strategy"] == "random"],
+                                     "representation")
+    against_mc = paired_representations(tempered_random, "tactile")
+    against_mc = against_mc[against_mc["representation"] == "plda-tempered"]
+    wins = 0
+    if len(against_mc):
+        lines.append("- `plda-tempered` against MC dropout (Random's trials, the layouts both "
+                     "played): " + "; ".join(
+                         f"@{int(r.budget)} {r.accuracy:.3f} vs {r.accuracy_against:.3f} "
+                         f"({r.difference:+.3f}, SE {r.se:.3f}, p {r.p_fabrics:.3g} with the "
+                         f"fabric as the unit, {int(r.layouts)} layouts)"
+                         for r in against_mc.itertuples()) + ".")
+        wins = int(((against_mc["difference"] > 0) & (against_mc["p_fabrics"] < 0.05)).sum())
+    default = ("plda-tempered wins at both budgets: it is to become the default"
+               if wins == 2 else
+               "the default learner stays MC dropout, and `plda`, `plda-adaptive` and "
+               f"`plda-tempered` are opt-in (`plda-tempered` wins with p < 0.05, the fabric "
+               f"as the unit, at {wins} of the 2 budgets)")
+    lines.append("- A new learner becomes the default only if it wins on these families at "
+                 f"both budgets: {default}.")
     ece = calibration_cells(_random_trials())
     ece = ece[ece["family"] != "all"]
     for rep, label in (("plda", "plda"), ("plda-adaptive", "plda-adaptive"),
-                       ("tactile", "MC dropout")):
+                       ("plda-tempered", "plda-tempered"), ("tactile", "MC dropout")):
         mine = ece[ece["representation"] == rep]
         if len(mine):
             worst = mine.loc[mine["ece"].idxmax()]
@@ -362,6 +403,18 @@ def verdict() -> str:
                          "counts would show "
                          f"{mine['ece_calibrated'].min():.3f} to "
                          f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
+    tempered_trials = _tempered_trials()
+    for strategy in CALIBRATION_STRATEGIES[1:]:
+        mine = calibration_cells(tempered_trials[tempered_trials["strategy"] == strategy])
+        mine = mine[mine["family"] != "all"]
+        worst = mine.loc[mine["ece"].idxmax()]
+        lines.append(f"- ECE of plda-tempered ({strategy}'s answers, per family and budget): "
+                     f"{mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the largest "
+                     f"{worst['family']} @{int(worst['budget'])}); "
+                     f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most 0.05; "
+                     "a perfectly calibrated learner with the same confidences would show "
+                     f"{mine['ece_calibrated'].min():.3f} to {mine['ece_calibrated'].max():.3f}"
+                     " by chance (simulated).")
     latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
     last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
                                                           keep="last")
@@ -450,6 +503,56 @@ def balanced() -> str:
     return "\n".join(lines) + "\n\n" + _paired_with_random(trials)
 
 
+def _tempered_trials() -> pd.DataFrame:
+    return common_layouts(read_trials([TEMPERED_TRIALS]), "strategy")
+
+
+def tempered() -> str:
+    """``plda-tempered``'s strategies (families by strategy @ budget), each against Random on
+    it, each against the same strategy on ``plda-adaptive`` (same layouts and seeds), and each
+    strategy's gap to the k-matched ceiling of its own trials."""
+    trials = _tempered_trials()
+    both = read_trials([ADAPTIVE_TRIALS, TEMPERED_TRIALS])
+    shared = set(trials["strategy"]) & set(both.loc[both["representation"] == "plda-adaptive",
+                                                    "strategy"])
+    both = common_layouts(both[both["strategy"].isin(shared)], "representation")
+    tests = paired_representations(both, "plda-adaptive")
+    return (wide_table(cells(trials), ["plda-tempered"]) + "\n\n"
+            + _paired_with_random(trials) + "\n\n"
+            + trunk_test_table(tests[tests["representation"] == "plda-tempered"]) + "\n\n"
+            + gaps(TEMPERED_GAPS))
+
+
+CALIBRATION_STRATEGIES = ["random", "eig:reference=choose"]
+"""The strategies whose answers ``tempered_calibration`` shows: Random (the counts as they
+fall) and the best strategy (several reference touches)."""
+
+
+def tempered_calibration() -> str:
+    """The ECE of ``plda-tempered``'s answers per family, budget and strategy, each beside the
+    mean ECE a perfectly calibrated learner with the same confidences shows by chance
+    (``calibrated_ece``), with accuracy / mean confidence."""
+    trials = _tempered_trials()
+    header = ["held-out family"] + [f"{s} @{b}: ECE (a calibrated learner's), accuracy / "
+                                    "confidence" for s in CALIBRATION_STRATEGIES
+                                    for b in (9, 15)]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    table = {s: calibration_cells(trials[trials["strategy"] == s]).set_index(
+        ["family", "budget"]) for s in CALIBRATION_STRATEGIES}
+    families = [f for f in FAMILY_ORDER
+                if f in set(table["random"].index.get_level_values(0))] + ["all"]
+    for family in families:
+        row = []
+        for s in CALIBRATION_STRATEGIES:
+            for b in (9, 15):
+                c = table[s].loc[(family, b)]
+                row.append(f"{c['ece']:.3f} ({c['ece_calibrated']:.3f}), {c['accuracy']:.2f} / "
+                           f"{c['confidence']:.2f}")
+        label = "all families pooled" if family == "all" else family
+        lines.append(f"| {label} | " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def spread() -> str:
     """Per family: how many directions a fabric's touches vary along, how much the squared
     distance to a fabric's mean varies and how its mean falls with ``n``, each beside what
@@ -476,7 +579,8 @@ SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
     "temperature": temperature, "adaptive": adaptive, "counts": counts, "spread": spread,
-    "balanced": balanced, "verdict": verdict}
+    "balanced": balanced, "tempered": tempered, "tempered_calibration": tempered_calibration,
+    "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:
