@@ -326,26 +326,11 @@ def verdict() -> str:
                  "the loss is in learning four unseen fabrics from about two touches each "
                  "(a strategy only moves those touches between the comparisons).")
     lines.append(_gain_over_random(trials, "plda"))
-    adaptive_trials = common_layouts(read_trials([ADAPTIVE_TRIALS]), "strategy")
-    adaptive_means = cells(adaptive_trials).groupby(["strategy", "budget"])["accuracy"].mean()
-    for budget, target in TARGETS.items():
-        at = adaptive_means.xs(budget, level="budget")
-        best = at.idxmax()
-        lines.append(f"- On `plda-adaptive` ({', '.join(sorted(set(at.index)))} run) the best "
-                     f"strategy at {budget} touches is {best}, {at[best]:.3f} (the target "
-                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
-                     f"{at.get('random', np.nan):.3f}.")
-    lines.append(_gain_over_random(adaptive_trials, "plda-adaptive"))
-    tempered_trials = _tempered_trials()
-    tempered_means = cells(tempered_trials).groupby(["strategy", "budget"])["accuracy"].mean()
-    for budget, target in TARGETS.items():
-        at = tempered_means.xs(budget, level="budget")
-        best = at.idxmax()
-        lines.append(f"- On `plda-tempered` ({', '.join(sorted(set(at.index)))} run) the best "
-                     f"strategy at {budget} touches is {best}, {at[best]:.3f} (the target "
-                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
-                     f"{at.get('random', np.nan):.3f}.")
-    lines.append(_gain_over_random(tempered_trials, "plda-tempered"))
+    for learner, learner_trials in (
+            ("plda-adaptive", common_layouts(read_trials([ADAPTIVE_TRIALS]), "strategy")),
+            ("plda-tempered", _tempered_trials())):
+        lines += _best_strategy_lines(learner_trials, learner)
+        lines.append(_gain_over_random(learner_trials, learner))
     paired_learners = paired_representations(_both(), "tactile")
     paired_learners = paired_learners[paired_learners["representation"] == "plda"]
     if len(paired_learners):
@@ -435,6 +420,20 @@ def verdict() -> str:
                          f"{r.configuration} with {r.strategy} {r.median_s:.3f} s "
                          f"(slowest {r.max_s:.3f} s)" for r in wall.itertuples()) + ".")
     return "\n".join(lines)
+
+
+def _best_strategy_lines(trials: pd.DataFrame, learner: str) -> list[str]:
+    """The verdict's lines on ``learner``'s best strategy at each budget against the target."""
+    means = cells(trials).groupby(["strategy", "budget"])["accuracy"].mean()
+    lines = []
+    for budget, target in TARGETS.items():
+        at = means.xs(budget, level="budget")
+        best = at.idxmax()
+        lines.append(f"- On `{learner}` ({', '.join(sorted(set(at.index)))} run) the best "
+                     f"strategy at {budget} touches is {best}, {at[best]:.3f} (the target "
+                     f"{target:.2f} is {'met' if at[best] >= target else 'not met'}); Random "
+                     f"{at.get('random', np.nan):.3f}.")
+    return lines
 
 
 def _gain_over_random(trials: pd.DataFrame, learner: str) -> str:

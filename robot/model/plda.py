@@ -612,15 +612,20 @@ class PldaLearner:
         labels = np.asarray(self.train_y)
         return [rows[labels == i] for i in range(4)], reference
 
+    posterior_rule = staticmethod(match_posterior)
+    """``(prior, comparisons, reference) -> [4]``: the match posterior (a variant's own)."""
+    draws_rule = staticmethod(posterior_draws)
+    """``(prior, comparisons, reference, draws, rng) -> [draws, 4]``: its posterior draws."""
+
     def posterior(self) -> np.ndarray:
-        """The exact match posterior ``P(i | D)`` of comparisons 1-4 (``[4]``)."""
+        """The match posterior ``P(i | D)`` of comparisons 1-4 (``[4]``)."""
         comparisons, reference = self._groups()
-        return match_posterior(self.prior, comparisons, reference)
+        return self.posterior_rule(self.prior, comparisons, reference)
 
     def predict(self) -> np.ndarray:
         """Posterior draws of the match posterior: ``[mc_samples, 1, 4]``."""
         comparisons, reference = self._groups()
-        draws = posterior_draws(self.prior, comparisons, reference, self.settings.mc_samples,
+        draws = self.draws_rule(self.prior, comparisons, reference, self.settings.mc_samples,
                                 self.rng)
         return draws[:, None, :]
 

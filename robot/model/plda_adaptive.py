@@ -160,14 +160,5 @@ class AdaptivePldaLearner(PldaLearner):
     (:func:`adaptive_match_posterior`, :func:`adaptive_posterior_draws`); the same prior
     file, settings and interface."""
 
-    def posterior(self) -> np.ndarray:
-        """The match posterior ``P(i | D)`` of comparisons 1-4 (``[4]``)."""
-        comparisons, reference = self._groups()
-        return adaptive_match_posterior(self.prior, comparisons, reference)
-
-    def predict(self) -> np.ndarray:
-        """Posterior draws of the match posterior: ``[mc_samples, 1, 4]``."""
-        comparisons, reference = self._groups()
-        draws = adaptive_posterior_draws(self.prior, comparisons, reference,
-                                         self.settings.mc_samples, self.rng)
-        return draws[:, None, :]
+    posterior_rule = staticmethod(adaptive_match_posterior)
+    draws_rule = staticmethod(adaptive_posterior_draws)

@@ -37,14 +37,17 @@ rates the draws are rescaled so that it is (:func:`scale_to_mean`).
 
 Examples
 --------
+Four fabrics in 8 coordinates whose touches spread a quarter as much as the prior says,
+their means as much:
+
 >>> from robot.model.plda import FabricPrior
->>> rng = np.random.default_rng(0)
->>> prior = FabricPrior(centre=np.zeros(3), projection=np.eye(3), between=np.full(3, 9.0))
->>> means = rng.normal(0, 3, (4, 3))
->>> touches = [means[i] + rng.normal(0, 1, (2, 3)) for i in range(4)]
->>> reference = means[2] + rng.normal(0, 1, (1, 3))  # comparison 3 is the match
->>> int(tempered_match_posterior(prior, touches, reference).argmax())
-2
+>>> rng = np.random.default_rng(1)
+>>> prior = FabricPrior(centre=np.zeros(8), projection=np.eye(8), between=np.full(8, 4.0))
+>>> means = rng.normal(0, 2, (4, 8))
+>>> touches = [m + rng.normal(0, 0.5, (3, 8)) for m in means]
+>>> fit = fit_tempered(prior, touches, means[1] + rng.normal(0, 0.5, (2, 8)))
+>>> int(fit.posterior.argmax()), bool(1 / 8 <= fit.within <= 1 / 2)
+(1, True)
 """
 
 from __future__ import annotations
@@ -234,14 +237,5 @@ class TemperedPldaLearner(PldaLearner):
     prior file, settings and interface (the prior's ``nu`` is not used: the model is
     Gaussian, its spreads the trial's)."""
 
-    def posterior(self) -> np.ndarray:
-        """The match posterior ``P(i | D)`` of comparisons 1-4 (``[4]``)."""
-        comparisons, reference = self._groups()
-        return tempered_match_posterior(self.prior, comparisons, reference)
-
-    def predict(self) -> np.ndarray:
-        """Posterior draws of the match posterior: ``[mc_samples, 1, 4]``."""
-        comparisons, reference = self._groups()
-        draws = tempered_posterior_draws(self.prior, comparisons, reference,
-                                         self.settings.mc_samples, self.rng)
-        return draws[:, None, :]
+    posterior_rule = staticmethod(tempered_match_posterior)
+    draws_rule = staticmethod(tempered_posterior_draws)

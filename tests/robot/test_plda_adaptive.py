@@ -92,21 +92,3 @@ def test_the_draws_average_to_the_posterior():
     assert draws.shape == (4000, 4) and np.allclose(draws.sum(axis=1), 1.0)
     # 4,000 draws: the mean's noise is below 0.01 for any probability
     assert np.abs(draws.mean(axis=0) - posterior).max() < 0.02
-
-
-def test_model_plda_adaptive_is_a_trials_learner_on_the_packaged_trunk_and_prior():
-    from robot.model.learner import LearnerSettings, make_learner
-    from robot.model.plda_adaptive import AdaptivePldaLearner
-
-    settings = LearnerSettings(name="plda-adaptive", mc_samples=8)
-    assert settings.weights == "tactile-v1"
-    rng = np.random.default_rng(0)
-    frame = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
-    learner = make_learner(settings, seed=0, background=lambda: frame)
-    assert isinstance(learner, AdaptivePldaLearner)
-    for platform in (0, 1, 2, 3, 4, 1, 2):  # 2 touches of comparisons 1 and 2
-        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
-    posterior = learner.posterior()
-    draws = learner.predict()
-    assert posterior.shape == (4,) and np.isclose(posterior.sum(), 1.0)
-    assert draws.shape == (8, 1, 4) and np.allclose(draws.sum(axis=2), 1.0)

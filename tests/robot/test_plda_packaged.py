@@ -29,6 +29,34 @@ def test_the_packaged_prior_is_the_packaged_trunks_with_the_learners_recipe():
     assert set(card["selection"]["tried"]) == {"dims", "shrinkage", "nu", "spread"}
 
 
+@pytest.mark.parametrize(("name", "cls"), [
+    ("plda", "robot.model.plda:PldaLearner"),
+    ("plda-adaptive", "robot.model.plda_adaptive:AdaptivePldaLearner"),
+    ("plda-tempered", "robot.model.plda_tempered:TemperedPldaLearner")])
+def test_each_plda_model_is_a_trials_learner_on_the_packaged_trunk_and_prior(name, cls):
+    from importlib import import_module
+
+    from robot.model.learner import make_learner
+
+    settings = LearnerSettings(name=name, mc_samples=8)
+    assert settings.weights == "tactile-v1"
+    rng = np.random.default_rng(0)
+    frame = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
+    learner = make_learner(settings, seed=0, background=lambda: frame)
+    module, _, attribute = cls.partition(":")
+    assert type(learner) is getattr(import_module(module), attribute)
+    for platform in (0, 1, 2, 3, 4, 1, 2):  # 2 touches of comparisons 1 and 2
+        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
+    posterior = learner.posterior()
+    draws = learner.predict()
+    assert posterior.shape == (4,) and np.isclose(posterior.sum(), 1.0)
+    assert draws.shape == (8, 1, 4) and np.allclose(draws.sum(axis=2), 1.0)
+    # the draws' mean is the posterior: exactly for plda-tempered (rescaled), up to the
+    # draws' noise for the others (8 draws)
+    assert np.abs(draws.mean(axis=(0, 1)) - posterior).max() < (1e-8 if name == "plda-tempered"
+                                                                 else 0.5)
+
+
 def test_plda_trains_no_layer_and_needs_a_trunk():
     with pytest.raises(ValueError, match="model plda trains no layer"):
         LearnerSettings(name="plda", train_layers="all")

@@ -153,21 +153,3 @@ def test_the_draws_average_to_the_posterior():
     assert draws.shape == (500, 4) and np.allclose(draws.sum(axis=1), 1.0)
     assert np.allclose(draws.mean(axis=0), fit.posterior, atol=1e-8)
     assert draws.std(axis=0).max() > 0.01  # the draws still differ: the model's uncertainty
-
-
-def test_model_plda_tempered_is_a_trials_learner_on_the_packaged_trunk_and_prior():
-    from robot.model.learner import LearnerSettings, make_learner
-    from robot.model.plda_tempered import TemperedPldaLearner
-
-    settings = LearnerSettings(name="plda-tempered", mc_samples=8)
-    assert settings.weights == "tactile-v1"
-    rng = np.random.default_rng(0)
-    frame = rng.integers(0, 255, (240, 320, 3), dtype=np.uint8)
-    learner = make_learner(settings, seed=0, background=lambda: frame)
-    assert isinstance(learner, TemperedPldaLearner)
-    for platform in (0, 1, 2, 3, 4, 1, 2):  # 2 touches of comparisons 1 and 2
-        learner.observe(platform, rng.integers(0, 255, (240, 320, 3), dtype=np.uint8))
-    posterior = learner.posterior()
-    draws = learner.predict()
-    assert posterior.shape == (4,) and np.isclose(posterior.sum(), 1.0)
-    assert draws.shape == (8, 1, 4) and np.allclose(draws.mean(axis=(0, 1)), posterior)
