@@ -35,7 +35,9 @@ page equal to what this renders.
   ``plda-adaptive``, and each strategy's gap to its k-matched ceiling
   (``ceiling-gaps-tempered.tsv``);
 - ``tempered_calibration``: the ECE of ``plda-tempered``'s answers per family and strategy,
-  each beside the mean ECE a calibrated learner with the same confidences shows by chance;
+  each beside the mean ECE a calibrated learner with the same confidences shows by chance,
+  on the 200 layouts of ``tempered`` and on 600
+  (``lofo-active-plda-tempered-calibration-trials.tsv``);
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -79,6 +81,9 @@ SPREAD = RESULTS / "touch-spread.tsv"
 BALANCED_TRIALS = RESULTS / "lofo-active-plda-adaptive-balanced-trials.tsv"
 TEMPERED_TRIALS = RESULTS / "lofo-active-plda-tempered-trials.tsv"
 TEMPERED_GAPS = RESULTS / "ceiling-gaps-tempered.tsv"
+TEMPERED_CALIBRATION_TRIALS = RESULTS / "lofo-active-plda-tempered-calibration-trials.tsv"
+"""``plda-tempered``'s Random and eig:reference=choose on 600 layouts a family (the first 200
+those of ``TEMPERED_TRIALS``): the ECE with a lower sampling floor."""
 GRID = ["dims", "shrinkage", "nu", "spread"]
 
 
@@ -388,18 +393,21 @@ def verdict() -> str:
                          "counts would show "
                          f"{mine['ece_calibrated'].min():.3f} to "
                          f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
-    tempered_trials = _tempered_trials()
-    for strategy in CALIBRATION_STRATEGIES[1:]:
-        mine = calibration_cells(tempered_trials[tempered_trials["strategy"] == strategy])
-        mine = mine[mine["family"] != "all"]
-        worst = mine.loc[mine["ece"].idxmax()]
-        lines.append(f"- ECE of plda-tempered ({strategy}'s answers, per family and budget): "
-                     f"{mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the largest "
-                     f"{worst['family']} @{int(worst['budget'])}); "
-                     f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most 0.05; "
-                     "a perfectly calibrated learner with the same confidences would show "
-                     f"{mine['ece_calibrated'].min():.3f} to {mine['ece_calibrated'].max():.3f}"
-                     " by chance (simulated).")
+    for where, strategies, source in (
+            ("", CALIBRATION_STRATEGIES[1:], _tempered_trials()),
+            (", 600 layouts a family", CALIBRATION_STRATEGIES,
+             read_trials([TEMPERED_CALIBRATION_TRIALS]))):
+        for strategy in strategies:
+            mine = calibration_cells(source[source["strategy"] == strategy])
+            mine = mine[mine["family"] != "all"]
+            worst = mine.loc[mine["ece"].idxmax()]
+            lines.append(f"- ECE of plda-tempered ({strategy}'s answers{where}, per family and "
+                         f"budget): {mine['ece'].min():.3f} to {mine['ece'].max():.3f} (the "
+                         f"largest {worst['family']} @{int(worst['budget'])}); "
+                         f"{int((mine['ece'] <= 0.05).sum())} of {len(mine)} cells at most "
+                         "0.05; a perfectly calibrated learner with the same confidences would "
+                         f"show {mine['ece_calibrated'].min():.3f} to "
+                         f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
     latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
     last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
                                                           keep="last")
@@ -530,8 +538,13 @@ fall) and the best strategy (several reference touches)."""
 def tempered_calibration() -> str:
     """The ECE of ``plda-tempered``'s answers per family, budget and strategy, each beside the
     mean ECE a perfectly calibrated learner with the same confidences shows by chance
-    (``calibrated_ece``), with accuracy / mean confidence."""
-    trials = _tempered_trials()
+    (``calibrated_ece``), with accuracy / mean confidence: on the 200 layouts a family every
+    strategy played, then on the 600 of ``TEMPERED_CALIBRATION_TRIALS``."""
+    return (_ece_by_strategy(_tempered_trials()) + "\n\n"
+            + _ece_by_strategy(read_trials([TEMPERED_CALIBRATION_TRIALS])))
+
+
+def _ece_by_strategy(trials: pd.DataFrame) -> str:
     header = ["held-out family"] + [f"{s} @{b}: ECE (a calibrated learner's), accuracy / "
                                     "confidence" for s in CALIBRATION_STRATEGIES
                                     for b in (9, 15)]
