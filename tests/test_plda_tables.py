@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 
 
+@pytest.mark.recorded  # the page was rendered on one CPU: checked again on the second path
 @pytest.mark.parametrize("name", sorted(tables.SECTIONS))
 def test_each_table_of_the_page_is_what_the_script_renders(name):
     assert tables.page_block(name) == tables.SECTIONS[name]().strip("\n"), (

@@ -65,11 +65,12 @@ __all__ = ["BETWEEN_SCALES", "LEARNING_RATES", "WITHIN_SCALES", "TemperedFit",
            "tempered_match_posterior", "tempered_posterior_draws"]
 
 WITHIN_SCALES = np.exp(np.linspace(np.log(1 / 256), np.log(64), 25))
-"""``tau``: the prior's within-fabric spread times 1/256 to 64 (a factor of 1.59 apart). On
-the five unseen families the likelihood's choice spans 1/256 to 2.5."""
+"""``tau``: the prior's within-fabric spread times 1/256 to 64 (a factor of 1.59 apart): on each
+of the five unseen families the likelihood's median choice sits well inside it (a trial of
+one touch a comparison, which shows no within-fabric spread, can choose its lower end)."""
 BETWEEN_SCALES = np.exp(np.linspace(np.log(1 / 16), np.log(16), 13))
-"""``rho``: the prior's between-fabric spread times 1/16 to 16 (a factor of 1.59 apart); on the
-unseen families the choice spans 1/4 to 10."""
+"""``rho``: the prior's between-fabric spread times 1/16 to 16 (a factor of 1.59 apart): on each
+unseen family the likelihood's choices sit inside it."""
 LEARNING_RATES = np.exp(np.linspace(np.log(1 / 50), np.log(2), 21))
 """``lambda``: the evidence's power, 1/50 to 2 evenly in log (1: the model's own evidence)."""
 
