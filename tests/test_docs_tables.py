@@ -8,7 +8,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.lofo_table import cells, paired_tests, read_trials, wide_table
+from benchmarks.lofo_table import (
+    cells,
+    paired_representations,
+    paired_tests,
+    read_trials,
+    wide_table,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robot-pretraining.md"
@@ -113,6 +119,28 @@ def test_the_readme_sentence_on_strategies_is_the_trials():
            f"{np.floor(100 * best['p_mcnemar'].min()) / 100:.2f})" in text
     assert (f"Variance is {-100 * variance['difference']:.1f} points below "
             f"(p = {variance['p_mcnemar']:.1g})") in text
+
+
+def test_the_readme_sentence_on_plda_tempered_is_its_trials():
+    from benchmarks.plda_tables import TEMPERED_TRIALS, _tempered_trials
+
+    assert TEMPERED_TRIALS.exists()
+    means = cells(_tempered_trials()).groupby(["strategy", "budget"])["accuracy"].mean()
+    text = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert (f"Random scores {means[('random', 9)]:.2f} at 9 touches and "
+            f"{means[('random', 15)]:.2f} at 15, and `{{name: eig, reference: choose}}` "
+            f"{means[('eig:reference=choose', 9)]:.2f} and "
+            f"{means[('eig:reference=choose', 15)]:.2f}") in text
+    # "not shown better with the fabric as the unit" than the default (Random's layouts)
+    from benchmarks.plda_tables import MC_TRIALS, common_layouts
+
+    both = read_trials([MC_TRIALS, TEMPERED_TRIALS])
+    both = common_layouts(both[both["strategy"] == "random"], "representation")
+    against = paired_representations(both, "tactile")
+    against = against[against["representation"] == "plda-tempered"]
+    assert len(against) == 2 and not ((against["difference"] > 0)
+                                      & (against["p_fabrics"] < 0.05)).any()
+    assert "it is not shown better with the fabric as the unit, so it stays opt-in" in text
 
 
 FIVE = ["simclr-bg", "simclr-bg-aug", "simclr-bg-aug-lighting-wear", "simclr-bg-aug-lighting",
