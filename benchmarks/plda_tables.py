@@ -22,7 +22,7 @@ page equal to what this renders.
   strategies, each against Random, its Random against ``plda``'s, and each strategy's gap
   to its k-matched ceiling (``ceiling-gaps-adaptive.tsv``, ``bench_ceiling.py
   --representation plda-adaptive``);
-- ``counts``: Random's trials of ``plda`` and ``plda-adaptive`` again, with each
+- ``counts``: Random's trials of ``plda``, ``plda-adaptive`` and ``plda-tempered`` again, with each
   comparison's touch count (``lofo-active-touch-counts-trials.tsv``, ``bench_lofo_active.py
   --touch-counts``), by the touches of the match's comparison;
 - ``spread``: ``touch-spread.tsv`` (``touch_spread.py``): how a held-out fabric's touches
@@ -481,9 +481,10 @@ def adaptive() -> str:
 
 def counts() -> str:
     """Random's answers by how many touches the match's comparison had (all families
-    pooled): accuracy / mean confidence (trials), ``plda`` and ``plda-adaptive``."""
+    pooled): accuracy / mean confidence (trials), ``plda``, ``plda-adaptive`` and
+    ``plda-tempered``."""
     return match_touches_table(by_match_touches(read_trials([COUNTS_TRIALS])),
-                               ["plda", "plda-adaptive"], "random", [9, 15])
+                               ["plda", "plda-adaptive", "plda-tempered"], "random", [9, 15])
 
 
 def balanced() -> str:

@@ -110,10 +110,10 @@ def test_the_touch_count_run_replayed_the_committed_trials():
     # posteriors, so its table describes the trials of the calibration table
     keys = ["family", "representation", "strategy", "trial", "budget"]
     again = pd.read_csv(tables.COUNTS_TRIALS, sep="\t")
-    committed = pd.concat([pd.read_csv(path, sep="\t")
-                           for path in (tables.PLDA_TRIALS, tables.ADAPTIVE_TRIALS)])
+    committed = pd.concat([pd.read_csv(path, sep="\t") for path in (
+        tables.PLDA_TRIALS, tables.ADAPTIVE_TRIALS, tables.TEMPERED_TRIALS)])
     both = again.merge(committed, on=keys, suffixes=("", "_committed"))
-    assert len(both) == len(again) == 2 * 5 * 200 * 2  # 2 learners, 5 families, 200, 9/15
+    assert len(both) == len(again) == 3 * 5 * 200 * 2  # 3 learners, 5 families, 200, 9/15
     for column in ("correct", "p_1", "p_2", "p_3", "p_4", "reference_touches"):
         assert np.allclose(both[column], both[f"{column}_committed"], atol=2e-6), column
     # each budget's touches: one of the reference, one of each comparison and the rest
