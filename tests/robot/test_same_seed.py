@@ -130,6 +130,9 @@ def test_a_sweep_on_local_ray_from_an_empty_cache_writes_the_same_records(
 
 # ----------------------------------------------------------------------------- tart demo
 
+SIMILARITY_TOUCHES = 3
+
+
 def _demo(folder: Path, workers: int) -> dict:
     """``tart demo`` at its smallest into ``folder/demo`` (moved aside afterwards, so that
     both runs write the same paths into their provenance), from an empty cache."""
@@ -151,12 +154,19 @@ def test_tart_demo_in_worker_processes_writes_the_records_of_one_worker(tmp_path
     from tart import pipeline
 
     # not under test, and the most of the demo's time: the report, and step 2's 12 touches
-    # of each fabric (3 make the same similarity table in both runs all the same)
+    # of each fabric (3 make the same similarity table in both runs all the same). Step 2
+    # runs in the demo's own process whatever --workers says, so the second run takes the
+    # first's result instead of rendering its touches again
     monkeypatch.setattr(pipeline, "_analyze", lambda data, report: None)
-    measure = difficulty.measure_difficulty
-    monkeypatch.setattr(difficulty, "measure_difficulty",
-                        lambda sensor, fabrics, **kw: measure(sensor, fabrics, **{**kw,
-                                                                                "touches": 3}))
+    measure, measured = difficulty.measure_difficulty, {}
+
+    def similarity_once(sensor, fabrics, **kw):
+        key = (tuple(fabrics), kw.get("seed"))
+        if key not in measured:
+            measured[key] = measure(sensor, fabrics, **{**kw, "touches": SIMILARITY_TOUCHES})
+        return measured[key]
+
+    monkeypatch.setattr(difficulty, "measure_difficulty", similarity_once)
     # the demo's model (the packaged trunk, frozen) with the fewest epochs and samples
     monkeypatch.setattr(pipeline, "_PROTOCOL", pipeline._PROTOCOL + (
         "  rotations: 2\n  reference_copies: 2\n  mc_samples: 3\n  epochs_initial: 1\n"
@@ -166,7 +176,12 @@ def test_tart_demo_in_worker_processes_writes_the_records_of_one_worker(tmp_path
     assert sum(key.startswith("derivatives/tart-robot/sub-") and key.endswith(".tsv")
                for key in alone) == 3 * 3
     assert _demo(tmp_path, 2) == alone
-    assert cache_images(tmp_path / "cache-2") == cache_images(tmp_path / "cache-1")
+    # every touch the workers rendered is the first run's image; the first run's cache has
+    # step 2's touches besides (3 of each of the demo's 8 fabrics)
+    in_workers = cache_images(tmp_path / "cache-2")
+    alone_images = cache_images(tmp_path / "cache-1")
+    assert in_workers and in_workers.items() <= alone_images.items()
+    assert len(alone_images) - len(in_workers) == 8 * SIMILARITY_TOUCHES
 
 
 # ----------------------------------------------------------------------------- pretrain
