@@ -38,6 +38,9 @@ page equal to what this renders.
   each beside the mean ECE a calibrated learner with the same confidences shows by chance,
   on the 200 layouts of ``tempered`` and on 600
   (``lofo-active-plda-tempered-calibration-trials.tsv``);
+- ``tempering_bound``: ``tempering-bound.tsv`` (``tempering_bound.py``): ``plda-tempered``'s
+  ECE with Random's touch counts beside the ECE of the one learning rate a family that
+  calibrates it best, an oracle;
 - ``verdict``: the answers the page gives, from the same files and
   ``robot-round-latency.tsv`` (``bench_robot.py --out``).
 """
@@ -82,6 +85,7 @@ BALANCED_TRIALS = RESULTS / "lofo-active-plda-adaptive-balanced-trials.tsv"
 TEMPERED_TRIALS = RESULTS / "lofo-active-plda-tempered-trials.tsv"
 TEMPERED_GAPS = RESULTS / "ceiling-gaps-tempered.tsv"
 TEMPERED_CALIBRATION_TRIALS = RESULTS / "lofo-active-plda-tempered-calibration-trials.tsv"
+TEMPERING_BOUND = RESULTS / "tempering-bound.tsv"
 """``plda-tempered``'s Random and eig:reference=choose on 600 layouts a family (the first 200
 those of ``TEMPERED_TRIALS``): the ECE with a lower sampling floor."""
 GRID = ["dims", "shrinkage", "nu", "spread"]
@@ -408,6 +412,7 @@ def verdict() -> str:
                          "0.05; a perfectly calibrated learner with the same confidences would "
                          f"show {mine['ece_calibrated'].min():.3f} to "
                          f"{mine['ece_calibrated'].max():.3f} by chance (simulated).")
+    lines.append(_tempering_bound_line())
     latency = pd.read_csv(RESULTS / "robot-round-latency.tsv", sep="\t")
     last = latency[latency["round"] == 20].drop_duplicates(["configuration", "strategy"],
                                                           keep="last")
@@ -588,12 +593,52 @@ def spread() -> str:
     return "\n".join(lines)
 
 
+def tempering_bound() -> str:
+    """Per family and budget: ``plda-tempered``'s ECE and log score with Random's touch
+    counts, then the one learning rate of the whole family with the best log score and the
+    one with the lowest ECE, each chosen on the layouts it is scored on
+    (``tempering_bound.py``)."""
+    rows = pd.read_csv(TEMPERING_BOUND, sep="\t")
+    lines = ["| held-out family | touches | layouts | plda-tempered: ECE (a calibrated "
+             "learner's), log score | its rates (geometric mean) | one rate, best log score: "
+             "rate, ECE, log score | one rate, lowest ECE: rate, ECE, log score |",
+             "|" + " --- |" * 7]
+    for family in [f for f in FAMILY_ORDER if f in set(rows["family"])]:
+        for r in rows[rows["family"] == family].sort_values("budget").itertuples():
+            lines.append(f"| {family} | {r.budget} | {r.layouts} | {r.ece:.3f} "
+                         f"({r.ece_calibrated:.3f}), {r.log_score:.3f} | "
+                         f"{r.rate_geometric_mean:.3f} | {r.best_score_rate:.3f}, "
+                         f"{r.best_score_ece:.3f}, "
+                         f"{r.best_score_log_score:.3f} | {r.best_ece_rate:.3f}, "
+                         f"{r.best_ece:.3f}, {r.best_ece_log_score:.3f} |")
+    return "\n".join(lines)
+
+
+def _tempering_bound_line() -> str:
+    """The verdict's line on what one learning rate a family could do at best."""
+    rows = pd.read_csv(TEMPERING_BOUND, sep="\t")
+    over = rows[rows["best_ece"] > 0.05]
+    named = ", ".join(f"{r.family} @{r.budget} {r.best_ece:.3f}" for r in over.itertuples())
+    above = (f"above it: {named}; there the model's confidences are misplaced in a way no "
+             "single learning rate mends" if len(over) else "none above it")
+    ratio = rows["rate_geometric_mean"] / rows["best_score_rate"]
+    return (f"- What holds plda-tempered's calibration back with Random's counts "
+            f"(`tempering_bound.py`, {int(rows['layouts'].min())} layouts a family and "
+            f"budget drawn as Random plays them): its ECE there is {rows['ece'].min():.3f} to "
+            f"{rows['ece'].max():.3f} ({int((rows['ece'] <= 0.05).sum())} of {len(rows)} "
+            "cells at most 0.05); the one learning rate a family that gives the lowest ECE, "
+            "chosen knowing the answers (an oracle), reaches at most 0.05 in "
+            f"{int((rows['best_ece'] <= 0.05).sum())} of {len(rows)} cells ({above}). The "
+            "rates the trials choose are, as a geometric mean, "
+            f"{ratio.min():.1f} to {ratio.max():.1f} times the rate of the best log score.")
+
+
 SECTIONS: dict[str, Callable[[], str]] = {
     "priors": priors, "ceiling": ceiling, "gaps": gaps, "strategies": strategies,
     "paired": paired, "learners": learners, "calibration": calibration,
     "temperature": temperature, "adaptive": adaptive, "counts": counts, "spread": spread,
     "balanced": balanced, "tempered": tempered, "tempered_calibration": tempered_calibration,
-    "verdict": verdict}
+    "tempering_bound": tempering_bound, "verdict": verdict}
 
 
 def markers(name: str) -> tuple[str, str]:
