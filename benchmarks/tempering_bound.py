@@ -27,15 +27,12 @@ fabric's rendered touches (the reference's never among its comparison's).
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from benchmarks._tsv import write_rows
 from benchmarks.calibration import calibrated_ece, expected_calibration_error
-from robot.fabrics.catalogue import FAMILIES
 from robot.model.plda import FabricPrior, _softmax
 from robot.model.plda_tempered import LEARNING_RATES, fit_tempered
 
@@ -144,31 +141,16 @@ def family_rows(family: str, y: np.ndarray, fabrics: np.ndarray, prior: FabricPr
 
 
 def main() -> None:
-    from benchmarks.bench_ceiling import embedded, trunk_file
-    from benchmarks.bench_lofo_active import held_out_set
-    from robot.model.plda import prior_path
-    from robot.model.registry import ModelError
+    from benchmarks._held_out import held_out_parser, held_out_touches
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trunks", type=Path, required=True)
-    parser.add_argument("--work", type=Path, default=Path("benchmarks/results/lofo-active"))
-    parser.add_argument("--families", default=",".join(FAMILIES))
+    parser = held_out_parser(__doc__.splitlines()[0], "benchmarks/results/tempering-bound.tsv")
     parser.add_argument("--layouts", type=int, default=600)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path,
-                        default=Path("benchmarks/results/tempering-bound.tsv"))
     args = parser.parse_args()
     rows = []
     for family in args.families.split(","):
-        trunk = trunk_file(args.trunks, family)
-        try:
-            x, fabrics, _ = embedded(held_out_set(args.work, family, 8, 24, args.seed + 2),
-                                     trunk)
-            prior = FabricPrior.load(prior_path(trunk))
-        except ModelError as exc:  # a missing trunk or prior: one line, the table kept
-            raise SystemExit(f"tempering_bound.py: {exc}") from None
-        for r in family_rows(family, prior.coordinates(x), fabrics, prior, args.layouts,
-                             args.seed):
+        y, fabrics, prior = held_out_touches(args.trunks, args.work, family, args.seed,
+                                             "tempering_bound.py")
+        for r in family_rows(family, y, fabrics, prior, args.layouts, args.seed):
             rows.append(r)
             print(f"{family:9s} @{r['budget']}: shipped ECE {r['ece']:.3f} (floor "
                   f"{r['ece_calibrated']:.3f}) log score {r['log_score']:.3f}; best-score rate "

@@ -28,14 +28,11 @@ Nothing is fitted here; each row is one family and ``n``.
 
 from __future__ import annotations
 
-import argparse
 import math
-from pathlib import Path
 
 import numpy as np
 
 from benchmarks._tsv import append_rows
-from robot.fabrics.catalogue import FAMILIES
 
 FIELDS = ["family", "dims", "fabrics", "touches", "participation_ratio",
           "participation_ratio_min", "participation_ratio_max", "model_participation_ratio",
@@ -118,28 +115,15 @@ def family_rows(family: str, y: np.ndarray, fabrics: np.ndarray, draws: int,
 
 
 def main() -> None:
-    from benchmarks.bench_ceiling import embedded, trunk_file
-    from benchmarks.bench_lofo_active import held_out_set
-    from robot.model.plda import FabricPrior, prior_path
-    from robot.model.registry import ModelError
+    from benchmarks._held_out import held_out_parser, held_out_touches
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trunks", type=Path, required=True)
-    parser.add_argument("--work", type=Path, default=Path("benchmarks/results/lofo-active"))
-    parser.add_argument("--families", default=",".join(FAMILIES))
+    parser = held_out_parser(__doc__.splitlines()[0], "benchmarks/results/touch-spread.tsv")
     parser.add_argument("--draws", type=int, default=3000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/touch-spread.tsv"))
     args = parser.parse_args()
     rows = []
     for family in args.families.split(","):
-        trunk = trunk_file(args.trunks, family)
-        try:
-            x, fabrics, _ = embedded(held_out_set(args.work, family, 8, 24, args.seed + 2),
-                                     trunk)
-            y = FabricPrior.load(prior_path(trunk)).coordinates(x)
-        except ModelError as exc:  # a missing trunk or prior: one line, the table kept
-            raise SystemExit(f"touch_spread.py: {exc}") from None
+        y, fabrics, _ = held_out_touches(args.trunks, args.work, family, args.seed,
+                                         "touch_spread.py")
         rows += family_rows(family, y, fabrics, args.draws, args.seed)
     # the old table is replaced only once every family is measured: a run that stops on a
     # missing trunk or prior leaves it as it was
