@@ -11,13 +11,35 @@ import numpy as np
 from robot.fabrics.catalogue import FAMILIES
 
 
+def positive_int(text: str) -> int:
+    """An ``argparse`` type: a whole number of at least 1 (else argparse's one-line error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def family_list(text: str) -> list[str]:
+    """An ``argparse`` type: comma-separated LOFO families, each one of the catalogue's."""
+    names = [name.strip() for name in text.split(",") if name.strip()]
+    unknown = [name for name in names if name not in FAMILIES]
+    if unknown or not names:
+        raise argparse.ArgumentTypeError(
+            f"unknown famil{'ies' if len(unknown) > 1 else 'y'} {', '.join(unknown) or '(none)'}"
+            f" (one of {', '.join(FAMILIES)})")
+    return names
+
+
 def held_out_parser(description: str, out: str) -> argparse.ArgumentParser:
     """The options such a script shares: ``--trunks`` (the LOFO trunks and their priors),
     ``--work`` (the held-out replay sets), ``--families``, ``--seed`` and ``--out``."""
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--trunks", type=Path, required=True)
     parser.add_argument("--work", type=Path, default=Path("benchmarks/results/lofo-active"))
-    parser.add_argument("--families", default=",".join(FAMILIES))
+    parser.add_argument("--families", type=family_list, default=list(FAMILIES))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path(out))
     return parser

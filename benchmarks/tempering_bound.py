@@ -141,13 +141,13 @@ def family_rows(family: str, y: np.ndarray, fabrics: np.ndarray, prior: FabricPr
 
 
 def main() -> None:
-    from benchmarks._held_out import held_out_parser, held_out_touches
+    from benchmarks._held_out import held_out_parser, held_out_touches, positive_int
 
     parser = held_out_parser(__doc__.splitlines()[0], "benchmarks/results/tempering-bound.tsv")
-    parser.add_argument("--layouts", type=int, default=600)
+    parser.add_argument("--layouts", type=positive_int, default=600)
     args = parser.parse_args()
     rows = []
-    for family in args.families.split(","):
+    for family in args.families:
         y, fabrics, prior = held_out_touches(args.trunks, args.work, family, args.seed,
                                              "tempering_bound.py")
         for r in family_rows(family, y, fabrics, prior, args.layouts, args.seed):

@@ -115,13 +115,13 @@ def family_rows(family: str, y: np.ndarray, fabrics: np.ndarray, draws: int,
 
 
 def main() -> None:
-    from benchmarks._held_out import held_out_parser, held_out_touches
+    from benchmarks._held_out import held_out_parser, held_out_touches, positive_int
 
     parser = held_out_parser(__doc__.splitlines()[0], "benchmarks/results/touch-spread.tsv")
-    parser.add_argument("--draws", type=int, default=3000)
+    parser.add_argument("--draws", type=positive_int, default=3000)
     args = parser.parse_args()
     rows = []
-    for family in args.families.split(","):
+    for family in args.families:
         y, fabrics, _ = held_out_touches(args.trunks, args.work, family, args.seed,
                                          "touch_spread.py")
         rows += family_rows(family, y, fabrics, args.draws, args.seed)

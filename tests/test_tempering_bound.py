@@ -55,3 +55,16 @@ def test_the_results_file_is_consistent():
     assert (rows["best_score_log_score"] >= rows["best_ece_log_score"] - 1e-9).all()
     # docs/robot-plda.md: the rates the trials choose are larger than the best one everywhere
     assert (rows["rate_geometric_mean"] > rows["best_score_rate"]).all()
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--layouts", "0"], "--layouts: must be at least 1, got 0"),
+    (["--layouts", "many"], "--layouts: not a whole number: 'many'"),
+    (["--families", "knit,velvet"], "--families: unknown family velvet (one of woven, knit"),
+])
+def test_a_bad_option_is_one_line_and_exit_2(args, message, monkeypatch, capsys):
+    monkeypatch.setattr("sys.argv", ["tempering_bound.py", "--trunks", "nowhere", *args])
+    with pytest.raises(SystemExit) as stopped:
+        bound.main()
+    assert stopped.value.code == 2
+    assert message in capsys.readouterr().err.strip().splitlines()[-1]
